@@ -1,0 +1,15 @@
+# One failed episode as the failure monitor sees it (Section 3, Perceive).
+std_msgs/Header header
+uint32 episode_id
+uint32 round_index
+uint32 t_star              # flagged step (eq:flag): first sustained crossing, or argmax fallback
+bool crossed               # false when t_star fell back to argmax of the loss trace
+uint32 episode_length      # T_i
+float64 eta                # threshold in force when the episode was flagged
+float64[] anchor_state     # privileged simulator state at t_star (restore-anchor input)
+float64[] start_config     # the configuration the episode was reset to
+float64[] descriptor       # phi_i, the task's 6-D geometric descriptor
+float64 peak_loss          # max_t loss
+float64[] loss_trace       # per-step loss l_t for t in [0, T_i)
+string root_cause          # from the task store's vocabulary; empty when unlabelled
+string phase

@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# Idempotent setup on a fresh machine: .venv/, pinned wheels, the CMake path fix,
+# the rosidl interface build (installed into .venv/), and the package itself.
+# Re-running skips what is already done; it rebuilds the interfaces when msg/ or srv/ change.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="$ROOT/.venv"
+PY="${PYTHON:-python3}"
+cd "$ROOT"
+
+log() { printf '[setup] %s\n' "$*" >&2; }
+
+if [[ ! -x "$VENV/bin/python" ]]; then
+  log "creating $VENV"
+  "$PY" -m venv "$VENV"
+fi
+VPY="$VENV/bin/python"
+# pip's notes about this machine's local wheel mirrors are noise; real errors still show.
+pip_q() {
+  "$VPY" -m pip --disable-pip-version-check -q "$@" 2>&1 | { grep -v "^WARNING: Location 'file://" || true; }
+  return "${PIPESTATUS[0]}"
+}
+
+stamp_of() { sha256sum "$@" | sha256sum | cut -d' ' -f1; }
+
+REQ_STAMP="$VENV/.diseil-requirements"
+req_hash="$(stamp_of requirements.txt)"
+if [[ "$(cat "$REQ_STAMP" 2>/dev/null)" != "$req_hash" ]]; then
+  # torch first and pinned on its own: a bare or ranged torch pulls a multi-GB CUDA build.
+  log "installing torch==2.13.0 (CPU wheel)"
+  pip_q install "torch==2.13.0"
+  log "installing pinned requirements"
+  pip_q install -r requirements.txt
+  echo "$req_hash" > "$REQ_STAMP"
+fi
+
+# The wheels' *__rosidl_generator_pyExport.cmake files name the wheel build host's
+# Python and numpy include directories; point them at this interpreter's.
+py_inc="$("$VPY" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')"
+np_inc="$("$VPY" -c 'import numpy; print(numpy.get_include())')"
+while IFS= read -r -d '' f; do
+  if grep -q '/opt/python/cp311-cp311' "$f"; then
+    sed -i -E \
+      -e "s#/opt/python/cp311-cp311/include/python3\.11#${py_inc}#g" \
+      -e "s#/opt/python/cp311-cp311/lib/python3\.11/site-packages/numpy/_core/include#${np_inc}#g" \
+      "$f"
+  fi
+done < <(find "$VENV/share" -name '*__rosidl_generator_pyExport.cmake' -print0)
+
+IFACE_STAMP="$VENV/.diseil-interfaces"
+iface_hash="$(stamp_of CMakeLists.txt package.xml $(ls msg/*.msg srv/*.srv 2>/dev/null))"
+if [[ "$(cat "$IFACE_STAMP" 2>/dev/null)" != "$iface_hash" ]] \
+   || ! "$VPY" -c 'import diseil_ros.msg' >/dev/null 2>&1; then
+  log "building interfaces with rosidl (about 30 s)"
+  export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV"
+  BUILD="$ROOT/build/venv"
+  rm -rf "$BUILD"; mkdir -p "$BUILD"
+  cmake -S "$ROOT" -B "$BUILD" -DCMAKE_INSTALL_PREFIX="$VENV" \
+    -DPython3_EXECUTABLE="$VPY" -DDISEIL_INSTALL_PYTHON_SOURCES=OFF \
+    -DBUILD_TESTING=OFF >"$ROOT/build/cmake-configure.log" 2>&1 \
+    || { cat "$ROOT/build/cmake-configure.log" >&2; exit 1; }
+  cmake --build "$BUILD" -j2 >"$ROOT/build/cmake-build.log" 2>&1 \
+    || { tail -50 "$ROOT/build/cmake-build.log" >&2; exit 1; }
+  cmake --install "$BUILD" >"$ROOT/build/cmake-install.log" 2>&1 \
+    || { tail -50 "$ROOT/build/cmake-install.log" >&2; exit 1; }
+  # rosidl writes an egg-info for the generated package; pip would treat it as an older
+  # install of diseil_ros and delete the generated modules when installing the sources.
+  rm -rf "$VENV"/lib/python3*/site-packages/diseil_ros-*.egg-info
+  echo "$iface_hash" > "$IFACE_STAMP"
+fi
+
+# The sources are imported in place (editable); the generated diseil_ros.msg lives in
+# site-packages and is found through the package's extended __path__.
+if ! "$VENV/bin/diseil" --help >/dev/null 2>&1; then
+  log "installing diseil_ros (editable)"
+  pip_q install --no-deps --no-build-isolation -e "$ROOT"
+fi
+log "ready: $VENV/bin/diseil"
