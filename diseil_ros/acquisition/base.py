@@ -1,0 +1,47 @@
+"""The one interface every acquisition method implements.
+
+Each round the runner hands a method a RoundContext (the current policy, eta, the
+task, a seeded stream of fresh resets) and receives an Acquisition: where the expert's
+demonstration starts, and a record of how that was decided. The method never calls the
+expert itself, so every method shares the same expert, budget and retraining schedule.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from diseil_ros.policies.base import DiscretePolicy
+from diseil_ros.tasks.base import Task
+
+
+@dataclass
+class RoundContext:
+    round_index: int
+    task: Task
+    policy: DiscretePolicy
+    obs_kind: str
+    eta: float
+    sample_resets: Callable[[int], np.ndarray]  # n -> (n, L) fresh collection configurations
+    rng: np.random.Generator  # the method's own seeded stream
+
+
+@dataclass
+class Acquisition:
+    """Where the expert starts: a configuration reset, or a restored anchor state."""
+
+    config: np.ndarray
+    from_anchor: bool
+    anchor_state: np.ndarray | None
+    record: dict[str, Any] = field(default_factory=dict)  # JSON-serialisable round details
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+class AcquisitionMethod(ABC):
+    name: str
+
+    @abstractmethod
+    def acquire(self, ctx: RoundContext) -> Acquisition | None:
+        """Choose this round's demonstration, or None when no failure remains."""

@@ -1,0 +1,100 @@
+"""The symbolic part of eq:verify: V_K(xi) = workspace AND reachable AND valid-path.
+
+The checks are read from the store's Workspace nodes, so what a prompt says and what the
+checker enforces come from one document. Each check returns None or a reason that is fed
+back to the prescriber.
+"""
+from __future__ import annotations
+
+from collections import deque
+from typing import Sequence
+
+import numpy as np
+
+from diseil_ros.constraints.store import ConstraintStore
+
+
+
+def bfs_path(rows: int, cols: int, blocked: set[tuple[int, int]], start: tuple[int, int],
+             goal: tuple[int, int]) -> list[tuple[int, int]] | None:
+    """Shortest 4-connected path from start to goal avoiding ``blocked``, or None.
+
+    Neighbours are expanded in the fixed order up, down, left, right, so the path is
+    deterministic.
+    """
+    if start == goal:
+        return [start]
+    parent: dict[tuple[int, int], tuple[int, int] | None] = {start: None}
+    queue = deque([start])
+    while queue:
+        cell = queue.popleft()
+        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            nxt = (cell[0] + dr, cell[1] + dc)
+            if not (0 <= nxt[0] < rows and 0 <= nxt[1] < cols) or nxt in blocked or nxt in parent:
+                continue
+            parent[nxt] = cell
+            if nxt == goal:
+                path = [nxt]
+                while parent[path[-1]] is not None:
+                    path.append(parent[path[-1]])  # type: ignore[arg-type]
+                return path[::-1]
+            queue.append(nxt)
+    return None
+
+
+class SymbolicChecker:
+    """V_K for one task's store."""
+
+    def __init__(self, store: ConstraintStore) -> None:
+        self.store = store
+        self.kind = store.metadata.config_kind
+        self.fields = store.metadata.config_fields
+        self.workspaces = store.nodes_of("Workspace")
+
+    def check(self, config: Sequence[float] | np.ndarray) -> tuple[str, str] | None:
+        values = np.asarray(config, dtype=float)
+        if values.shape != (len(self.fields),) or not np.all(np.isfinite(values)):
+            return ("workspace", f"a configuration has {len(self.fields)} finite values "
+                    f"({', '.join(self.fields)}), got shape {values.shape}")
+        if self.kind == "grid_layout":
+            return self._check_grid(values)
+        return self._check_box(values)
+
+    def _check_box(self, values: np.ndarray) -> tuple[str, str] | None:
+        named = dict(zip(self.fields, values))
+        for ws in self.workspaces:
+            for key, bound in ws.properties.items():
+                if key not in named or not isinstance(bound, list) or len(bound) != 2:
+                    continue
+                lo, hi = float(bound[0]), float(bound[1])
+                if not lo <= named[key] <= hi:
+                    return ("workspace", f"{key}={named[key]:.4g} is outside [{lo:.4g}, {hi:.4g}] "
+                            f"({ws.label})")
+        return None
+
+    def _check_grid(self, values: np.ndarray) -> tuple[str, str] | None:
+        props = self.workspaces[0].properties
+        rows, cols = int(props["rows"]), int(props["cols"])
+        n_obstacles = int(props["n_obstacles"])
+        min_sep = int(props["min_start_goal_manhattan"])
+        if len(values) != 4 + 2 * n_obstacles:
+            return ("workspace", f"a layout is start(2), goal(2), {n_obstacles} obstacles(2 each)")
+        if not np.all(values == np.round(values)):
+            return ("workspace", "grid coordinates must be whole cells")
+        cells = [(int(values[i]), int(values[i + 1])) for i in range(0, len(values), 2)]
+        names = ["start", "goal"] + [f"obstacle {j + 1}" for j in range(n_obstacles)]
+        for name, (r, c) in zip(names, cells):
+            if not (0 <= r < rows and 0 <= c < cols):
+                return ("workspace", f"{name} ({r},{c}) is outside the {rows}x{cols} grid")
+        if len(set(cells)) != len(cells):
+            dup = sorted({cell for cell in cells if cells.count(cell) > 1})
+            return ("reachability", f"start, goal and obstacles must be distinct cells; {dup} repeat")
+        start, goal = cells[0], cells[1]
+        separation = abs(start[0] - goal[0]) + abs(start[1] - goal[1])
+        if separation < min_sep:
+            return ("reachability", f"start {start} and goal {goal} are {separation} apart; "
+                    f"the minimum Manhattan separation is {min_sep}")
+        if bfs_path(rows, cols, set(cells[2:]), start, goal) is None:
+            return ("valid_path", f"no obstacle-free path from start {start} to goal {goal} "
+                    f"around obstacles {cells[2:]}")
+        return None

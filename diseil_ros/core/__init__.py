@@ -1,0 +1,1 @@
+"""The DISEIL method as plain functions and dataclasses (no ROS, torch or simulator)."""

@@ -1,0 +1,207 @@
+"""Prescribe: proposal -> concrete configuration -> checks -> accept, or fall back (eq:verify).
+
+A prescriber (the deterministic rule, a language model, a teacher) proposes; this module
+decodes the proposal against the round's evidence, runs the verifier (the constraint
+store's symbolic checks and the solvability screen), feeds every rejection reason back to
+the next attempt, and after J_max rejections falls back to the nearest untried failure of
+the target mode. Rejected proposals never reach the expert and cost no budget.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Callable, Protocol, Sequence
+
+import numpy as np
+
+from diseil_ros.core.types import Failure, FailureMode, Partition
+
+
+class Kind(str, Enum):
+    SELECT = "SELECT"  # restore a cited failure's anchored state; the expert continues from t*
+    BRIDGE = "BRIDGE"  # a new start configuration built from >= 2 cited failures
+    FALLBACK = "FALLBACK"  # nearest untried failure after J_max rejections
+
+
+class ProposalError(ValueError):
+    """A prescriber could not produce a decodable proposal (e.g. an unparsable reply)."""
+
+
+@dataclass(frozen=True)
+class Proposal:
+    kind: Kind
+    cited: tuple[int, ...]  # episode ids from the context set
+    config: tuple[float, ...] | None = None  # BRIDGE only: the proposed start configuration
+    confidence: int | None = None  # 0-100 when the prescriber reports one
+    rationale: str = ""
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A decoded proposal: what the expert would be asked to do."""
+
+    kind: Kind
+    cited: tuple[int, ...]
+    config: np.ndarray  # the start configuration xi
+    from_anchor: bool
+    anchor_state: np.ndarray | None = None
+    anchor_step: int = 0
+
+
+@dataclass(frozen=True)
+class Rejection:
+    attempt: int  # j, 1-based
+    check: str  # parse, citation, shape, workspace, reachability, valid_path, solved
+    reason: str
+    kind: Kind | None = None
+    cited: tuple[int, ...] = ()
+    config: tuple[float, ...] | None = None
+
+
+@dataclass
+class PrescriptionRequest:
+    """What a prescriber sees: the preselected target, its context set, the constraints."""
+
+    round_index: int
+    target: FailureMode
+    context: list[Failure]  # S, in context-set order
+    failures: list[Failure]  # the whole round
+    partition: Partition
+    config_length: int
+    bridging_allowed: bool = True
+
+
+@dataclass
+class Prescription:
+    kind: Kind
+    cited: tuple[int, ...]
+    config: np.ndarray
+    from_anchor: bool
+    anchor_state: np.ndarray | None
+    anchor_step: int
+    prescriber: str
+    rejected: list[Rejection] = field(default_factory=list)
+    confidence: int | None = None
+    rationale: str = ""
+
+
+class Prescriber(Protocol):
+    name: str
+
+    def propose(self, request: PrescriptionRequest, feedback: Sequence[Rejection]) -> Proposal:
+        """Return a proposal, or raise ProposalError; ``feedback`` holds a^(1..j-1)."""
+
+
+Verifier = Callable[[Candidate], "tuple[str, str] | None"]
+"""Returns None to accept, or (check name, reason) to reject."""
+
+
+def decode(proposal: Proposal, request: PrescriptionRequest) -> Candidate:
+    """Turn a proposal into a concrete configuration; raise ValueError(check, reason)."""
+    by_id = {f.episode_id: f for f in request.context}
+    cited = tuple(int(c) for c in proposal.cited)
+    unknown = [c for c in cited if c not in by_id]
+    if unknown:
+        raise _reject("citation", f"episode(s) {unknown} are not in the cited context set "
+                      f"{sorted(by_id)}")
+    if len(set(cited)) != len(cited):
+        raise _reject("citation", f"episode ids repeat in {list(cited)}")
+    if proposal.kind is Kind.SELECT:
+        if len(cited) != 1:
+            raise _reject("citation", f"SELECT cites exactly one episode, got {len(cited)}")
+        failure = by_id[cited[0]]
+        return Candidate(Kind.SELECT, cited, np.asarray(failure.start_config, float), True,
+                         np.asarray(failure.anchor_state, float), failure.t_star)
+    if proposal.kind is Kind.BRIDGE:
+        if not request.bridging_allowed:
+            raise _reject("citation", "BRIDGE is not offered for this task; use SELECT")
+        if len(cited) < 2:
+            raise _reject("citation", f"BRIDGE cites two or more episodes, got {len(cited)}")
+        if proposal.config is None:
+            raise _reject("shape", "BRIDGE needs a proposed start configuration")
+        config = np.asarray(proposal.config, float)
+        if config.shape != (request.config_length,) or not np.all(np.isfinite(config)):
+            raise _reject("shape", f"a configuration has {request.config_length} finite values, "
+                          f"got shape {config.shape}")
+        return Candidate(Kind.BRIDGE, cited, config, False)
+    raise _reject("parse", f"a prescriber proposes SELECT or BRIDGE, not {proposal.kind}")
+
+
+def _reject(check: str, reason: str) -> ValueError:
+    return ValueError(check, reason)
+
+
+def nearest_untried(request: PrescriptionRequest, tried: set[int]) -> Failure:
+    """The fallback: the failure nearest the target's centroid not yet tried this round.
+
+    Distances are in standardized descriptor space. Members of the target mode come
+    first; when all of them were tried the whole round is searched, and when every
+    failure was tried the nearest member of the target is used anyway (it is still a
+    recorded failure, so the demonstration is valid).
+    """
+    z = request.partition.standardized
+    centre = request.target.standardized_centroid
+    def distance(i: int) -> tuple[float, int]:
+        return float(np.linalg.norm(z[i] - centre)), i
+    for pool in (request.target.members, range(len(request.failures))):
+        untried = [i for i in pool if request.failures[i].episode_id not in tried]
+        if untried:
+            return request.failures[min(untried, key=distance)]
+    return request.failures[min(request.target.members, key=distance)]
+
+
+def prescribe(prescriber: Prescriber, request: PrescriptionRequest, verify: Verifier,
+              j_max: int = 5) -> Prescription:
+    """Run the propose-verify-revise loop of eq:verify for one round."""
+    if j_max < 1:
+        raise ValueError(f"J_max must be >= 1, got {j_max}")
+    rejected: list[Rejection] = []
+    tried: set[int] = set()
+    for attempt in range(1, j_max + 1):
+        try:
+            proposal = prescriber.propose(request, list(rejected))
+        except ProposalError as err:
+            rejected.append(Rejection(attempt, "parse", str(err)))
+            continue
+        record = dict(kind=proposal.kind, cited=tuple(proposal.cited),
+                      config=tuple(proposal.config) if proposal.config is not None else None)
+        try:
+            candidate = decode(proposal, request)
+        except ValueError as err:
+            check, reason = err.args if len(err.args) == 2 else ("parse", str(err))
+            rejected.append(Rejection(attempt, check, reason, **record))
+            continue
+        record["config"] = tuple(float(v) for v in candidate.config)
+        if candidate.kind is Kind.SELECT:
+            tried.update(candidate.cited)
+        verdict = verify(candidate)
+        if verdict is not None:
+            rejected.append(Rejection(attempt, verdict[0], verdict[1], **record))
+            continue
+        return Prescription(candidate.kind, candidate.cited, candidate.config,
+                            candidate.from_anchor, candidate.anchor_state, candidate.anchor_step,
+                            prescriber.name, rejected, proposal.confidence, proposal.rationale)
+    failure = nearest_untried(request, tried)
+    return Prescription(Kind.FALLBACK, (failure.episode_id,),
+                        np.asarray(failure.start_config, float), True,
+                        np.asarray(failure.anchor_state, float), failure.t_star,
+                        prescriber.name, rejected)
+
+
+class RepresentativePrescriber:
+    """The paper's deterministic rule (A4): SELECT the target mode's representative.
+
+    On a rejection it moves to the next failure of the context set, in context order,
+    so the feedback loop still means something for a deterministic prescriber.
+    """
+
+    name = "representative"
+
+    def propose(self, request: PrescriptionRequest, feedback: Sequence[Rejection]) -> Proposal:
+        refused = {c for r in feedback for c in r.cited}
+        for failure in request.context:
+            if failure.episode_id not in refused:
+                return Proposal(Kind.SELECT, (failure.episode_id,),
+                                rationale="representative of the target mode"
+                                if failure is request.context[0] else "next cited failure")
+        raise ProposalError("every cited failure of the target mode was rejected")

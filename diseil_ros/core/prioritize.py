@@ -1,0 +1,94 @@
+"""Prioritize: the cluster memory and the target mode (eq:target).
+
+Memory-adjusted severity, the formula this package uses (the paper names the weight
+lambda, a recency discount and a kernel bandwidth but not the formula):
+
+    L^M_C = L_C * (1 - lambda * max_m  gamma^(r - r_m - 1) * exp(-||z_C - z_m||^2 / (2 h^2)))
+
+where L_C is the mode's mean peak loss, r the current round, and each memory entry m
+holds the task-space centroid of a mode corrected in round r_m. z_C and z_m are both
+standardized with the *current* round's per-dimension mean and scale, so h is in units
+of today's failure spread and the descriptor's mixed units (cells, fractions, metres)
+do not matter. Why this shape:
+- multiplicative, so lambda = 0 gives back L_C exactly (study A1) and the adjusted
+  severity stays on the loss scale that the |C| >= |C*| - 1 candidates compete on;
+- the max over entries, not a sum, so the discount is bounded by lambda and the nearest,
+  most recent correction decides; correcting one region twice does not push it below zero;
+- gamma^(r - r_m - 1) gives the mode corrected in the previous round the full weight
+  lambda and lets older corrections fade, so a region that keeps failing comes back.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from diseil_ros.core.types import FailureMode, Partition
+
+
+@dataclass(frozen=True)
+class MemoryEntry:
+    centroid: np.ndarray  # task-space centroid of the corrected mode
+    mean_peak_loss: float
+    round_index: int
+
+
+@dataclass
+class ClusterMemory:
+    """The per-task memory M of corrected modes."""
+
+    weight: float = 0.5  # lambda
+    recency: float = 0.8  # gamma
+    bandwidth: float = 1.0  # h, in standardized units
+    entries: list[MemoryEntry] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.weight <= 1.0:
+            raise ValueError(f"memory weight lambda must lie in [0, 1], got {self.weight}")
+        if not 0.0 < self.recency <= 1.0:
+            raise ValueError(f"memory recency gamma must lie in (0, 1], got {self.recency}")
+        if self.bandwidth <= 0.0:
+            raise ValueError(f"memory bandwidth h must be > 0, got {self.bandwidth}")
+
+    def add(self, mode: FailureMode, round_index: int) -> None:
+        self.entries.append(
+            MemoryEntry(np.asarray(mode.centroid, float).copy(), mode.mean_peak_loss, round_index)
+        )
+
+    def similarity(self, centroid: np.ndarray, mean: np.ndarray, scale: np.ndarray,
+                   round_index: int) -> float:
+        """max_m gamma^(r - r_m - 1) * kernel, in [0, 1]; 0 with an empty memory."""
+        if not self.entries:
+            return 0.0
+        z = (np.asarray(centroid, float) - mean) / scale
+        best = 0.0
+        for entry in self.entries:
+            age = max(0, round_index - entry.round_index - 1)
+            zm = (entry.centroid - mean) / scale
+            kernel = float(np.exp(-np.sum((z - zm) ** 2) / (2.0 * self.bandwidth**2)))
+            best = max(best, (self.recency**age) * kernel)
+        return best
+
+    def adjusted_severity(self, mode: FailureMode, partition: Partition, round_index: int) -> float:
+        sim = self.similarity(mode.centroid, partition.mean, partition.scale, round_index)
+        return mode.mean_peak_loss * (1.0 - self.weight * sim)
+
+
+def largest_mode(modes: list[FailureMode]) -> FailureMode:
+    """C*: the largest mode; ties by higher mean peak loss, then by lower index."""
+    if not modes:
+        raise ValueError("no modes to choose from")
+    return max(modes, key=lambda m: (m.size, m.mean_peak_loss, -m.index))
+
+
+def select_target(partition: Partition, memory: ClusterMemory, round_index: int) -> FailureMode:
+    """C_tgt = argmax of L^M_C over modes with |C| >= |C*| - 1.
+
+    Sets ``adjusted_severity`` on every mode (it is recorded even for non-candidates).
+    Ties go to the larger mode, then to the lower index.
+    """
+    for mode in partition.modes:
+        mode.adjusted_severity = memory.adjusted_severity(mode, partition, round_index)
+    star = largest_mode(partition.modes)
+    candidates = [m for m in partition.modes if m.size >= star.size - 1]
+    return max(candidates, key=lambda m: (m.adjusted_severity, m.size, -m.index))

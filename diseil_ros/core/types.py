@@ -1,0 +1,72 @@
+"""Records that cross the stages of a round."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Failure:
+    """One failed episode of a round, after flagging (Perceive).
+
+    ``anchor_state`` is the task's privileged state at ``t_star`` (what a SELECT
+    prescription restores); ``start_config`` is the configuration the episode was reset to.
+    """
+
+    episode_id: int
+    start_config: np.ndarray
+    loss_trace: np.ndarray
+    t_star: int
+    crossed: bool
+    anchor_state: np.ndarray
+    descriptor: np.ndarray
+    episode_length: int
+    root_cause: str | None = None
+    phase: str | None = None
+
+    @property
+    def peak_loss(self) -> float:
+        return float(np.max(self.loss_trace))
+
+
+@dataclass
+class FailureMode:
+    """A cluster of failures (eq:kstar) with the statistics prioritisation uses.
+
+    ``members`` are indices into the round's failure list; ``representative`` is the
+    member closest to the cluster mean in standardized descriptor space.
+    """
+
+    index: int
+    members: list[int]
+    centroid: np.ndarray  # mean descriptor in task space
+    standardized_centroid: np.ndarray
+    mean_peak_loss: float
+    representative: int
+    label: str | None = None
+    adjusted_severity: float | None = None
+
+    @property
+    def size(self) -> int:
+        return len(self.members)
+
+
+@dataclass
+class Partition:
+    """The modes of one round and how they were found."""
+
+    modes: list[FailureMode]
+    standardized: np.ndarray  # N x d, the space the clustering ran in
+    mean: np.ndarray
+    scale: np.ndarray
+    k: int
+    clustered: bool  # False when N < min_to_cluster (one singleton per failure)
+    silhouette: float | None
+    silhouette_by_k: dict[int, float] = field(default_factory=dict)
+
+    def mode_of(self, failure_index: int) -> FailureMode:
+        for mode in self.modes:
+            if failure_index in mode.members:
+                return mode
+        raise KeyError(failure_index)

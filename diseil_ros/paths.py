@@ -1,0 +1,19 @@
+"""Where the package's data lives: the checkout's config/ or, installed, share/diseil_ros/config."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+
+def config_dir() -> Path:
+    override = os.environ.get("DISEIL_CONFIG_DIR")
+    if override:
+        return Path(override)
+    checkout = Path(__file__).resolve().parents[1] / "config"
+    if checkout.is_dir():
+        return checkout
+    try:
+        from ament_index_python.packages import get_package_share_directory
+    except ImportError as err:
+        raise FileNotFoundError("cannot locate diseil_ros/config") from err
+    return Path(get_package_share_directory("diseil_ros")) / "config"

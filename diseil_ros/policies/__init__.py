@@ -1,0 +1,5 @@
+"""Policies with one interface: ``fit`` from scratch, ``act``, and a per-step ``loss``."""
+from diseil_ros.policies.base import DiscretePolicy, FitReport, PolicyConfig
+from diseil_ros.policies.registry import make_policy
+
+__all__ = ["DiscretePolicy", "FitReport", "PolicyConfig", "make_policy"]

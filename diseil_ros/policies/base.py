@@ -1,0 +1,110 @@
+"""Behaviour cloning for discrete actions, with the per-step loss DISEIL flags failures by.
+
+Shapes: observations (B, *obs_shape) -> logits (B, n_actions). The per-step loss of a
+discrete policy is the negative log-likelihood of the action taken (Section 3):
+``loss(obs, actions)`` for given actions, and ``act`` returns the greedy action together
+with its own NLL, so a rollout yields its loss trace with no second forward pass.
+Training is from scratch on every ``fit`` (m = 1), seeded, and deterministic on CPU.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from pydantic import BaseModel, ConfigDict, Field
+from torch import nn
+
+
+class PolicyConfig(BaseModel):
+    """Behaviour-cloning hyperparameters (shared by the MLP and the CNN)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    hidden: int = Field(128, ge=8, le=4096)
+    train_steps: int = Field(400, ge=1, le=100_000)
+    batch_size: int = Field(64, ge=1, le=65_536)
+    learning_rate: float = Field(3e-3, gt=0.0, le=1.0)
+    weight_decay: float = Field(1e-4, ge=0.0, le=1.0)
+    threads: int = Field(1, ge=1, le=64)
+
+
+@dataclass(frozen=True)
+class FitReport:
+    training_losses: np.ndarray  # per-sample NLL on the training set after fitting
+    seconds: float
+    samples: int
+
+
+class DiscretePolicy:
+    """A categorical policy over ``n_actions``; subclasses build the network."""
+
+    kind = "discrete"
+
+    def __init__(self, obs_shape: tuple[int, ...], n_actions: int, config: PolicyConfig) -> None:
+        self.obs_shape = tuple(obs_shape)
+        self.n_actions = n_actions
+        self.config = config
+        self.net: nn.Module | None = None
+        torch.set_num_threads(config.threads)
+
+    def build(self) -> nn.Module:
+        raise NotImplementedError
+
+    def _tensor(self, observations: np.ndarray) -> torch.Tensor:
+        x = torch.as_tensor(np.asarray(observations), dtype=torch.float32)
+        if tuple(x.shape[1:]) != self.obs_shape:
+            raise ValueError(f"observations must be (B, {', '.join(map(str, self.obs_shape))}), "
+                             f"got {tuple(x.shape)}")
+        return x
+
+    def fit(self, observations: np.ndarray, actions: np.ndarray, seed: int) -> FitReport:
+        import time
+
+        start = time.perf_counter()
+        x = self._tensor(observations)
+        y = torch.as_tensor(np.asarray(actions), dtype=torch.long)
+        if len(x) != len(y) or len(x) == 0:
+            raise ValueError(f"fit needs matching non-empty data, got {len(x)} obs, {len(y)} actions")
+        torch.manual_seed(seed)
+        generator = torch.Generator().manual_seed(seed)
+        self.net = self.build()
+        optimizer = torch.optim.AdamW(self.net.parameters(), lr=self.config.learning_rate,
+                                      weight_decay=self.config.weight_decay)
+        criterion = nn.CrossEntropyLoss()
+        self.net.train()
+        n = len(x)
+        batch = min(self.config.batch_size, n)
+        for _ in range(self.config.train_steps):
+            idx = torch.randint(0, n, (batch,), generator=generator)
+            optimizer.zero_grad(set_to_none=True)
+            loss = criterion(self.net(x[idx]), y[idx])
+            loss.backward()
+            optimizer.step()
+        self.net.eval()
+        losses = self.loss(observations, actions)
+        return FitReport(losses, time.perf_counter() - start, n)
+
+    def _require_fit(self) -> nn.Module:
+        if self.net is None:
+            raise RuntimeError("the policy has not been fitted")
+        return self.net
+
+    @torch.no_grad()
+    def log_probs(self, observations: np.ndarray) -> np.ndarray:
+        net = self._require_fit()
+        return torch.log_softmax(net(self._tensor(observations)), dim=-1).numpy()
+
+    def act(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Greedy actions (B,) and their per-step NLL (B,)."""
+        logp = self.log_probs(observations)
+        actions = logp.argmax(axis=1)
+        return actions, -logp[np.arange(len(actions)), actions]
+
+    def loss(self, observations: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Per-step NLL (B,) of the given actions."""
+        acts = np.asarray(actions, dtype=np.int64)
+        logp = self.log_probs(observations)
+        if acts.shape != (len(logp),):
+            raise ValueError(f"expected {len(logp)} actions, got shape {acts.shape}")
+        return -logp[np.arange(len(acts)), acts]

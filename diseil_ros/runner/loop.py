@@ -1,0 +1,184 @@
+"""Algorithm 1, in one process.
+
+fit on D0 -> while |D| - |D0| < B: the method chooses a start, the expert demonstrates
+from it, goodness is measured on the policy of the round, D grows by one demonstration,
+the policy is refitted from scratch and eta recalibrated, and the held-out set is
+evaluated (so the success curve has B + 1 points). The loop stops early when a round
+has no failure.
+"""
+from __future__ import annotations
+
+import json
+import platform
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from diseil_ros.acquisition import RoundContext, make_method
+from diseil_ros.config import RunConfig
+from diseil_ros.core.budget import DemonstrationBudget
+from diseil_ros.core.flagging import calibrate_threshold
+from diseil_ros.policies import DiscretePolicy, make_policy
+from diseil_ros.runner.rollout import success_rate
+from diseil_ros.tasks import Task, make_task
+from diseil_ros.tasks.base import ExpertTrajectory
+
+
+@dataclass
+class Dataset:
+    """D: demonstrations as (observations, actions) pairs, concatenated on demand."""
+
+    observations: list[np.ndarray] = field(default_factory=list)
+    actions: list[np.ndarray] = field(default_factory=list)
+
+    def add(self, trajectory: ExpertTrajectory) -> None:
+        self.observations.append(trajectory.observations)
+        self.actions.append(trajectory.actions)
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.concatenate(self.observations), np.concatenate(self.actions)
+
+
+class SeedStreams:
+    """Independent, reproducible streams per purpose, derived from the run seed."""
+
+    POLICY_STREAM = 7
+
+    def __init__(self, seed: int) -> None:
+        d0, resets, method = np.random.SeedSequence(seed).spawn(3)
+        self.seed = seed
+        self.d0 = np.random.default_rng(d0)
+        self.resets = np.random.default_rng(resets)
+        self.method = np.random.default_rng(method)
+
+    def policy_seed(self, fit_index: int) -> int:
+        """The torch seed of the fit after ``fit_index`` demonstrations."""
+        sequence = np.random.SeedSequence([self.seed, self.POLICY_STREAM, fit_index])
+        return int(sequence.generate_state(1)[0] % (2**31))
+
+
+def collect_demonstrations(task: Task, obs_kind: str, configs: np.ndarray) -> Dataset:
+    data = Dataset()
+    for config in configs:
+        data.add(task.expert_demonstration(task.reset(config), obs_kind))
+    return data
+
+
+def fit_policy(policy: DiscretePolicy, data: Dataset, seed: int, quantile: float) -> tuple[float, float]:
+    """Refit from scratch; return (eta, seconds)."""
+    obs, acts = data.arrays()
+    report = policy.fit(obs, acts, seed)
+    return calibrate_threshold(report.training_losses, quantile), report.seconds
+
+
+def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
+    """Run Algorithm 1 and return the run summary."""
+    wall0 = time.perf_counter()
+    task = make_task(cfg.task)
+    if cfg.obs not in task.observation_kinds:
+        raise ValueError(f"task {cfg.task} has no {cfg.obs!r} observations")
+    heldout = task.heldout_configs()
+    excluded = {tuple(c) for c in heldout}
+    streams = SeedStreams(cfg.seed)
+    method = make_method(cfg)
+
+    def sample_resets(n: int) -> np.ndarray:
+        return task.sample_configs(streams.resets, n, exclude=excluded)
+
+    d0_configs = task.sample_configs(streams.d0, cfg.d0_size, exclude=excluded)
+    data = collect_demonstrations(task, cfg.obs, d0_configs)
+    policy = make_policy(cfg.obs, task.observation_shape(cfg.obs), task.n_actions, cfg.policy)
+
+    t = time.perf_counter()
+    eta, _ = fit_policy(policy, data, streams.policy_seed(0), cfg.flag.eta_quantile)
+    curve = [success_rate(task, policy, cfg.obs, heldout)]
+    initial_shared = time.perf_counter() - t
+
+    budget = DemonstrationBudget(cfg.budget)
+    rounds: list[dict[str, Any]] = []
+    stopped_early: str | None = None
+    bar = _progress(cfg, progress)
+    round_index = 0
+    while not budget.exhausted:
+        round_index += 1
+        ctx = RoundContext(round_index, task, policy, cfg.obs, eta, sample_resets, streams.method)
+        acquisition = method.acquire(ctx)
+        if acquisition is None:
+            stopped_early = f"round {round_index}: no failure in {cfg.rollouts_per_round} rollouts"
+            break
+        t_expert = time.perf_counter()
+        start = (task.restore(acquisition.anchor_state) if acquisition.from_anchor
+                 else task.reset(acquisition.config))
+        demo = task.expert_demonstration(start, cfg.obs)
+        goodness = float(np.mean(policy.loss(demo.observations, demo.actions)))
+        budget.spend(demo.expert_steps)
+        data.add(demo)
+        expert_seconds = time.perf_counter() - t_expert
+
+        t_shared = time.perf_counter()
+        eta_used = eta
+        eta, fit_seconds = fit_policy(policy, data, streams.policy_seed(round_index),
+                                      cfg.flag.eta_quantile)
+        curve.append(success_rate(task, policy, cfg.obs, heldout))
+        shared = time.perf_counter() - t_shared
+        rounds.append({
+            "round": round_index, **acquisition.record,
+            "eta": eta_used, "goodness": goodness, "expert_steps": demo.expert_steps,
+            "expert_success": demo.success, "success_rate": curve[-1],
+            "timings": {"shared_seconds": shared, "fit_seconds": fit_seconds,
+                        "expert_seconds": expert_seconds, **acquisition.timings},
+        })
+        if bar is not None:
+            bar.set_postfix(sr=f"{curve[-1]:.3f}", failures=acquisition.record.get("n_failures"))
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+
+    return {
+        "task": cfg.task, "obs": cfg.obs, "method": cfg.method, "seed": cfg.seed,
+        "budget": cfg.budget, "d0_size": cfg.d0_size,
+        "initial_success_rate": curve[0], "final_success_rate": curve[-1],
+        "success_curve": curve,
+        "demonstrations_used": budget.used, "expert_steps": budget.expert_steps,
+        "total_expert_steps": budget.total_expert_steps,
+        "stopped_early": stopped_early,
+        "heldout_size": len(heldout),
+        "rounds": rounds,
+        "initial_shared_seconds": initial_shared,
+        "wall_seconds": time.perf_counter() - wall0,
+        "config": cfg.model_dump(),
+        "versions": {"python": platform.python_version(), "numpy": np.__version__,
+                     "torch": __import__("torch").__version__},
+    }
+
+
+def _progress(cfg: RunConfig, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=cfg.budget, desc=f"{cfg.task}/{cfg.obs}/{cfg.method} seed {cfg.seed}",
+                unit="demo", file=sys.stderr, leave=False)
+
+
+def write_summary(summary: dict[str, Any], out_dir: str | Path) -> Path:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "summary.json"
+    path.write_text(json.dumps(summary, indent=2, default=_jsonable) + "\n")
+    return path
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")

@@ -1,0 +1,58 @@
+"""Batched policy rollouts that record what the failure monitor needs."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from diseil_ros.policies.base import DiscretePolicy
+from diseil_ros.tasks.base import Task, TaskState
+
+
+@dataclass
+class Episode:
+    episode_id: int
+    config: np.ndarray  # the configuration the episode was reset to
+    actions: np.ndarray  # (T,)
+    losses: np.ndarray  # (T,) per-step loss of the policy on the action it took
+    anchors: np.ndarray  # (T, P) privileged state before each step
+    success: bool
+
+    @property
+    def length(self) -> int:
+        return len(self.actions)
+
+
+def run_policy(task: Task, policy: DiscretePolicy, obs_kind: str, state: TaskState,
+               configs: np.ndarray, first_id: int = 0) -> list[Episode]:
+    """Step every episode of ``state`` under the policy until all are done."""
+    b = state.batch
+    actions: list[list[int]] = [[] for _ in range(b)]
+    losses: list[list[float]] = [[] for _ in range(b)]
+    anchors: list[list[np.ndarray]] = [[] for _ in range(b)]
+    while not state.done.all():
+        live = np.flatnonzero(~state.done)
+        act, loss = policy.act(task.observe(state, obs_kind)[live])
+        anchor = task.anchor(state)
+        full = np.zeros(b, np.int64)
+        full[live] = act
+        for j, i in enumerate(live):
+            actions[i].append(int(act[j]))
+            losses[i].append(float(loss[j]))
+            anchors[i].append(anchor[i])
+        state = task.step(state, full)
+    return [
+        Episode(first_id + i, np.asarray(configs[i], float), np.asarray(actions[i], np.int64),
+                np.asarray(losses[i], float), np.stack(anchors[i]), bool(state.success[i]))
+        for i in range(b)
+    ]
+
+
+def rollout_configs(task: Task, policy: DiscretePolicy, obs_kind: str, configs: np.ndarray,
+                    first_id: int = 0) -> list[Episode]:
+    return run_policy(task, policy, obs_kind, task.reset(configs), configs, first_id)
+
+
+def success_rate(task: Task, policy: DiscretePolicy, obs_kind: str, configs: np.ndarray) -> float:
+    episodes = rollout_configs(task, policy, obs_kind, configs)
+    return float(np.mean([e.success for e in episodes]))

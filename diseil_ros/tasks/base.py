@@ -1,0 +1,121 @@
+"""The interface every task implements, batched over episodes.
+
+A task steps many episodes at once (arrays with a leading batch axis B); a single
+episode is a batch of one. Shapes:
+- configuration: (B, L) floats, L = ``config_length`` (the store's config_fields);
+- observation: ``state`` (B, Do) float32, ``image`` (B, 3, H, W) uint8;
+- action: (B,) int for discrete tasks;
+- anchor: (B, P) floats, the privileged state a SELECT prescription restores.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from diseil_ros.constraints import ConstraintStore, SymbolicChecker
+
+
+class InvalidConfiguration(ValueError):
+    """A reset or restore was asked for a configuration the task cannot take."""
+
+
+@dataclass
+class TaskState:
+    """Opaque per-task batch state; tasks subclass it."""
+
+    t: np.ndarray  # (B,) steps taken
+    done: np.ndarray  # (B,) bool
+    success: np.ndarray  # (B,) bool
+
+    @property
+    def batch(self) -> int:
+        return len(self.t)
+
+
+@dataclass
+class ExpertTrajectory:
+    """The expert's part of a demonstration: what the learner is trained on."""
+
+    observations: np.ndarray  # (T, *obs_shape)
+    actions: np.ndarray  # (T,)
+    success: bool
+
+    @property
+    def expert_steps(self) -> int:
+        return len(self.actions)
+
+
+class Task(ABC):
+    name: str
+    horizon: int
+    n_actions: int
+    observation_kinds: tuple[str, ...] = ("state", "image")
+
+    def __init__(self, store: ConstraintStore) -> None:
+        self.store = store
+        self.checker = SymbolicChecker(store)
+
+    @property
+    def config_length(self) -> int:
+        return len(self.store.metadata.config_fields)
+
+    def validate(self, configs: np.ndarray) -> np.ndarray:
+        """Return configs as a (B, L) array or raise InvalidConfiguration with the reason."""
+        arr = np.asarray(configs, dtype=float)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != self.config_length:
+            raise InvalidConfiguration(
+                f"{self.name} configurations have {self.config_length} values "
+                f"({', '.join(self.store.metadata.config_fields)}), got shape {np.shape(configs)}")
+        for i, config in enumerate(arr):
+            verdict = self.checker.check(config)
+            if verdict is not None:
+                raise InvalidConfiguration(f"configuration {i} rejected ({verdict[0]}): {verdict[1]}")
+        return arr
+
+    @abstractmethod
+    def sample_configs(self, rng: np.random.Generator, n: int,
+                       exclude: set[tuple[float, ...]] | None = None) -> np.ndarray: ...
+
+    @abstractmethod
+    def heldout_configs(self) -> np.ndarray: ...
+
+    @abstractmethod
+    def reset(self, configs: np.ndarray) -> TaskState: ...
+
+    @abstractmethod
+    def step(self, state: TaskState, actions: np.ndarray) -> TaskState: ...
+
+    @abstractmethod
+    def observe(self, state: TaskState, kind: str) -> np.ndarray: ...
+
+    @abstractmethod
+    def anchor(self, state: TaskState) -> np.ndarray: ...
+
+    @abstractmethod
+    def restore(self, anchors: np.ndarray) -> TaskState: ...
+
+    @abstractmethod
+    def descriptor(self, anchor: np.ndarray, t_star: int, episode_length: int) -> np.ndarray: ...
+
+    @abstractmethod
+    def expert_actions(self, state: TaskState) -> np.ndarray: ...
+
+    def expert_demonstration(self, state: TaskState, kind: str) -> ExpertTrajectory:
+        """Let the expert control a batch-of-one state until the episode ends."""
+        if state.batch != 1:
+            raise ValueError("an expert demonstration runs one episode")
+        observations, actions = [], []
+        limit = self.horizon * 4
+        while not state.done[0] and len(actions) < limit:
+            observations.append(self.observe(state, kind)[0])
+            action = self.expert_actions(state)
+            actions.append(int(action[0]))
+            state = self.step(state, action, ignore_horizon=True)
+        if not actions:
+            raise ValueError("the expert was handed a finished episode")
+        return ExpertTrajectory(np.stack(observations), np.asarray(actions, dtype=np.int64),
+                                bool(state.success[0]))

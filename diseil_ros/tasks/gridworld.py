@@ -1,0 +1,210 @@
+"""GridWorld 5x5 with 3 obstacles (Appendix B).
+
+Configuration xi = (start_row, start_col, goal_row, goal_col, 3 x (obstacle_row, obstacle_col)),
+valid when the store's checks pass (distinct in-grid cells, start-goal Manhattan
+separation >= 3, a BFS path). Actions: 0 up, 1 down, 2 left, 3 right; a move into a wall or
+an obstacle leaves the agent in place. An episode succeeds when the agent enters the goal
+and fails when ``horizon`` moves pass first.
+
+Observations are agent-centred (an egocentric top-down view, 9 x 9 cells, which always
+covers the whole 5 x 5 grid): ``state`` is two flattened planes, blocked (wall or
+obstacle) and goal (162 floats); ``image`` is its RGB rendering, ``cell_pixels`` pixels
+per cell (3 x 27 x 27 by default): black floor, grey walls and obstacles, green goal,
+red agent in the centre (as MiniGrid draws it; a white floor made every policy tried
+learn several times slower). A global (allocentric) grid view was tried first and needed
+about 4x more demonstrations for the same success (see README, GridWorld).
+Privileged state / anchor: (agent_row, agent_col, t, *xi), 13 floats.
+Descriptor phi (Table tab:descriptor): agent cell (2), signed offset to goal (2),
+progress t*/T_i, Manhattan distance to goal.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from diseil_ros.constraints import ConstraintStore
+from diseil_ros.constraints.checks import bfs_path
+from diseil_ros.tasks.base import InvalidConfiguration, Task, TaskState
+
+MOVES = np.array([[-1, 0], [1, 0], [0, -1], [0, 1]], dtype=np.int64)
+HELDOUT_SEED = 20_260_001
+HELDOUT_SIZE = 200
+
+
+@dataclass
+class GridState(TaskState):
+    agent: np.ndarray  # (B, 2) int
+    start: np.ndarray  # (B, 2) int, the configuration's start cell
+    goal: np.ndarray  # (B, 2) int
+    obstacles: np.ndarray  # (B, n_obstacles, 2) int
+
+
+class GridWorld(Task):
+    name = "gridworld"
+    n_actions = 4
+
+    def __init__(self, store: ConstraintStore, cell_pixels: int = 3) -> None:
+        super().__init__(store)
+        ws = self.store.node("ws_layout").properties
+        self.rows, self.cols = int(ws["rows"]), int(ws["cols"])
+        self.n_obstacles = int(ws["n_obstacles"])
+        self.min_separation = int(ws["min_start_goal_manhattan"])
+        self.horizon = int(self.store.node("succ").properties["horizon"])
+        self.cell_pixels = cell_pixels
+        self._heldout: np.ndarray | None = None
+
+    # configurations -----------------------------------------------------------------
+    def sample_configs(self, rng: np.random.Generator, n: int,
+                       exclude: set[tuple[float, ...]] | None = None) -> np.ndarray:
+        """n valid layouts drawn uniformly by rejection; ``exclude`` keeps a set disjoint."""
+        exclude = exclude or set()
+        out: list[np.ndarray] = []
+        n_cells = self.rows * self.cols
+        while len(out) < n:
+            flat = rng.choice(n_cells, size=2 + self.n_obstacles, replace=False)
+            cells = np.stack([flat // self.cols, flat % self.cols], axis=1)
+            config = cells.reshape(-1).astype(float)
+            if tuple(config) in exclude or self.checker.check(config) is not None:
+                continue
+            out.append(config)
+        return np.stack(out)
+
+    def heldout_configs(self) -> np.ndarray:
+        """The fixed held-out starts, shared by every run and never used for collection."""
+        if self._heldout is None:
+            self._heldout = self.sample_configs(np.random.default_rng(HELDOUT_SEED), HELDOUT_SIZE)
+        return self._heldout
+
+    # dynamics -------------------------------------------------------------------------
+    def reset(self, configs: np.ndarray) -> GridState:
+        arr = self.validate(configs).astype(np.int64)
+        b = len(arr)
+        return GridState(
+            t=np.zeros(b, np.int64), done=np.zeros(b, bool), success=np.zeros(b, bool),
+            agent=arr[:, 0:2].copy(), start=arr[:, 0:2].copy(), goal=arr[:, 2:4].copy(),
+            obstacles=arr[:, 4:].reshape(b, self.n_obstacles, 2).copy(),
+        )
+
+    def step(self, state: GridState, actions: np.ndarray, ignore_horizon: bool = False) -> GridState:
+        """Advance every unfinished episode by one move; finished ones stay as they are."""
+        acts = np.asarray(actions, dtype=np.int64).reshape(-1)
+        if acts.shape != (state.batch,) or acts.min(initial=0) < 0 or acts.max(initial=0) >= 4:
+            raise ValueError(f"expected {state.batch} actions in [0, 4), got {actions!r}")
+        live = ~state.done
+        target = state.agent + MOVES[acts]
+        inside = ((target >= 0) & (target < [self.rows, self.cols])).all(axis=1)
+        on_obstacle = (target[:, None, :] == state.obstacles).all(axis=2).any(axis=1)
+        move = live & inside & ~on_obstacle
+        agent = np.where(move[:, None], target, state.agent)
+        t = state.t + live
+        success = state.success | (live & (agent == state.goal).all(axis=1))
+        done = state.done | success
+        if not ignore_horizon:
+            done = done | (t >= self.horizon)
+        return GridState(t=t, done=done, success=success, agent=agent, start=state.start,
+                         goal=state.goal, obstacles=state.obstacles)
+
+    # observations ---------------------------------------------------------------------
+    @property
+    def view_size(self) -> int:
+        """Side of the agent-centred view: it always covers the whole grid."""
+        return 2 * max(self.rows, self.cols) - 1
+
+    def observation_shape(self, kind: str) -> tuple[int, ...]:
+        v = self.view_size
+        if kind == "state":
+            return (2 * v * v,)
+        if kind == "image":
+            return (3, v * self.cell_pixels, v * self.cell_pixels)
+        raise ValueError(f"unknown observation kind {kind!r}; use one of {self.observation_kinds}")
+
+    def _planes(self, state: GridState) -> np.ndarray:
+        """(B, 2, V, V) agent-centred planes: blocked (wall or obstacle) and goal."""
+        b, v = state.batch, self.view_size
+        half = v // 2
+        planes = np.zeros((b, 2, v, v), np.float32)
+        rows = np.arange(v)[None, :] - half + state.agent[:, 0:1]  # (B, V) grid row of view row
+        cols = np.arange(v)[None, :] - half + state.agent[:, 1:2]
+        outside = ((rows < 0) | (rows >= self.rows))[:, :, None] | \
+                  ((cols < 0) | (cols >= self.cols))[:, None, :]
+        planes[:, 0] = outside
+        idx = np.arange(b)
+        for j in range(self.n_obstacles):
+            rel = state.obstacles[:, j] - state.agent + half
+            planes[idx, 0, rel[:, 0], rel[:, 1]] = 1.0
+        rel = state.goal - state.agent + half
+        planes[idx, 1, rel[:, 0], rel[:, 1]] = 1.0
+        return planes
+
+    def observe(self, state: GridState, kind: str) -> np.ndarray:
+        planes = self._planes(state)
+        if kind == "state":
+            return planes.reshape(state.batch, -1)
+        if kind == "image":
+            blocked, goal = planes[:, 0], planes[:, 1]
+            centre = np.zeros_like(goal)
+            centre[:, self.view_size // 2, self.view_size // 2] = 1.0
+            grey = 0.5 * blocked
+            rgb = np.stack([grey + centre, grey + goal, grey], axis=1)
+            rgb = rgb.repeat(self.cell_pixels, axis=2).repeat(self.cell_pixels, axis=3)
+            return (rgb * 255).astype(np.uint8)
+        raise ValueError(f"unknown observation kind {kind!r}; use one of {self.observation_kinds}")
+
+    # anchors, descriptor, expert -------------------------------------------------------
+    def anchor(self, state: GridState) -> np.ndarray:
+        """(agent_row, agent_col, t, *xi): enough to restore the episode exactly."""
+        return np.concatenate([state.agent, state.t[:, None], self.configs_of(state)],
+                              axis=1).astype(float)
+
+    def configs_of(self, state: GridState) -> np.ndarray:
+        return np.concatenate([state.start, state.goal, state.obstacles.reshape(state.batch, -1)],
+                              axis=1).astype(float)
+
+    def restore(self, anchors: np.ndarray) -> GridState:
+        arr = np.asarray(anchors, dtype=float)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != 3 + self.config_length:
+            raise InvalidConfiguration(
+                f"a gridworld anchor has {3 + self.config_length} values "
+                f"(agent_row, agent_col, t, configuration), got shape {np.shape(anchors)}")
+        ints = arr.astype(np.int64)
+        if not np.array_equal(ints, arr):
+            raise InvalidConfiguration("a gridworld anchor holds whole cells and steps")
+        self.validate(arr[:, 3:])
+        agent, t, layout = ints[:, 0:2], ints[:, 2], ints[:, 3:]
+        b = len(arr)
+        obstacles = layout[:, 4:].reshape(b, self.n_obstacles, 2)
+        inside = ((agent >= 0) & (agent < [self.rows, self.cols])).all(axis=1)
+        blocked = (agent[:, None, :] == obstacles).all(axis=2).any(axis=1)
+        if not inside.all() or blocked.any() or (t < 0).any():
+            raise InvalidConfiguration("an anchor's agent must stand on a free in-grid cell at t >= 0")
+        at_goal = (agent == layout[:, 2:4]).all(axis=1)
+        if at_goal.any():
+            raise InvalidConfiguration("an anchor's agent is already on the goal")
+        return GridState(t=t.copy(), done=np.zeros(b, bool), success=np.zeros(b, bool),
+                         agent=agent.copy(), start=layout[:, 0:2].copy(),
+                         goal=layout[:, 2:4].copy(), obstacles=obstacles.copy())
+
+    def descriptor(self, anchor: np.ndarray, t_star: int, episode_length: int) -> np.ndarray:
+        a = np.asarray(anchor, dtype=float)
+        row, col = a[0], a[1]
+        goal_row, goal_col = a[5], a[6]
+        d_row, d_col = goal_row - row, goal_col - col
+        progress = t_star / max(1, episode_length)
+        return np.array([row, col, d_row, d_col, progress, abs(d_row) + abs(d_col)], dtype=float)
+
+    def expert_actions(self, state: GridState) -> np.ndarray:
+        """The first move of a BFS shortest path (up, down, left, right expansion order)."""
+        actions = np.zeros(state.batch, np.int64)
+        for i in range(state.batch):
+            blocked = {tuple(int(v) for v in cell) for cell in state.obstacles[i]}
+            start = (int(state.agent[i, 0]), int(state.agent[i, 1]))
+            goal = (int(state.goal[i, 0]), int(state.goal[i, 1]))
+            path = bfs_path(self.rows, self.cols, blocked, start, goal)
+            if path is None or len(path) < 2:
+                continue
+            move = np.array(path[1]) - np.array(path[0])
+            actions[i] = int(np.flatnonzero((MOVES == move).all(axis=1))[0])
+        return actions

@@ -1,0 +1,28 @@
+"""Task names -> task constructors."""
+from __future__ import annotations
+
+from typing import Callable
+
+from diseil_ros.constraints import load_store
+from diseil_ros.paths import config_dir
+from diseil_ros.tasks.base import Task
+
+
+def _gridworld() -> Task:
+    from diseil_ros.tasks.gridworld import GridWorld
+
+    return GridWorld(load_store(config_dir() / "constraints" / "gridworld.json"))
+
+
+_TASKS: dict[str, Callable[[], Task]] = {"gridworld": _gridworld}
+
+
+def task_names() -> list[str]:
+    return sorted(_TASKS)
+
+
+def make_task(name: str) -> Task:
+    try:
+        return _TASKS[name]()
+    except KeyError:
+        raise ValueError(f"unknown task {name!r}; known tasks: {task_names()}") from None
