@@ -1,3 +1,104 @@
-"""placeholder"""
-def main() -> None:
-    print("diseil")
+"""``diseil``: the command-line entry point.
+
+    diseil run --in-process --task gridworld --obs state --method diseil --budget 20 --seed 0 --out DIR
+    diseil sweep-d0 --task gridworld --obs state
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from diseil_ros.config import ConfigError, load_config
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--task", default="gridworld")
+    parser.add_argument("--obs", choices=["state", "image"], default=None)
+    parser.add_argument("--config", type=Path, default=None,
+                        help="YAML run config (default: config/<task>.yaml)")
+    parser.add_argument("--seed", type=int, default=None)
+
+
+def _overrides(args: argparse.Namespace, names: Sequence[str]) -> dict[str, Any]:
+    out: dict[str, Any] = {"task": args.task}
+    for name in names:
+        value = getattr(args, name, None)
+        if value is not None:
+            out[name] = value
+    return out
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="diseil", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run Algorithm 1 and write DIR/summary.json")
+    _common(run)
+    run.add_argument("--method", default=None)
+    run.add_argument("--budget", type=int, default=None)
+    run.add_argument("--out", type=Path, default=None, help="output folder (default bags/<run_id>)")
+    run.add_argument("--in-process", action="store_true",
+                     help="run the loop in this process (no ROS graph)")
+    run.add_argument("--no-progress", action="store_true")
+
+    sweep = sub.add_parser("sweep-d0", help="behaviour-cloning sweep that picks |D0|")
+    _common(sweep)
+    sweep.add_argument("--seeds", type=int, default=3)
+    sweep.add_argument("--target", type=float, default=0.5)
+    sweep.add_argument("--sizes", type=lambda s: tuple(int(v) for v in s.split(",")), default=None,
+                       help="comma-separated prefix sizes")
+    sweep.add_argument("--out", type=Path, default=None, help="also write the sweep as JSON")
+    return parser
+
+
+def _run(args: argparse.Namespace) -> int:
+    from diseil_ros.runner.loop import run_in_process, write_summary
+
+    cfg = load_config(args.config, task=args.task,
+                      overrides=_overrides(args, ["obs", "method", "budget", "seed"]))
+    if not args.in_process:
+        print("diseil: the ROS node graph is not available in this build yet; "
+              "use --in-process", file=sys.stderr)
+        return 2
+    out = args.out or Path("bags") / f"{cfg.task}-{cfg.obs}-{cfg.method}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    summary = run_in_process(cfg, progress=not args.no_progress)
+    write_summary(summary, out)
+    print(f"initial SR {summary['initial_success_rate']:.3f} -> final SR "
+          f"{summary['final_success_rate']:.3f} after {summary['demonstrations_used']} "
+          f"demonstrations in {summary['wall_seconds']:.1f} s")
+    print(out)
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from diseil_ros.runner.sweep import DEFAULT_SIZES, sweep_d0
+
+    cfg = load_config(args.config, task=args.task, overrides=_overrides(args, ["obs", "seed"]))
+    result = sweep_d0(cfg, args.sizes or DEFAULT_SIZES, seeds=args.seeds, target=args.target)
+    for size, rate in zip(result.sizes, result.success_rates):
+        print(f"|D0|={size:4d}  held-out SR {rate:.3f}")
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(result.__dict__, indent=2) + "\n")
+    print(f"chosen |D0| = {result.chosen}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "run":
+            return _run(args)
+        return _sweep(args)
+    except (ConfigError, ValueError) as err:
+        print(f"diseil: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

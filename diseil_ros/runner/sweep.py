@@ -1,0 +1,54 @@
+"""The behaviour-cloning data-scaling sweep that sets |D0| (Appendix A, starting-competence band).
+
+A pool of expert demonstrations is collected from collection resets; behaviour cloning is
+fitted on each nested prefix of the pool and evaluated on the frozen held-out set; the
+prefix whose success rate is closest to the target (50 %) is chosen, ties to the smaller.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from diseil_ros.config import RunConfig
+from diseil_ros.policies import make_policy
+from diseil_ros.runner.loop import SeedStreams, collect_demonstrations, fit_policy
+from diseil_ros.runner.rollout import success_rate
+from diseil_ros.tasks import make_task
+
+DEFAULT_SIZES = (2, 4, 8, 12, 16, 20, 24, 32, 40, 60, 80)
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    sizes: list[int]
+    success_rates: list[float]  # mean over seeds, per size
+    per_seed: list[list[float]]
+    chosen: int
+    target: float
+
+
+def sweep_d0(cfg: RunConfig, sizes: tuple[int, ...] = DEFAULT_SIZES, seeds: int = 3,
+             target: float = 0.5) -> SweepResult:
+    if not sizes or min(sizes) < 1:
+        raise ValueError(f"prefix sizes must be positive, got {sizes}")
+    if seeds < 1:
+        raise ValueError(f"the sweep needs at least one seed, got {seeds}")
+    task = make_task(cfg.task)
+    heldout = task.heldout_configs()
+    excluded = {tuple(c) for c in heldout}
+    sizes = tuple(sorted(set(sizes)))
+    per_seed: list[list[float]] = []
+    for offset in range(seeds):
+        streams = SeedStreams(cfg.seed + offset)
+        pool = task.sample_configs(streams.d0, sizes[-1], exclude=excluded)
+        row = []
+        for size in sizes:
+            data = collect_demonstrations(task, cfg.obs, pool[:size])
+            policy = make_policy(cfg.obs, task.observation_shape(cfg.obs), task.n_actions, cfg.policy)
+            fit_policy(policy, data, streams.policy_seed(0), cfg.flag.eta_quantile)
+            row.append(success_rate(task, policy, cfg.obs, heldout))
+        per_seed.append(row)
+    means = np.mean(per_seed, axis=0)
+    chosen = sizes[int(np.argmin(np.abs(means - target)))]
+    return SweepResult(list(sizes), [float(m) for m in means], per_seed, chosen, target)

@@ -1,0 +1,76 @@
+import math
+
+import pytest
+
+from diseil_ros.core.prioritize import ClusterMemory, largest_mode, select_target
+
+from .helpers import mode, partition
+
+
+def test_largest_mode_ties_broken_by_mean_peak_loss():
+    modes = [mode(0, [0, 1, 2], [0], 0.5), mode(1, [3, 4, 5], [1], 0.9), mode(2, [6], [2], 2.0)]
+    assert largest_mode(modes).index == 1
+
+
+def test_size_constraint_defeats_an_outlier():
+    # sizes 5, 4, 1: the singleton has by far the highest severity but |C| >= |C*| - 1 = 4
+    modes = [mode(0, [0, 1, 2, 3, 4], [0], 1.0), mode(1, [5, 6, 7, 8], [5], 1.5),
+             mode(2, [9], [-5], 9.0)]
+    target = select_target(partition(modes), ClusterMemory(), round_index=1)
+    assert target.index == 1
+
+
+def test_without_memory_the_most_severe_candidate_wins():
+    modes = [mode(0, [0, 1, 2, 3], [0], 1.0), mode(1, [4, 5, 6, 7], [3], 0.8)]
+    assert select_target(partition(modes), ClusterMemory(), round_index=2).index == 0
+
+
+def test_memory_suppresses_a_just_corrected_mode():
+    modes = [mode(0, [0, 1, 2, 3], [0], 1.0), mode(1, [4, 5, 6, 7], [3], 0.8)]
+    memory = ClusterMemory(weight=0.5, recency=0.8, bandwidth=1.0)
+    memory.add(mode(9, [0], [0], 1.0), round_index=1)
+    target = select_target(partition(modes), memory, round_index=2)
+    # mode 0: 1.0 * (1 - 0.5 * 0.8^0 * exp(0)) = 0.5 < 0.8
+    assert modes[0].adjusted_severity == pytest.approx(0.5)
+    assert modes[1].adjusted_severity == pytest.approx(0.8 * (1 - 0.5 * math.exp(-9 / 2)))
+    assert target.index == 1
+
+
+def test_memory_formula_recency_and_bandwidth_by_hand():
+    memory = ClusterMemory(weight=0.5, recency=0.8, bandwidth=1.0)
+    memory.add(mode(0, [0], [1.0], 1.0), round_index=1)
+    part = partition([mode(0, [0], [0.0], 2.0)])
+    # round 4: age 4 - 1 - 1 = 2, distance^2 = 1 -> sim = 0.64 * exp(-0.5)
+    sim = 0.64 * math.exp(-0.5)
+    assert memory.similarity([0.0], part.mean, part.scale, 4) == pytest.approx(sim)
+    assert memory.adjusted_severity(part.modes[0], part, 4) == pytest.approx(2.0 * (1 - 0.5 * sim))
+
+
+def test_memory_takes_the_closest_most_recent_entry_not_a_sum():
+    memory = ClusterMemory(weight=1.0, recency=1.0, bandwidth=1.0)
+    for r in range(3):
+        memory.add(mode(0, [0], [0.0], 1.0), round_index=r)
+    part = partition([mode(0, [0], [0.0], 2.0)])
+    assert memory.adjusted_severity(part.modes[0], part, 3) == pytest.approx(0.0)
+
+
+def test_memory_off_is_plain_severity():
+    memory = ClusterMemory(weight=0.0)
+    memory.add(mode(0, [0], [0.0], 1.0), round_index=1)
+    part = partition([mode(0, [0], [0.0], 2.0)])
+    assert memory.adjusted_severity(part.modes[0], part, 2) == pytest.approx(2.0)
+
+
+def test_memory_uses_the_current_rounds_standardization():
+    memory = ClusterMemory(weight=0.5, recency=1.0, bandwidth=1.0)
+    memory.add(mode(0, [0], [2.0], 1.0), round_index=1)
+    part = partition([mode(0, [0], [0.0], 1.0)])
+    part.scale[:] = 2.0  # a raw distance of 2 is one standardized unit today
+    assert memory.similarity([0.0], part.mean, part.scale, 2) == pytest.approx(math.exp(-0.5))
+
+
+@pytest.mark.parametrize("kwargs", [dict(weight=1.5), dict(weight=-0.1), dict(recency=0.0),
+                                    dict(recency=1.2), dict(bandwidth=0.0)])
+def test_memory_parameters_are_range_checked(kwargs):
+    with pytest.raises(ValueError):
+        ClusterMemory(**kwargs)

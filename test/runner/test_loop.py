@@ -1,0 +1,59 @@
+import json
+
+import pytest
+
+from diseil_ros.config import load_config
+from diseil_ros.runner.loop import run_in_process, write_summary
+from diseil_ros.runner.sweep import sweep_d0
+
+SMALL = {"budget": 3, "rollouts_per_round": 20, "policy": {"train_steps": 120}}
+
+
+def _without_timings(summary):
+    out = {k: v for k, v in summary.items() if "seconds" not in k}
+    out["rounds"] = [{k: v for k, v in r.items() if k != "timings"} for r in summary["rounds"]]
+    return out
+
+
+@pytest.mark.parametrize("obs", ["state", "image"])
+def test_smoke_run_writes_the_summary(tmp_path, obs):
+    cfg = load_config(overrides={**SMALL, "obs": obs})
+    summary = run_in_process(cfg, progress=False)
+    path = write_summary(summary, tmp_path)
+    data = json.loads(path.read_text())
+    for key in ["task", "obs", "method", "seed", "budget", "d0_size", "initial_success_rate",
+                "final_success_rate", "success_curve", "rounds"]:
+        assert key in data
+    assert data["demonstrations_used"] == 3 and len(data["success_curve"]) == 4
+    assert data["final_success_rate"] == data["success_curve"][-1]
+    assert sum(data["expert_steps"]) == data["total_expert_steps"] > 0
+    for r in data["rounds"]:
+        assert r["prescription_kind"] in {"SELECT", "BRIDGE", "FALLBACK"}
+        assert r["n_failures"] >= 1 and r["target_mode_size"] >= 1 and r["expert_steps"] >= 1
+        assert r["goodness"] > 0 and r["expert_success"]
+        assert {"shared_seconds", "method_seconds"} <= set(r["timings"])
+        assert isinstance(r["rejected"], list)
+
+
+def test_same_seed_same_decisions():
+    cfg = load_config(overrides=SMALL)
+    a = run_in_process(cfg, progress=False)
+    b = run_in_process(cfg, progress=False)
+    assert _without_timings(a) == _without_timings(b)
+    c = run_in_process(load_config(overrides={**SMALL, "seed": 1}), progress=False)
+    assert _without_timings(a)["rounds"] != _without_timings(c)["rounds"]
+
+
+def test_each_demonstration_is_expert_controlled_from_the_prescription():
+    summary = run_in_process(load_config(overrides=SMALL), progress=False)
+    for r in summary["rounds"]:
+        if r["prescription_kind"] in {"SELECT", "FALLBACK"}:
+            assert r["anchor_step"] is not None and r["cited_episode_ids"]
+
+
+def test_sweep_picks_the_prefix_closest_to_half():
+    cfg = load_config(overrides={"policy": {"train_steps": 120}})
+    result = sweep_d0(cfg, sizes=(2, 20), seeds=1)
+    assert result.success_rates[0] < result.success_rates[1]
+    best = min(zip(result.sizes, result.success_rates), key=lambda p: abs(p[1] - 0.5))[0]
+    assert result.chosen == best
