@@ -12,11 +12,21 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from diseil_ros.paths import config_dir
-from diseil_ros.policies.base import PolicyConfig
 
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class PolicyConfig(_Strict):
+    """Behaviour-cloning hyperparameters (shared by the MLP and the CNN)."""
+
+    hidden: int = Field(128, ge=8, le=4096)
+    train_steps: int = Field(400, ge=1, le=100_000)
+    batch_size: int = Field(64, ge=1, le=65_536)
+    learning_rate: float = Field(3e-3, gt=0.0, le=1.0)
+    weight_decay: float = Field(1e-4, ge=0.0, le=1.0)
+    threads: int = Field(1, ge=1, le=64)
 
 
 class FlagConfig(_Strict):
@@ -77,6 +87,62 @@ def _merge(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def unwrap_ros_parameters(data: dict[str, Any]) -> dict[str, Any]:
+    """Accept a ROS 2 parameter file (``/**: {ros__parameters: ...}``) as well as a plain mapping.
+
+    Only the wildcard section is read: a run config is the same for every node.
+    """
+    if len(data) == 1:
+        (key, section), = data.items()
+        if isinstance(section, dict) and set(section) == {"ros__parameters"}:
+            if key not in ("/**", "**"):
+                raise ConfigError(f"a run config uses the '/**' section, not {key!r}")
+            inner = section["ros__parameters"]
+            return dict(inner) if isinstance(inner, dict) else {}
+    return data
+
+
+def to_ros_parameters(cfg: RunConfig) -> dict[str, Any]:
+    """The run config as a ROS 2 parameter file mapping (None values left out)."""
+    def clean(value: Any) -> Any:
+        if isinstance(value, dict):
+            return {k: clean(v) for k, v in value.items() if v is not None}
+        return value
+    return {"/**": {"ros__parameters": clean(cfg.model_dump())}}
+
+
+def flatten(mapping: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """{"a": {"b": 1}} -> {"a.b": 1}: ROS parameter names for a nested config."""
+    out: dict[str, Any] = {}
+    for key, value in mapping.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flatten(value, name + "."))
+        elif value is not None:
+            out[name] = value
+    return out
+
+
+def unflatten(flat: dict[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for name, value in flat.items():
+        node = out
+        *parents, leaf = name.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    return out
+
+
+def validate_config(data: dict[str, Any], source: str = "config") -> RunConfig:
+    try:
+        return RunConfig.model_validate(data)
+    except ValidationError as err:
+        problems = "; ".join(
+            f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in err.errors())
+        raise ConfigError(f"invalid {source}: {problems}") from err
+
+
 def load_config(path: str | Path | None = None, task: str = "gridworld",
                 overrides: dict[str, Any] | None = None) -> RunConfig:
     """Read ``path`` (default config/<task>.yaml), apply ``overrides``, validate."""
@@ -87,10 +153,6 @@ def load_config(path: str | Path | None = None, task: str = "gridworld",
         raise ConfigError(f"cannot read config {path}: {err}") from err
     if not isinstance(data, dict):
         raise ConfigError(f"config {path} must be a mapping, got {type(data).__name__}")
+    data = unwrap_ros_parameters(data)
     data = _merge(data, overrides or {})
-    try:
-        return RunConfig.model_validate(data)
-    except ValidationError as err:
-        problems = "; ".join(
-            f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in err.errors())
-        raise ConfigError(f"invalid config {path}: {problems}") from err
+    return validate_config(data, f"config {path}")

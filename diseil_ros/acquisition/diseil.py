@@ -14,13 +14,12 @@ import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
 from diseil_ros.config import RunConfig
-from diseil_ros.core.context import context_set
+from diseil_ros.core.allocate import Allocation, allocate
 from diseil_ros.core.flagging import flag_step
-from diseil_ros.core.partition import partition_failures
-from diseil_ros.core.prescribe import (Candidate, Prescriber, PrescriptionRequest,
-                                       RepresentativePrescriber, prescribe)
-from diseil_ros.core.prioritize import ClusterMemory, largest_mode, select_target
-from diseil_ros.core.types import Failure, Partition
+from diseil_ros.core.prescribe import (Candidate, Prescriber, Prescription,
+                                       PrescriptionRequest, RepresentativePrescriber, prescribe)
+from diseil_ros.core.prioritize import ClusterMemory
+from diseil_ros.core.types import Failure
 from diseil_ros.runner.rollout import Episode, rollout_configs, run_policy
 from diseil_ros.tasks.base import Task
 
@@ -86,54 +85,49 @@ class Diseil(AcquisitionMethod):
         failures = perceive(ctx.task, episodes, ctx.eta, self.cfg.flag.run_length)
         if not failures:
             return None
-        peaks = np.array([f.peak_loss for f in failures])
-        partition = partition_failures(
-            np.stack([f.descriptor for f in failures]), peaks,
-            [f.root_cause for f in failures],
-            min_to_cluster=self.cfg.partition.min_to_cluster, k_cap=self.cfg.partition.k_cap,
-            fixed_k=self.cfg.partition.fixed_k)
-        target = select_target(partition, self.memory, ctx.round_index)
-        star = largest_mode(partition.modes)
-        context = [failures[i] for i in context_set(target, partition.standardized, peaks,
-                                                    self.cfg.prescribe.kappa)]
+        alloc = allocate(failures, self.memory, ctx.round_index,
+                         min_to_cluster=self.cfg.partition.min_to_cluster,
+                         k_cap=self.cfg.partition.k_cap, fixed_k=self.cfg.partition.fixed_k,
+                         kappa=self.cfg.prescribe.kappa)
+        context = [failures[i] for i in alloc.context]
         request = PrescriptionRequest(
-            ctx.round_index, target, context, failures, partition, ctx.task.config_length,
-            bridging_allowed=ctx.task.store.metadata.bridging_applicable)
+            ctx.round_index, alloc.target, context, failures, alloc.partition,
+            ctx.task.config_length, bridging_allowed=ctx.task.store.metadata.bridging_applicable)
         prescription = prescribe(self.prescriber, request, self.verifier(ctx),
                                  self.cfg.prescribe.j_max)
-        self.memory.add(target, ctx.round_index)
         timings["method_seconds"] = time.perf_counter() - t1
 
-        record = self._record(failures, partition, target.index, star.index, context, prescription)
+        record = round_record(failures, alloc, context, prescription)
         return Acquisition(prescription.config, prescription.from_anchor,
                            prescription.anchor_state, record, timings)
 
-    @staticmethod
-    def _record(failures: list[Failure], partition: Partition, target_index: int,
-                star_index: int, context: list[Failure], prescription) -> dict[str, Any]:
-        target = partition.modes[target_index]
-        return {
-            "n_failures": len(failures),
-            "n_crossed": int(sum(f.crossed for f in failures)),
-            "k": partition.k,
-            "clustered": partition.clustered,
-            "silhouette": partition.silhouette,
-            "mode_sizes": [m.size for m in partition.modes],
-            "largest_mode_size": partition.modes[star_index].size,
-            "target_mode_index": target_index,
-            "target_mode_size": target.size,
-            "target_mean_peak_loss": target.mean_peak_loss,
-            "target_adjusted_severity": target.adjusted_severity,
-            "context_episode_ids": [f.episode_id for f in context],
-            "prescription_kind": prescription.kind.value,
-            "prescriber": prescription.prescriber,
-            "cited_episode_ids": list(prescription.cited),
-            "start_config": [float(v) for v in prescription.config],
-            "anchor_step": prescription.anchor_step if prescription.from_anchor else None,
-            "confidence": prescription.confidence,
-            "rejected": [
-                {"attempt": r.attempt, "check": r.check, "reason": r.reason,
-                 "kind": r.kind.value if r.kind else None, "cited": list(r.cited)}
-                for r in prescription.rejected
-            ],
-        }
+
+def round_record(failures: list[Failure], alloc: Allocation, context: list[Failure],
+                 prescription: Prescription) -> dict[str, Any]:
+    """The summary fields of one DISEIL round (the bag replay rebuilds the same dict)."""
+    partition, target = alloc.partition, alloc.target
+    return {
+        "n_failures": len(failures),
+        "n_crossed": int(sum(f.crossed for f in failures)),
+        "k": partition.k,
+        "clustered": partition.clustered,
+        "silhouette": partition.silhouette,
+        "mode_sizes": [m.size for m in partition.modes],
+        "largest_mode_size": alloc.largest.size,
+        "target_mode_index": target.index,
+        "target_mode_size": target.size,
+        "target_mean_peak_loss": target.mean_peak_loss,
+        "target_adjusted_severity": target.adjusted_severity,
+        "context_episode_ids": [f.episode_id for f in context],
+        "prescription_kind": prescription.kind.value,
+        "prescriber": prescription.prescriber,
+        "cited_episode_ids": list(prescription.cited),
+        "start_config": [float(v) for v in prescription.config],
+        "anchor_step": prescription.anchor_step if prescription.from_anchor else None,
+        "confidence": prescription.confidence,
+        "rejected": [
+            {"attempt": r.attempt, "check": r.check, "reason": r.reason,
+             "kind": r.kind.value if r.kind else None, "cited": list(r.cited)}
+            for r in prescription.rejected
+        ],
+    }

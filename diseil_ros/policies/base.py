@@ -12,21 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from pydantic import BaseModel, ConfigDict, Field
 from torch import nn
 
-
-class PolicyConfig(BaseModel):
-    """Behaviour-cloning hyperparameters (shared by the MLP and the CNN)."""
-
-    model_config = ConfigDict(extra="forbid")
-
-    hidden: int = Field(128, ge=8, le=4096)
-    train_steps: int = Field(400, ge=1, le=100_000)
-    batch_size: int = Field(64, ge=1, le=65_536)
-    learning_rate: float = Field(3e-3, gt=0.0, le=1.0)
-    weight_decay: float = Field(1e-4, ge=0.0, le=1.0)
-    threads: int = Field(1, ge=1, le=64)
+from diseil_ros.config import PolicyConfig
 
 
 @dataclass(frozen=True)

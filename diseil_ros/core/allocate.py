@@ -1,0 +1,39 @@
+"""Partition + prioritise + context set: the allocation stage of one round.
+
+The in-process runner and the clusterer node both call this, so they make the same
+decision from the same failures.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from diseil_ros.core.context import context_set
+from diseil_ros.core.partition import partition_failures
+from diseil_ros.core.prioritize import ClusterMemory, largest_mode, select_target
+from diseil_ros.core.types import Failure, FailureMode, Partition
+
+
+@dataclass
+class Allocation:
+    partition: Partition
+    target: FailureMode
+    largest: FailureMode
+    context: list[int]  # failure indices of S, in context order
+
+
+def allocate(failures: list[Failure], memory: ClusterMemory, round_index: int, *,
+             min_to_cluster: int = 4, k_cap: int = 6, fixed_k: int | None = None,
+             kappa: int = 3) -> Allocation:
+    """Cluster the failures, pick the target (eq:target), build S, and remember the target."""
+    if not failures:
+        raise ValueError("allocation needs at least one failure")
+    peaks = np.array([f.peak_loss for f in failures])
+    partition = partition_failures(
+        np.stack([f.descriptor for f in failures]), peaks, [f.root_cause for f in failures],
+        min_to_cluster=min_to_cluster, k_cap=k_cap, fixed_k=fixed_k)
+    target = select_target(partition, memory, round_index)
+    context = context_set(target, partition.standardized, peaks, kappa)
+    memory.add(target, round_index)
+    return Allocation(partition, target, largest_mode(partition.modes), context)
