@@ -1,6 +1,8 @@
 """``diseil``: the command-line entry point.
 
     diseil run --in-process --task gridworld --obs state --method diseil --budget 20 --seed 0 --out DIR
+    diseil run --task gridworld --obs state --method diseil --budget 20 --seed 0 --out DIR   (node graph)
+    diseil replay DIR --out FILE
     diseil sweep-d0 --task gridworld --obs state
 """
 from __future__ import annotations
@@ -45,6 +47,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--in-process", action="store_true",
                      help="run the loop in this process (no ROS graph)")
     run.add_argument("--no-progress", action="store_true")
+    run.add_argument("--attach", action="store_true",
+                     help="use nodes already running on this ROS domain instead of starting them")
+
+    replay = sub.add_parser("replay", help="rebuild a run's summary.json from its bags alone")
+    replay.add_argument("run_dir", type=Path)
+    replay.add_argument("--out", type=Path, default=None,
+                        help="where to write the summary (default: print it)")
 
     sweep = sub.add_parser("sweep-d0", help="behaviour-cloning sweep that picks |D0|")
     _common(sweep)
@@ -61,13 +70,14 @@ def _run(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.config, task=args.task,
                       overrides=_overrides(args, ["obs", "method", "budget", "seed"]))
-    if not args.in_process:
-        print("diseil: the ROS node graph is not available in this build yet; "
-              "use --in-process", file=sys.stderr)
-        return 2
     out = args.out or Path("bags") / f"{cfg.task}-{cfg.obs}-{cfg.method}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
-    summary = run_in_process(cfg, progress=not args.no_progress)
-    write_summary(summary, out)
+    if args.in_process:
+        summary = run_in_process(cfg, progress=not args.no_progress)
+        write_summary(summary, out)
+    else:
+        from diseil_ros.nodes.coordinator import run_graph
+
+        summary = run_graph(cfg, out, attach=args.attach)
     print(f"initial SR {summary['initial_success_rate']:.3f} -> final SR "
           f"{summary['final_success_rate']:.3f} after {summary['demonstrations_used']} "
           f"demonstrations in {summary['wall_seconds']:.1f} s")
@@ -89,13 +99,24 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _replay(args: argparse.Namespace) -> int:
+    from diseil_ros.recording.replay import summary_from_run
+    from diseil_ros.runner.loop import write_summary_file
+
+    summary = summary_from_run(args.run_dir)
+    if args.out is None:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(write_summary_file(summary, args.out))
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay}
     try:
-        if args.command == "run":
-            return _run(args)
-        return _sweep(args)
-    except (ConfigError, ValueError) as err:
+        return commands[args.command](args)
+    except (ConfigError, ValueError, FileNotFoundError, RuntimeError) as err:
         print(f"diseil: error: {err}", file=sys.stderr)
         return 2
 

@@ -17,3 +17,13 @@ def config_dir() -> Path:
     except ImportError as err:
         raise FileNotFoundError("cannot locate diseil_ros/config") from err
     return Path(get_package_share_directory("diseil_ros")) / "config"
+
+
+def interface_dir() -> Path:
+    """The .msg/.srv definitions: the checkout's msg/ or, installed, share/diseil_ros/msg."""
+    checkout = Path(__file__).resolve().parents[1] / "msg"
+    if checkout.is_dir():
+        return checkout
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("diseil_ros")) / "msg"

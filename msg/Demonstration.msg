@@ -2,10 +2,12 @@
 std_msgs/Header header
 uint32 round_index
 uint32 length              # number of (observation, action) pairs
-uint32 observation_dim
-float64[] observations     # row-major, length x observation_dim
+uint32 state_dim
+float32[] state            # row-major (length, state_dim); empty for image observations
+sensor_msgs/Image[] images # one rgb8 frame per step for image observations
 uint32 action_dim
-float64[] actions          # row-major, length x action_dim
+float64[] actions          # row-major (length, action_dim)
 uint32 expert_steps        # steps under expert control (counted against the teacher's time)
 bool success
-float64 goodness           # mean per-step loss of the pre-retraining policy on the demonstration
+bool from_anchor
+float64[] start            # the configuration or anchor state the expert started from

@@ -10,3 +10,4 @@ uint32 anchor_step
 float64[] anchor_state
 RejectedAttempt[] rejected
 int32 confidence           # 0-100 when the prescriber reports one, -1 otherwise
+string rationale

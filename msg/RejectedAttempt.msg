@@ -1,7 +1,7 @@
 # A prescription attempt the checks turned down (eq:verify); it costs no budget.
 uint32 attempt             # j, 1-based
-string kind                # SELECT or BRIDGE
+string kind                # SELECT, BRIDGE, or empty when the reply did not parse
 uint32[] cited_episode_ids
-float64[] config           # the decoded configuration xi^(j)
-string check               # which check failed: workspace, reachability, valid_path, solved, parse
+float64[] config           # the decoded configuration xi^(j), when there was one
+string check               # parse, citation, shape, workspace, reachability, valid_path, solved
 string reason              # the reason fed back to the next attempt

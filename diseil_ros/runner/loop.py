@@ -169,9 +169,12 @@ def _progress(cfg: RunConfig, enabled: bool):
 
 
 def write_summary(summary: dict[str, Any], out_dir: str | Path) -> Path:
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "summary.json"
+    return write_summary_file(summary, Path(out_dir) / "summary.json")
+
+
+def write_summary_file(summary: dict[str, Any], path: str | Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(summary, indent=2, default=_jsonable) + "\n")
     return path
 

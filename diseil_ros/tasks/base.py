@@ -99,6 +99,10 @@ class Task(ABC):
     def restore(self, anchors: np.ndarray) -> TaskState: ...
 
     @abstractmethod
+    def configs_of(self, state: TaskState) -> np.ndarray:
+        """(B, L): the configuration each episode of ``state`` was reset to."""
+
+    @abstractmethod
     def descriptor(self, anchor: np.ndarray, t_star: int, episode_length: int) -> np.ndarray: ...
 
     @abstractmethod

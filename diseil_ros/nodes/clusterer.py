@@ -1,0 +1,51 @@
+"""clusterer: partition, cluster memory, target choice and context set (one service)."""
+from __future__ import annotations
+
+import threading
+
+from rclpy.node import Node
+
+from diseil_ros.core.allocate import allocate
+from diseil_ros.core.prioritize import ClusterMemory
+from diseil_ros.nodes import topics
+from diseil_ros.nodes.convert import failure, mode_set_msg
+from diseil_ros.nodes.runtime import declare_run_config, spin
+from diseil_ros.srv import Partition
+
+
+class Clusterer(Node):
+    def __init__(self) -> None:
+        super().__init__("clusterer")
+        self.cfg = declare_run_config(self, ["partition.", "memory.", "prescribe.kappa"])
+        self.run_id: str | None = None
+        self.memory = self._new_memory()
+        self.lock = threading.Lock()
+        self.create_service(Partition, topics.PARTITION, self._partition)
+
+    def _new_memory(self) -> ClusterMemory:
+        m = self.cfg.memory
+        return ClusterMemory(m.weight, m.recency, m.bandwidth)
+
+    def _partition(self, req: Partition.Request, res: Partition.Response):
+        try:
+            failures = [failure(f) for f in req.failures]
+            with self.lock:
+                if req.run_id != self.run_id:
+                    self.run_id, self.memory = req.run_id, self._new_memory()
+                p = self.cfg.partition
+                alloc = allocate(failures, self.memory, req.round_index,
+                                 min_to_cluster=p.min_to_cluster, k_cap=p.k_cap,
+                                 fixed_k=p.fixed_k, kappa=self.cfg.prescribe.kappa)
+            res.mode_set = mode_set_msg(alloc, failures, req.round_index)
+            res.ok = True
+        except ValueError as err:
+            res.ok, res.message = False, str(err)
+        return res
+
+
+def main(args: list[str] | None = None) -> None:
+    spin(Clusterer, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,391 @@
+"""coordinator: the budget and the round loop (Algorithm 1) over the node graph.
+
+By default it starts the other six nodes as separate processes (the same interpreter,
+``-m diseil_ros.nodes.<name>``, with the run's parameter file), waits for their services,
+runs the rounds, records each round to its own MCAP bag, writes summary.json from the bags,
+and stops every child on completion, on Ctrl-C, or when one of them dies. With
+``attach:=true`` it uses nodes already running elsewhere on the same ROS domain.
+
+    coordinator --ros-args -p task:=gridworld -p obs:=state -p budget:=3 -p seed:=0 -p out:=DIR
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from diseil_ros.config import RunConfig, to_ros_parameters
+from diseil_ros.nodes import topics
+from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config,
+                                      ros_environment)
+
+CHILDREN = ["sim_bridge", "policy", "failure_monitor", "clusterer", "prescriber", "expert_relay"]
+
+
+class RunFailed(RuntimeError):
+    pass
+
+
+def pick_domain_id() -> None:
+    """Give this run (and the children, who inherit it) its own ROS domain when none is set."""
+    if "ROS_DOMAIN_ID" not in os.environ:
+        os.environ["ROS_DOMAIN_ID"] = str(20 + os.getpid() % 200)
+
+
+class Children:
+    """The six node processes this coordinator started."""
+
+    def __init__(self, params_file: Path, log_dir: Path) -> None:
+        self.procs: dict[str, subprocess.Popen] = {}
+        log_dir.mkdir(parents=True, exist_ok=True)
+        for name in CHILDREN:
+            log = open(log_dir / f"{name}.log", "wb")
+            self.procs[name] = subprocess.Popen(
+                [sys.executable, "-m", f"diseil_ros.nodes.{name}", "--ros-args",
+                 "--params-file", str(params_file)],
+                stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy())
+            log.close()
+        self.log_dir = log_dir
+
+    def dead(self) -> str | None:
+        for name, proc in self.procs.items():
+            code = proc.poll()
+            if code is not None:
+                tail = (self.log_dir / f"{name}.log").read_text(errors="replace")[-800:]
+                return f"node {name} (pid {proc.pid}) exited with code {code}; its log ends:\n{tail}"
+        return None
+
+    def pids(self) -> dict[str, int]:
+        return {name: proc.pid for name, proc in self.procs.items()}
+
+    def stop(self, grace: float = 5.0) -> None:
+        for proc in self.procs.values():
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + grace
+        for proc in self.procs.values():
+            try:
+                proc.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+class GraphRun:
+    """One run of Algorithm 1 through the graph, driven from a coordinator node."""
+
+    def __init__(self, node, cfg: RunConfig, out: Path, run_id: str,
+                 children: Children | None, timeout: float) -> None:
+        from diseil_ros.srv import (Demonstrate, Fit, GetFailures, Partition, Prescribe, Rollout,
+                                    TrajectoryLoss)
+
+        self.node, self.cfg, self.out, self.run_id = node, cfg, out, run_id
+        self.children, self.timeout = children, timeout
+        self.clients = {
+            "rollout": node.create_client(Rollout, topics.ROLLOUT),
+            "fit": node.create_client(Fit, topics.FIT),
+            "loss": node.create_client(TrajectoryLoss, topics.TRAJECTORY_LOSS),
+            "failures": node.create_client(GetFailures, topics.GET_FAILURES),
+            "partition": node.create_client(Partition, topics.PARTITION),
+            "prescribe": node.create_client(Prescribe, topics.PRESCRIBE),
+            "demonstrate": node.create_client(Demonstrate, topics.DEMONSTRATE),
+        }
+        self.started = time.perf_counter()
+
+    # plumbing ---------------------------------------------------------------------------
+    def alive(self) -> str | None:
+        return self.children.dead() if self.children is not None else None
+
+    def call(self, name: str, request):
+        response = call(self.clients[name], request, self.timeout, self.alive)
+        ok = getattr(response, "ok", True)
+        if not ok:
+            raise RunFailed(f"{self.clients[name].srv_name} refused the request: {response.message}")
+        return response
+
+    def wait_for_graph(self, timeout: float) -> None:
+        """Every service answers and every stream has its publishers and subscribers."""
+        deadline = time.monotonic() + timeout
+        for client in self.clients.values():
+            while not client.service_is_ready():
+                if (message := self.alive()):
+                    raise PeerDied(message)
+                if time.monotonic() > deadline:
+                    raise RunFailed(f"service {client.srv_name} did not come up within {timeout:.0f} s")
+                time.sleep(0.02)
+        needs = [(topics.OBSERVATIONS, "subscribers", 3), (topics.ACTIONS, "publishers", 2),
+                 (topics.ACTIONS, "subscribers", 1), (topics.STEP_LOSS, "subscribers", 1),
+                 (topics.EPISODE_EVENTS, "subscribers", 1)]
+        for topic, side, count in needs:
+            counter = self.node.count_subscribers if side == "subscribers" else self.node.count_publishers
+            while counter(topic) < count:
+                if time.monotonic() > deadline:
+                    raise RunFailed(f"{topic} has {counter(topic)} {side}, expected {count}")
+                time.sleep(0.02)
+
+    def serialize(self, msg) -> bytes:
+        from rclpy.serialization import serialize_message
+
+        return serialize_message(msg)
+
+    def rollout(self, rollout_id: int, purpose: str, configs: np.ndarray):
+        from diseil_ros.srv import Rollout
+
+        req = Rollout.Request(rollout_id=rollout_id, purpose=purpose, controller="policy",
+                              config_length=configs.shape[1],
+                              configs=np.asarray(configs, float).ravel().tolist())
+        return self.call("rollout", req)
+
+    def evaluate(self, round_index: int, heldout: np.ndarray):
+        from diseil_ros.msg import Evaluation
+
+        res = self.rollout(4 * round_index + 2, "heldout", heldout)
+        successes = [bool(s) for s in res.successes]
+        return Evaluation(round_index=round_index, demonstrations=round_index,
+                          n_episodes=len(successes), successes=successes,
+                          success_rate=float(np.mean(successes)))
+
+    def demonstrate(self, round_index: int, config: np.ndarray, anchor: np.ndarray | None):
+        from diseil_ros.srv import Demonstrate
+
+        req = Demonstrate.Request(round_index=round_index, config=np.asarray(config, float).tolist(),
+                                  from_anchor=anchor is not None,
+                                  anchor_state=[] if anchor is None else np.asarray(anchor, float).tolist())
+        return self.call("demonstrate", req).demonstration
+
+    # the run ----------------------------------------------------------------------------
+    def run(self) -> dict[str, Any]:
+        from diseil_ros.msg import RoundReport, RunInfo
+        from diseil_ros.recording.bags import RoundBag
+        from diseil_ros.recording.replay import summary_from_run
+        from diseil_ros.runner.loop import SeedStreams
+        from diseil_ros.srv import Fit, GetFailures, Partition, Prescribe, TrajectoryLoss
+        from diseil_ros.tasks import make_task
+
+        cfg = self.cfg
+        if cfg.method != "diseil":
+            raise RunFailed(f"the node graph runs method 'diseil'; {cfg.method!r} runs with --in-process")
+        task = make_task(cfg.task)
+        heldout = task.heldout_configs()
+        excluded = {tuple(c) for c in heldout}
+        streams = SeedStreams(cfg.seed)
+        info = RunInfo(run_id=self.run_id, task=cfg.task, obs=cfg.obs, method=cfg.method,
+                       seed=cfg.seed, budget=cfg.budget, d0_size=cfg.d0_size,
+                       rollouts_per_round=cfg.rollouts_per_round, heldout_size=len(heldout),
+                       config_yaml=yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False))
+        versions = package_versions()
+        info.package_names, info.package_versions = list(versions), list(versions.values())
+
+        # round 0: D0, the first fit, the initial held-out evaluation
+        t0 = time.perf_counter()
+        d0 = [self.demonstrate(0, c, None) for c in task.sample_configs(streams.d0, cfg.d0_size,
+                                                                          exclude=excluded)]
+        t_shared = time.perf_counter()
+        fit = self.call("fit", Fit.Request(seed=streams.policy_seed(0), reset_dataset=True,
+                                           demonstrations=d0))
+        eta = fit.eta
+        evaluation = self.evaluate(0, heldout)
+        shared = time.perf_counter() - t_shared
+        with RoundBag(self.out, 0) as bag:
+            bag.write("/diseil/run_info", self.serialize(info))
+            for demo in d0:
+                bag.write("/diseil/d0_demonstrations", self.serialize(demo))
+            bag.write("/diseil/evaluation", self.serialize(evaluation))
+            bag.write("/diseil/round_report", self.serialize(RoundReport(
+                round_index=0, budget=cfg.budget, eta_after=eta, success_rate=evaluation.success_rate,
+                expert_seconds=t_shared - t0, fit_seconds=fit.fit_seconds, shared_seconds=shared,
+                run_elapsed_seconds=time.perf_counter() - self.started)))
+        self.node.get_logger().info(f"round 0: held-out SR {evaluation.success_rate:.3f}")
+
+        used = 0
+        round_index = 0
+        while used < cfg.budget:
+            round_index += 1
+            t_round = time.perf_counter()
+            configs = task.sample_configs(streams.resets, cfg.rollouts_per_round, exclude=excluded)
+            screen = self.rollout(4 * round_index + 1, "screening", configs)
+            rollout_seconds = time.perf_counter() - t_round
+            t_method = time.perf_counter()
+            failures = self.call("failures", GetFailures.Request(
+                rollout_id=4 * round_index + 1, round_index=round_index, eta=eta,
+                run_length=cfg.flag.run_length, episode_ids=list(screen.episode_ids),
+                timeout_s=min(30.0, self.timeout / 2))).failures
+            if not failures:
+                with RoundBag(self.out, round_index) as bag:
+                    bag.write("/diseil/run_info", self.serialize(info))
+                    bag.write("/diseil/round_report", self.serialize(RoundReport(
+                        round_index=round_index, demonstrations_used=used, budget=cfg.budget,
+                        eta=eta, stopped=True,
+                        stop_reason=f"round {round_index}: no failure in {cfg.rollouts_per_round} rollouts",
+                        rollout_seconds=rollout_seconds,
+                        run_elapsed_seconds=time.perf_counter() - self.started)))
+                break
+            modes = self.call("partition", Partition.Request(
+                run_id=self.run_id, round_index=round_index, failures=failures)).mode_set
+            prescription = self.call("prescribe", Prescribe.Request(
+                round_index=round_index, mode_set=modes, failures=failures)).prescription
+            method_seconds = time.perf_counter() - t_method
+
+            t_expert = time.perf_counter()
+            demo = self.demonstrate(round_index, np.asarray(prescription.config),
+                                    np.asarray(prescription.anchor_state) if prescription.from_anchor else None)
+            goodness = self.call("loss", TrajectoryLoss.Request(trajectory=demo)).mean_loss
+            expert_seconds = time.perf_counter() - t_expert
+            used += 1
+
+            t_shared = time.perf_counter()
+            fit = self.call("fit", Fit.Request(seed=streams.policy_seed(round_index),
+                                               demonstrations=[demo]))
+            evaluation = self.evaluate(round_index, heldout)
+            evaluation.demonstrations = used
+            shared = time.perf_counter() - t_shared
+            report = RoundReport(
+                round_index=round_index, demonstrations_used=used, budget=cfg.budget,
+                n_failures=len(failures), eta=eta, goodness=goodness, eta_after=fit.eta,
+                success_rate=evaluation.success_rate, rollout_seconds=rollout_seconds,
+                method_seconds=method_seconds, expert_seconds=expert_seconds,
+                fit_seconds=fit.fit_seconds, shared_seconds=shared,
+                run_elapsed_seconds=time.perf_counter() - self.started)
+            eta = fit.eta
+            with RoundBag(self.out, round_index) as bag:
+                bag.write("/diseil/run_info", self.serialize(info))
+                for record in failures:
+                    bag.write("/diseil/failures", self.serialize(record))
+                bag.write("/diseil/mode_set", self.serialize(modes))
+                bag.write("/diseil/prescription", self.serialize(prescription))
+                bag.write("/diseil/demonstration", self.serialize(demo))
+                bag.write("/diseil/evaluation", self.serialize(evaluation))
+                bag.write("/diseil/round_report", self.serialize(report))
+            self.node.get_logger().info(
+                f"round {round_index}: {len(failures)} failures, k={modes.k}, "
+                f"{prescription.kind} ep{list(prescription.cited_episode_ids)}, "
+                f"held-out SR {evaluation.success_rate:.3f}")
+        return summary_from_run(self.out)
+
+
+def package_versions() -> dict[str, str]:
+    import torch
+
+    return {"python": platform.python_version(), "numpy": np.__version__, "torch": torch.__version__}
+
+
+def write_manifest(out: Path, cfg: RunConfig, run_id: str, attach: bool,
+                   children: Children | None) -> None:
+    manifest = {
+        "run_id": run_id, "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "config": cfg.model_dump(), "seed": cfg.seed, "attach": attach,
+        "ros_domain_id": os.environ.get("ROS_DOMAIN_ID"),
+        "nodes": children.pids() if children else {},
+        "versions": package_versions(), "command": sys.argv,
+    }
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
+
+
+def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | None = None,
+              timeout: float = 120.0, startup_timeout: float = 60.0,
+              args: list[str] | None = None) -> dict[str, Any]:
+    """Start (or attach to) the graph, run, write summary.json, and stop everything."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from diseil_ros.runner.loop import write_summary
+
+    ros_environment()
+    pick_domain_id()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if any(out.glob("round_*")):
+        raise RunFailed(f"{out} already holds a run; choose a new output folder")
+    run_id = run_id or f"{cfg.task}-{cfg.obs}-{cfg.method}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    params = out / "params.yaml"
+    params.write_text(yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False))
+    children = None if attach else Children(params, out / "logs")
+    context = rclpy.Context()
+    rclpy.init(args=args, context=context)
+    node = Node("coordinator", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    try:
+        write_manifest(out, cfg, run_id, attach, children)
+        run = GraphRun(node, cfg, out, run_id, children, timeout)
+        run.wait_for_graph(startup_timeout)
+        summary = run.run()
+        write_summary(summary, out)
+        return summary
+    finally:
+        if children is not None:
+            children.stop()
+        executor.shutdown()
+        spinner.join(timeout=5)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+class CoordinatorNode:
+    """Parameters of the installed ``coordinator`` executable (a short-lived node)."""
+
+    @staticmethod
+    def read(args: list[str] | None) -> tuple[RunConfig, dict[str, Any]]:
+        import rclpy
+        from rclpy.node import Node
+
+        context = rclpy.Context()
+        rclpy.init(args=args, context=context)
+        try:
+            node = Node("coordinator", context=context)
+            cfg = declare_run_config(node)
+            extra = {
+                "out": node.declare_parameter("out", "").value,
+                "attach": node.declare_parameter("attach", False).value,
+                "run_id": node.declare_parameter("run_id", "").value,
+                "service_timeout_s": node.declare_parameter("service_timeout_s", 120.0).value,
+                "startup_timeout_s": node.declare_parameter("startup_timeout_s", 60.0).value,
+            }
+            known = set(node._parameters)  # rclpy has no public accessor for file overrides
+            unknown = sorted(set(node._parameter_overrides) - known - {"use_sim_time"})
+            node.destroy_node()
+        finally:
+            rclpy.try_shutdown(context=context)
+        if unknown:
+            raise RunFailed(f"unknown coordinator parameters: {unknown}")
+        return cfg, extra
+
+
+def main(args: list[str] | None = None) -> int:
+    ros_environment()
+    pick_domain_id()
+    argv = sys.argv if args is None else args
+    try:
+        cfg, extra = CoordinatorNode.read(argv)
+        out = Path(extra["out"] or Path("bags") / f"{cfg.task}-{cfg.obs}-{cfg.method}-s{cfg.seed}-"
+                   f"{time.strftime('%Y%m%d-%H%M%S')}")
+        summary = run_graph(cfg, out, attach=extra["attach"], run_id=extra["run_id"] or None,
+                            timeout=extra["service_timeout_s"],
+                            startup_timeout=extra["startup_timeout_s"], args=argv)
+    except KeyboardInterrupt:
+        print("coordinator: interrupted; every node was stopped", file=sys.stderr)
+        return 130
+    except (RunFailed, PeerDied, ServiceTimeout, ValueError) as err:
+        print(f"coordinator: run stopped: {err}", file=sys.stderr)
+        return 1
+    print(f"initial SR {summary['initial_success_rate']:.3f} -> final SR "
+          f"{summary['final_success_rate']:.3f} after {summary['demonstrations_used']} demonstrations")
+    print(out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,134 @@
+"""failure_monitor: the flag rule and the descriptors.
+
+Listens to the screening rollouts (privileged state per step, per-step loss, episode
+ends) and, when asked for a finished rollout, flags each failed episode (eq:flag) and
+describes it at t* (eq:desc), publishing one FailureRecord per failure.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+import numpy as np
+from rclpy.node import Node
+
+from diseil_ros.acquisition.diseil import perceive
+from diseil_ros.msg import EpisodeEvent, FailureRecord, ObservationBatch, StepLossBatch
+from diseil_ros.nodes import topics
+from diseil_ros.nodes.convert import failure_msg, rows
+from diseil_ros.nodes.runtime import declare_run_config, spin
+from diseil_ros.nodes.sim_bridge import STREAM_QOS
+from diseil_ros.runner.rollout import Episode
+from diseil_ros.srv import GetFailures
+from diseil_ros.tasks import make_task
+
+WATCHED = "screening"
+
+
+@dataclass
+class EpisodeTrace:
+    config: np.ndarray | None = None
+    losses: dict[int, float] = field(default_factory=dict)
+    anchors: dict[int, np.ndarray] = field(default_factory=dict)
+    ended: bool = False
+    success: bool = False
+    length: int = 0
+
+    def complete(self) -> bool:
+        return (self.ended and self.config is not None and len(self.losses) == self.length
+                and len(self.anchors) == self.length)
+
+
+class FailureMonitor(Node):
+    def __init__(self) -> None:
+        super().__init__("failure_monitor")
+        cfg = declare_run_config(self, ["task"])
+        self.task = make_task(cfg.task)
+        self.lock = threading.Lock()
+        self.traces: dict[int, dict[int, EpisodeTrace]] = defaultdict(lambda: defaultdict(EpisodeTrace))
+        self.ignored: set[int] = set()
+        self.io = Node("failure_monitor_io")
+        self.companions = [self.io]
+        self.io.create_subscription(ObservationBatch, topics.OBSERVATIONS, self._on_obs, STREAM_QOS)
+        self.io.create_subscription(StepLossBatch, topics.STEP_LOSS, self._on_loss, STREAM_QOS)
+        self.io.create_subscription(EpisodeEvent, topics.EPISODE_EVENTS, self._on_event, STREAM_QOS)
+        self.failure_pub = self.create_publisher(FailureRecord, "/diseil/failures", 100)
+        self.create_service(GetFailures, topics.GET_FAILURES, self._get)
+
+    def _ignore(self, rollout_id: int) -> None:
+        """Losses can arrive before the rollout's purpose is known; drop them once it is."""
+        self.ignored.add(rollout_id)
+        self.traces.pop(rollout_id, None)
+
+    def _on_obs(self, msg: ObservationBatch) -> None:
+        if msg.purpose != WATCHED or msg.controller != "policy":
+            with self.lock:
+                self._ignore(msg.rollout_id)
+            return
+        anchors = rows(msg.privileged, msg.privileged_dim)
+        with self.lock:
+            for i, episode_id in enumerate(msg.episode_ids):
+                self.traces[msg.rollout_id][episode_id].anchors[msg.step] = anchors[i]
+
+    def _on_loss(self, msg: StepLossBatch) -> None:
+        with self.lock:
+            if msg.rollout_id in self.ignored:
+                return
+            for episode_id, loss in zip(msg.episode_ids, msg.losses):
+                self.traces[msg.rollout_id][episode_id].losses[msg.step] = float(loss)
+
+    def _on_event(self, msg: EpisodeEvent) -> None:
+        with self.lock:
+            if msg.purpose != WATCHED:
+                self._ignore(msg.rollout_id)
+                return
+            self.ignored.discard(msg.rollout_id)
+            trace = self.traces[msg.rollout_id][msg.episode_id]
+            trace.config = np.asarray(msg.config, float)
+            if msg.event == EpisodeEvent.END:
+                trace.ended, trace.success, trace.length = True, msg.success, msg.length
+
+    def _get(self, req: GetFailures.Request, res: GetFailures.Response):
+        deadline = time.monotonic() + (req.timeout_s or 10.0)
+        wanted = list(req.episode_ids)
+        while True:
+            with self.lock:
+                traces = self.traces.get(req.rollout_id, {})
+                missing = [i for i in wanted if i not in traces or not traces[i].complete()]
+                if not missing:
+                    episodes = [self._episode(i, traces[i]) for i in wanted]
+                    self.traces.pop(req.rollout_id, None)
+                    break
+            if time.monotonic() > deadline:
+                res.ok = False
+                res.message = (f"rollout {req.rollout_id}: episodes {missing[:10]} incomplete "
+                               f"after {req.timeout_s or 10.0:.0f} s (unknown rollout or lost stream)")
+                return res
+            time.sleep(0.002)
+        try:
+            failures = perceive(self.task, episodes, req.eta, max(1, req.run_length))
+        except ValueError as err:
+            res.ok, res.message = False, str(err)
+            return res
+        res.failures = [failure_msg(f, req.round_index, req.eta) for f in failures]
+        for record in res.failures:
+            self.failure_pub.publish(record)
+        res.ok = True
+        return res
+
+    @staticmethod
+    def _episode(episode_id: int, trace: EpisodeTrace) -> Episode:
+        steps = range(trace.length)
+        return Episode(episode_id, trace.config, np.zeros(trace.length, np.int64),
+                       np.array([trace.losses[t] for t in steps], float),
+                       np.stack([trace.anchors[t] for t in steps]), trace.success)
+
+
+def main(args: list[str] | None = None) -> None:
+    spin(FailureMonitor, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""policy: owns the model and the dataset D.
+
+Answers every ObservationBatch addressed to the policy with an ActionBatch and the
+per-step loss of the actions it took (StepLossBatch). Services: fit (add demonstrations,
+refit from scratch, recalibrate eta) and trajectory loss (goodness).
+"""
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+from rclpy.node import Node
+
+from diseil_ros.msg import ActionBatch, ObservationBatch, StepLossBatch
+from diseil_ros.nodes import topics
+from diseil_ros.nodes.convert import trajectory, unpack_observations
+from diseil_ros.nodes.runtime import declare_run_config, spin
+from diseil_ros.nodes.sim_bridge import STREAM_QOS
+from diseil_ros.policies import make_policy
+from diseil_ros.runner.loop import Dataset, fit_policy
+from diseil_ros.srv import Fit, TrajectoryLoss
+from diseil_ros.tasks import make_task
+
+
+class PolicyNode(Node):
+    def __init__(self) -> None:
+        super().__init__("policy")
+        self.cfg = declare_run_config(self, ["task", "obs", "policy.", "flag.eta_quantile"])
+        task = make_task(self.cfg.task)
+        self.policy = make_policy(self.cfg.obs, task.observation_shape(self.cfg.obs),
+                                  task.n_actions, self.cfg.policy)
+        self.data = Dataset()
+        self.lock = threading.Lock()
+        self.action_pub = self.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
+        self.loss_pub = self.create_publisher(StepLossBatch, topics.STEP_LOSS, STREAM_QOS)
+        self.create_subscription(ObservationBatch, topics.OBSERVATIONS, self._on_observations,
+                                 STREAM_QOS)
+        self.create_service(Fit, topics.FIT, self._fit)
+        self.create_service(TrajectoryLoss, topics.TRAJECTORY_LOSS, self._loss)
+        self._answered: set[tuple[int, int]] = set()
+        self.get_logger().info(f"policy ready: {type(self.policy).__name__} on {self.cfg.obs}")
+
+    def _on_observations(self, msg: ObservationBatch) -> None:
+        if msg.controller != "policy":
+            return
+        with self.lock:
+            if self.policy.net is None:
+                self.get_logger().error("observations arrived before the first fit")
+                return
+            actions, losses = self.policy.act(unpack_observations(msg))
+        ids = list(msg.episode_ids)
+        self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
+                                            episode_ids=ids, action_dim=1,
+                                            actions=[float(a) for a in actions]))
+        key = (msg.rollout_id, msg.step)
+        if key not in self._answered:  # a resent step is answered again but its loss counted once
+            self._answered.add(key)
+            self.loss_pub.publish(StepLossBatch(rollout_id=msg.rollout_id, step=msg.step,
+                                                episode_ids=ids, losses=[float(v) for v in losses]))
+
+    def _fit(self, req: Fit.Request, res: Fit.Response) -> Fit.Response:
+        try:
+            demos = [trajectory(d) for d in req.demonstrations]
+            with self.lock:
+                if req.reset_dataset:
+                    self.data = Dataset()
+                    self._answered.clear()
+                for demo in demos:
+                    self.data.add(demo)
+                if len(self.data) == 0:
+                    raise ValueError("D is empty: send demonstrations with the first fit")
+                res.eta, res.fit_seconds = fit_policy(self.policy, self.data, req.seed,
+                                                      self.cfg.flag.eta_quantile)
+            res.ok = True
+            res.dataset_demonstrations = len(self.data)
+            res.dataset_samples = int(sum(len(a) for a in self.data.actions))
+        except ValueError as err:
+            res.ok, res.message = False, str(err)
+        return res
+
+    def _loss(self, req: TrajectoryLoss.Request, res: TrajectoryLoss.Response):
+        try:
+            traj = trajectory(req.trajectory)
+            with self.lock:
+                losses = self.policy.loss(traj.observations, traj.actions)
+            res.ok, res.losses, res.mean_loss = True, losses.tolist(), float(np.mean(losses))
+        except (ValueError, RuntimeError) as err:
+            res.ok, res.message = False, str(err)
+        return res
+
+
+def main(args: list[str] | None = None) -> None:
+    spin(PolicyNode, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""prescriber: owns the constraint store and the prescription loop.
+
+Prescribe: target + context set -> proposal -> checks (the store's V_K, then the
+solvability screen, a policy rollout through sim_bridge) -> accepted prescription, or the
+fallback after J_max rejections, with every rejected attempt and its reason.
+CheckConstraint: V_K of one configuration, for a teacher's tools.
+"""
+from __future__ import annotations
+
+import itertools
+
+from rclpy.node import Node
+
+from diseil_ros.acquisition.diseil import make_prescriber
+from diseil_ros.core.prescribe import Candidate, PrescriptionRequest, prescribe
+from diseil_ros.nodes import topics
+from diseil_ros.nodes.convert import allocation, f64, failure, prescription_msg
+from diseil_ros.nodes.runtime import PeerDied, ServiceTimeout, call, declare_run_config, spin
+from diseil_ros.srv import CheckConstraint, Prescribe, Rollout
+from diseil_ros.tasks import make_task
+
+
+class PrescriberNode(Node):
+    def __init__(self) -> None:
+        super().__init__("prescriber")
+        self.cfg = declare_run_config(self, ["task", "prescribe."])
+        self.task = make_task(self.cfg.task)
+        self.prescriber = make_prescriber(self.cfg.prescribe.prescriber)
+        self.timeout = self.declare_parameter("service_timeout_s", 60.0).value
+        self.io = Node("prescriber_io")
+        self.companions = [self.io]
+        self.rollout = self.io.create_client(Rollout, topics.ROLLOUT)
+        self.create_service(Prescribe, topics.PRESCRIBE, self._prescribe)
+        self.create_service(CheckConstraint, topics.CHECK_CONSTRAINT, self._check)
+        self._ids = itertools.count(topics.PRESCRIBER_ROLLOUTS)
+
+    def _solves(self, candidate: Candidate) -> bool:
+        req = Rollout.Request(rollout_id=next(self._ids), purpose="solvability",
+                              controller="policy")
+        if candidate.from_anchor:
+            req.anchor_length, req.anchors = len(candidate.anchor_state), f64(candidate.anchor_state).tolist()
+        else:
+            req.config_length, req.configs = len(candidate.config), f64(candidate.config).tolist()
+        res = call(self.rollout, req, self.timeout)
+        if not res.ok:
+            raise ValueError(res.message)
+        return bool(res.successes[0])
+
+    def _verify(self, candidate: Candidate) -> tuple[str, str] | None:
+        verdict = self.task.checker.check(candidate.config)
+        if verdict is not None:
+            return verdict
+        try:
+            solved = self._solves(candidate)
+        except ValueError as err:
+            return ("workspace", f"the simulator refused this configuration: {err}")
+        if solved:
+            where = f"from t*={candidate.anchor_step}" if candidate.from_anchor else "from this start"
+            return ("solved", f"the current policy already solves this configuration {where}; "
+                    "a demonstration there teaches nothing")
+        return None
+
+    def _prescribe(self, req: Prescribe.Request, res: Prescribe.Response):
+        try:
+            failures = [failure(f) for f in req.failures]
+            alloc = allocation(req.mode_set)
+            if alloc.partition.standardized.shape[0] != len(failures):
+                raise ValueError(f"the mode set covers {alloc.partition.standardized.shape[0]} "
+                                 f"failures but {len(failures)} were sent")
+            if any(i >= len(failures) for m in alloc.partition.modes for i in m.members) or \
+                    any(i >= len(failures) for i in alloc.context):
+                raise ValueError("the mode set names a failure index outside the request")
+            request = PrescriptionRequest(
+                req.round_index, alloc.target, [failures[i] for i in alloc.context], failures,
+                alloc.partition, self.task.config_length,
+                bridging_allowed=self.task.store.metadata.bridging_applicable)
+            result = prescribe(self.prescriber, request, self._verify, self.cfg.prescribe.j_max)
+            res.prescription = prescription_msg(result, req.round_index)
+            res.ok = True
+        except (ValueError, ServiceTimeout, PeerDied) as err:
+            res.ok, res.message = False, str(err)
+        return res
+
+    def _check(self, req: CheckConstraint.Request, res: CheckConstraint.Response):
+        verdict = self.task.checker.check(list(req.config))
+        res.feasible = verdict is None
+        if verdict is not None:
+            res.check, res.reason = verdict
+        return res
+
+
+def main(args: list[str] | None = None) -> None:
+    spin(PrescriberNode, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,157 @@
+"""What every node shares: environment defaults, parameters from the run config, spinning,
+and service calls that time out and notice dead peers."""
+from __future__ import annotations
+
+import os
+import threading
+import time
+from typing import Any, Callable, Iterable
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+from diseil_ros.config import RunConfig, flatten, unflatten, validate_config
+
+
+def ros_environment() -> None:
+    """Keep DDS traffic on this machine and off shared memory unless told otherwise.
+
+    Fast DDS's shared-memory transport leaves /dev/shm/fastrtps_* files behind when a
+    process is killed; UDP on loopback leaves nothing and is fast enough for lock-step.
+    """
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
+
+
+def _range(field_info) -> tuple[float | None, float | None]:
+    lo = hi = None
+    for meta in field_info.metadata:
+        lo = getattr(meta, "ge", getattr(meta, "gt", lo)) if lo is None else lo
+        hi = getattr(meta, "le", getattr(meta, "lt", hi)) if hi is None else hi
+    return lo, hi
+
+
+def _field_info(name: str):
+    model: Any = RunConfig
+    *parents, leaf = name.split(".")
+    for part in parents:
+        model = model.model_fields[part].annotation
+    return model.model_fields[leaf]
+
+
+def declare_run_config(node, prefixes: Iterable[str] = ("",)) -> RunConfig:
+    """Declare the run-config parameters under ``prefixes`` (with descriptors) and validate.
+
+    Values come from ``--ros-args --params-file config/<task>.yaml`` or ``-p name:=value``;
+    parameters not declared by this node keep the config defaults.
+    """
+    prefixes = tuple(prefixes)
+    values = flatten(RunConfig().model_dump())
+    for name, default in values.items():
+        if not any(name == p or name.startswith(p) for p in prefixes):
+            continue
+        info = _field_info(name)
+        descriptor = ParameterDescriptor(description=(info.description or name))
+        lo, hi = _range(info)
+        if isinstance(default, bool) or lo is None or hi is None:
+            pass
+        elif isinstance(default, int):
+            descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+        elif isinstance(default, float):
+            descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                                  to_value=float(hi), step=0.0)]
+        values[name] = node.declare_parameter(name, default, descriptor).value
+    return validate_config(unflatten(values), f"parameters of node {node.get_name()}")
+
+
+def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None:
+    """rclpy.init, build the node, spin until shutdown, clean up.
+
+    Every node object gets its own SingleThreadedExecutor on its own thread: a node's
+    ``io`` companion (streams, clients) keeps being served while a service callback of the
+    main node blocks on it. rclpy's MultiThreadedExecutor was measured at 60-160 ms per
+    topic round trip on this machine against about 1 ms for a SingleThreadedExecutor.
+    """
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    ros_environment()
+    rclpy.init(args=args)
+    nodes: list[Any] = []
+    executors: list[Any] = []
+    threads: list[threading.Thread] = []
+    try:
+        node = node_factory()
+        nodes = [node, *getattr(node, "companions", [])]
+        for n in nodes:
+            executor = SingleThreadedExecutor()
+            executor.add_node(n)
+            executors.append(executor)
+        for executor in executors[1:]:
+            thread = threading.Thread(target=_spin_quietly, args=(executor,), daemon=True)
+            thread.start()
+            threads.append(thread)
+        executors[0].spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for executor in executors:
+            executor.shutdown()
+        for thread in threads:
+            thread.join(timeout=5)
+        for n in nodes:
+            n.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _spin_quietly(executor) -> None:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:  # the context went away under a waiting executor at shutdown
+        if rclpy.ok():
+            raise
+
+
+class ServiceTimeout(RuntimeError):
+    pass
+
+
+class PeerDied(RuntimeError):
+    pass
+
+
+def call(client, request, timeout: float, alive: Callable[[], str | None] | None = None):
+    """Call a service and wait for the reply in this thread (an executor spins elsewhere).
+
+    ``alive`` returns a message when a peer this call depends on has died; the wait then
+    stops at once with PeerDied instead of running into the timeout.
+    """
+    deadline = time.monotonic() + timeout
+    while not client.service_is_ready():
+        if time.monotonic() > deadline:
+            raise ServiceTimeout(f"service {client.srv_name} is not available")
+        _check(alive)
+        time.sleep(0.01)
+    done = threading.Event()
+    future = client.call_async(request)
+    future.add_done_callback(lambda _: done.set())
+    while not done.wait(0.05):
+        _check(alive)
+        if time.monotonic() > deadline:
+            client.remove_pending_request(future)
+            raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout:.0f} s")
+    result = future.result()
+    if result is None:
+        raise ServiceTimeout(f"service {client.srv_name} returned no result")
+    return result
+
+
+def _check(alive: Callable[[], str | None] | None) -> None:
+    if alive is not None:
+        message = alive()
+        if message:
+            raise PeerDied(message)

@@ -1,0 +1,180 @@
+"""sim_bridge: owns the simulator; streams batched rollouts in lock-step.
+
+Each step it publishes one ObservationBatch (observations and privileged state of every
+live episode) and waits for the ActionBatch of the controller named in the request (the
+policy node or the expert relay), as fast as the simulator allows. Episode starts and ends
+go out as EpisodeEvents. Services: rollout, reset to a configuration, restore an anchor.
+"""
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+
+from diseil_ros.msg import ActionBatch, EpisodeEvent, ObservationBatch
+from diseil_ros.nodes import topics
+from diseil_ros.nodes.convert import demonstration_msg, f64, pack_observations, rows
+from diseil_ros.nodes.runtime import declare_run_config, spin
+from diseil_ros.srv import ResetToConfig, RestoreAnchor, Rollout
+from diseil_ros.tasks import InvalidConfiguration, make_task
+from diseil_ros.tasks.base import ExpertTrajectory
+
+# Reliable and deep enough that a burst (an event per episode at the start and end of a
+# rollout) is never overwritten before a slow subscriber has read it.
+STREAM_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                        history=HistoryPolicy.KEEP_LAST)
+
+
+class SimBridge(Node):
+    def __init__(self) -> None:
+        super().__init__("sim_bridge")
+        cfg = declare_run_config(self, ["task", "obs"])
+        self.task = make_task(cfg.task)
+        self.obs_kind = cfg.obs
+        self.step_timeout = self.declare_parameter("step_timeout_s", 30.0).value
+        self.resend_after = self.declare_parameter("resend_after_s", 1.0).value
+        self.min_subscribers = self.declare_parameter("min_observation_subscribers", 1).value
+        self.io = Node("sim_bridge_io")
+        self.companions = [self.io]
+        self.obs_pub = self.create_publisher(ObservationBatch, topics.OBSERVATIONS, STREAM_QOS)
+        self.event_pub = self.create_publisher(EpisodeEvent, topics.EPISODE_EVENTS, STREAM_QOS)
+        self.io.create_subscription(ActionBatch, topics.ACTIONS, self._on_actions, STREAM_QOS)
+        self.create_service(Rollout, topics.ROLLOUT, self._rollout)
+        self.create_service(ResetToConfig, topics.RESET_TO_CONFIG, self._reset)
+        self.create_service(RestoreAnchor, topics.RESTORE_ANCHOR, self._restore)
+        self._pending: tuple[int, int] | None = None
+        self._answer: ActionBatch | None = None
+        self._answered = threading.Event()
+        self.get_logger().info(f"sim_bridge ready: task={cfg.task} obs={cfg.obs}")
+
+    # lock-step ------------------------------------------------------------------------
+    def _on_actions(self, msg: ActionBatch) -> None:
+        if self._pending == (msg.rollout_id, msg.step) and not self._answered.is_set():
+            self._answer = msg
+            self._answered.set()
+
+    def _exchange(self, obs_msg: ObservationBatch, ids: list[int]) -> np.ndarray:
+        self._answer = None
+        self._answered.clear()
+        self._pending = (obs_msg.rollout_id, obs_msg.step)
+        waited = 0.0
+        while True:
+            self.obs_pub.publish(obs_msg)
+            if self._answered.wait(self.resend_after):
+                break
+            waited += self.resend_after
+            if waited >= self.step_timeout:
+                raise TimeoutError(f"no {obs_msg.controller} answered step {obs_msg.step} of "
+                                   f"rollout {obs_msg.rollout_id} within {self.step_timeout:.0f} s")
+        answer = self._answer
+        if list(answer.episode_ids) != ids or answer.action_dim != 1:
+            raise ValueError(f"the {obs_msg.controller}'s actions name episodes "
+                             f"{list(answer.episode_ids)}, expected {ids}")
+        return np.asarray(answer.actions, dtype=float).astype(np.int64)
+
+    def _wait_for_listeners(self) -> None:
+        for _ in range(500):
+            if self.obs_pub.get_subscription_count() >= self.min_subscribers:
+                return
+            threading.Event().wait(0.01)
+
+    # services -------------------------------------------------------------------------
+    def _rollout(self, req: Rollout.Request, res: Rollout.Response) -> Rollout.Response:
+        try:
+            self._run(req, res)
+            res.ok = True
+        except (InvalidConfiguration, ValueError, TimeoutError) as err:
+            res.ok, res.message = False, str(err)
+            self.get_logger().warning(f"rollout {req.rollout_id} refused: {err}")
+        return res
+
+    def _run(self, req: Rollout.Request, res: Rollout.Response) -> None:
+        if req.controller not in ("policy", "expert"):
+            raise ValueError(f"controller must be 'policy' or 'expert', got {req.controller!r}")
+        if len(req.anchors):
+            anchors = rows(req.anchors, req.anchor_length)
+            state = self.task.restore(anchors)
+            configs = self.task.configs_of(state)
+            from_anchor = True
+        else:
+            configs = self.task.validate(rows(req.configs, req.config_length))
+            state = self.task.reset(configs)
+            from_anchor = False
+        b = state.batch
+        if b == 0:
+            raise ValueError("a rollout needs at least one episode")
+        if req.record_trajectory and b != 1:
+            raise ValueError("record_trajectory runs a batch of one")
+        ids = [req.first_episode_id + i for i in range(b)]
+        for i in range(b):
+            self.event_pub.publish(EpisodeEvent(rollout_id=req.rollout_id, episode_id=ids[i],
+                                                event=EpisodeEvent.START, purpose=req.purpose,
+                                                config=f64(configs[i]).tolist(),
+                                                from_anchor=from_anchor))
+        self._wait_for_listeners()
+        expert = req.controller == "expert"
+        limit = self.task.horizon * 4
+        lengths = np.zeros(b, np.int64)
+        recorded_obs, recorded_actions = [], []
+        step = 0
+        while not state.done.all() and not (expert and step >= limit):
+            live = np.flatnonzero(~state.done)
+            obs = self.task.observe(state, self.obs_kind)[live]
+            msg = ObservationBatch(rollout_id=req.rollout_id, step=step, controller=req.controller,
+                                   purpose=req.purpose, episode_ids=[ids[i] for i in live])
+            pack_observations(obs, msg)
+            privileged = self.task.anchor(state)[live]
+            msg.privileged_dim = privileged.shape[1]
+            msg.privileged = privileged.ravel().tolist()
+            actions = self._exchange(msg, [ids[i] for i in live])
+            full = np.zeros(b, np.int64)
+            full[live] = actions
+            if req.record_trajectory:
+                recorded_obs.append(obs[0])
+                recorded_actions.append(int(actions[0]))
+            lengths[live] += 1
+            state = self.task.step(state, full, ignore_horizon=expert)
+            step += 1
+        for i in range(b):
+            self.event_pub.publish(EpisodeEvent(rollout_id=req.rollout_id, episode_id=ids[i],
+                                                event=EpisodeEvent.END, purpose=req.purpose,
+                                                config=f64(configs[i]).tolist(),
+                                                from_anchor=from_anchor,
+                                                success=bool(state.success[i]),
+                                                length=int(lengths[i])))
+        res.episode_ids = ids
+        res.successes = [bool(s) for s in state.success]
+        res.lengths = [int(n) for n in lengths]
+        if req.record_trajectory:
+            if not recorded_actions:
+                raise ValueError("the episode was already finished")
+            traj = ExpertTrajectory(np.stack(recorded_obs), np.asarray(recorded_actions),
+                                    bool(state.success[0]))
+            start = rows(req.anchors, req.anchor_length)[0] if from_anchor else configs[0]
+            res.trajectory = demonstration_msg(traj, 0, from_anchor, start)
+
+    def _reset(self, req: ResetToConfig.Request, res: ResetToConfig.Response):
+        try:
+            state = self.task.reset(f64(req.config)[None, :])
+            res.ok, res.privileged = True, self.task.anchor(state)[0].tolist()
+        except (InvalidConfiguration, ValueError) as err:
+            res.ok, res.message = False, str(err)
+        return res
+
+    def _restore(self, req: RestoreAnchor.Request, res: RestoreAnchor.Response):
+        try:
+            state = self.task.restore(f64(req.anchor)[None, :])
+            res.ok, res.privileged = True, self.task.anchor(state)[0].tolist()
+        except (InvalidConfiguration, ValueError) as err:
+            res.ok, res.message = False, str(err)
+        return res
+
+
+def main(args: list[str] | None = None) -> None:
+    spin(SimBridge, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,29 @@
+"""Topic and service names shared by the nodes."""
+OBSERVATIONS = "/diseil/observations"
+ACTIONS = "/diseil/actions"
+STEP_LOSS = "/diseil/step_loss"
+EPISODE_EVENTS = "/diseil/episode_events"
+
+ROLLOUT = "/diseil/rollout"
+RESET_TO_CONFIG = "/diseil/reset_to_config"
+RESTORE_ANCHOR = "/diseil/restore_anchor"
+FIT = "/diseil/fit"
+TRAJECTORY_LOSS = "/diseil/trajectory_loss"
+GET_FAILURES = "/diseil/get_failures"
+PARTITION = "/diseil/partition"
+PRESCRIBE = "/diseil/prescribe"
+CHECK_CONSTRAINT = "/diseil/check_constraint"
+DEMONSTRATE = "/diseil/demonstrate"
+
+SERVICES = {
+    "sim_bridge": [ROLLOUT, RESET_TO_CONFIG, RESTORE_ANCHOR],
+    "policy": [FIT, TRAJECTORY_LOSS],
+    "failure_monitor": [GET_FAILURES],
+    "clusterer": [PARTITION],
+    "prescriber": [PRESCRIBE, CHECK_CONSTRAINT],
+    "expert_relay": [DEMONSTRATE],
+}
+
+# Rollout ids: the coordinator numbers its own; nodes that start rollouts use their own ranges.
+PRESCRIBER_ROLLOUTS = 0x8000_0000
+EXPERT_ROLLOUTS = 0x4000_0000

@@ -1,0 +1,130 @@
+"""Rebuild a run's summary from its bags alone.
+
+Decoding uses mcap_ros2 and the schemas embedded in each bag (no ROS build needed). It
+also copes with what rosbags' CDR reader rejects (empty float64[] at an offset of 4 mod 8).
+The coordinator writes its own summary.json with this same function, so a replay
+reproduces the live summary exactly.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import yaml
+from mcap_ros2.reader import read_ros2_messages
+
+from diseil_ros.config import unwrap_ros_parameters, validate_config
+
+
+def read_bag(bag_dir: str | Path) -> dict[str, list[Any]]:
+    """{topic: [decoded message, ...]} in log order, for every .mcap file of one bag."""
+    out: dict[str, list[Any]] = {}
+    files = sorted(Path(bag_dir).glob("*.mcap"))
+    if not files:
+        raise FileNotFoundError(f"no .mcap file in {bag_dir}")
+    for path in files:
+        for item in read_ros2_messages(str(path)):
+            out.setdefault(item.channel.topic, []).append(item.ros_msg)
+    return out
+
+
+def round_bags(run_dir: str | Path) -> list[Path]:
+    bags = sorted(p for p in Path(run_dir).glob("round_*") if p.is_dir())
+    if not bags:
+        raise FileNotFoundError(f"{run_dir} holds no round bags")
+    return bags
+
+
+def _nan_none(value: float) -> float | None:
+    return None if math.isnan(value) else float(value)
+
+
+def _one(bag: dict[str, list[Any]], topic: str, where: Path):
+    items = bag.get(topic, [])
+    if len(items) != 1:
+        raise ValueError(f"{where}: expected one message on {topic}, found {len(items)}")
+    return items[0]
+
+
+def _round(bag: dict[str, list[Any]], where: Path) -> dict[str, Any]:
+    report = _one(bag, "/diseil/round_report", where)
+    modes = _one(bag, "/diseil/mode_set", where)
+    pres = _one(bag, "/diseil/prescription", where)
+    demo = _one(bag, "/diseil/demonstration", where)
+    evaluation = _one(bag, "/diseil/evaluation", where)
+    failures = bag.get("/diseil/failures", [])
+    by_index = {m.mode_index: m for m in modes.modes}
+    target = by_index[modes.target_mode_index]
+    return {
+        "round": report.round_index,
+        "n_failures": len(failures),
+        "n_crossed": int(sum(bool(f.crossed) for f in failures)),
+        "k": modes.k,
+        "clustered": bool(modes.clustered),
+        "silhouette": _nan_none(modes.silhouette) if modes.clustered else None,
+        "mode_sizes": [len(m.member_indices) for m in modes.modes],
+        "largest_mode_size": len(by_index[modes.largest_mode_index].member_indices),
+        "target_mode_index": target.mode_index,
+        "target_mode_size": len(target.member_indices),
+        "target_mean_peak_loss": target.mean_peak_loss,
+        "target_adjusted_severity": _nan_none(target.adjusted_severity),
+        "context_episode_ids": list(modes.context_episode_ids),
+        "prescription_kind": pres.kind,
+        "prescriber": pres.prescriber,
+        "cited_episode_ids": list(pres.cited_episode_ids),
+        "start_config": [float(v) for v in pres.config],
+        "anchor_step": pres.anchor_step if pres.from_anchor else None,
+        "confidence": None if pres.confidence < 0 else pres.confidence,
+        "rejected": [{"attempt": r.attempt, "check": r.check, "reason": r.reason,
+                      "kind": r.kind or None, "cited": list(r.cited_episode_ids)}
+                     for r in pres.rejected],
+        "eta": report.eta,
+        "goodness": report.goodness,
+        "expert_steps": demo.expert_steps,
+        "expert_success": bool(demo.success),
+        "success_rate": evaluation.success_rate,
+        "timings": {"shared_seconds": report.shared_seconds, "fit_seconds": report.fit_seconds,
+                    "expert_seconds": report.expert_seconds,
+                    "rollout_seconds": report.rollout_seconds,
+                    "method_seconds": report.method_seconds},
+    }
+
+
+def summary_from_run(run_dir: str | Path) -> dict[str, Any]:
+    bags = round_bags(run_dir)
+    first = read_bag(bags[0])
+    info = _one(first, "/diseil/run_info", bags[0])
+    initial = _one(first, "/diseil/evaluation", bags[0])
+    initial_report = _one(first, "/diseil/round_report", bags[0])
+    curve = [initial.success_rate]
+    rounds: list[dict[str, Any]] = []
+    stopped_early = None
+    last_report = initial_report
+    for path in bags[1:]:
+        bag = read_bag(path)
+        report = _one(bag, "/diseil/round_report", path)
+        last_report = report
+        if report.stopped:
+            stopped_early = report.stop_reason
+            continue
+        rounds.append(_round(bag, path))
+        curve.append(rounds[-1]["success_rate"])
+    cfg = validate_config(unwrap_ros_parameters(yaml.safe_load(info.config_yaml)), "run_info config")
+    expert_steps = [r["expert_steps"] for r in rounds]
+    return {
+        "task": info.task, "obs": info.obs, "method": info.method, "seed": info.seed,
+        "budget": info.budget, "d0_size": info.d0_size,
+        "initial_success_rate": curve[0], "final_success_rate": curve[-1],
+        "success_curve": curve,
+        "demonstrations_used": len(rounds), "expert_steps": expert_steps,
+        "total_expert_steps": sum(expert_steps),
+        "stopped_early": stopped_early,
+        "heldout_size": info.heldout_size,
+        "rounds": rounds,
+        "initial_shared_seconds": initial_report.shared_seconds,
+        "wall_seconds": last_report.run_elapsed_seconds,
+        "config": cfg.model_dump(),
+        "versions": dict(zip(info.package_names, info.package_versions)),
+        "run_id": info.run_id,
+    }

@@ -1,0 +1,14 @@
+# What a run is; in every round's bag so each bag stands alone.
+std_msgs/Header header
+string run_id
+string task
+string obs
+string method
+uint32 seed
+uint32 budget
+uint32 d0_size
+uint32 rollouts_per_round
+uint32 heldout_size
+string config_yaml         # the validated run config as a ROS parameter file
+string[] package_names     # the software the run used, with package_versions
+string[] package_versions

@@ -1,0 +1,6 @@
+# The policy's per-step loss on the action it took, for every live episode of a step.
+std_msgs/Header header
+uint32 rollout_id
+uint32 step
+uint32[] episode_ids
+float64[] losses
