@@ -25,8 +25,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
 # calling ament_python_install_package, which would define a duplicate target.
 # A development venv that imports the sources in place (pip install -e) turns this off.
 option(DISEIL_INSTALL_PYTHON_SOURCES "install the diseil_ros Python sources" ON)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
 if(DISEIL_INSTALL_PYTHON_SOURCES)
-  find_package(Python3 REQUIRED COMPONENTS Interpreter)
   execute_process(
     COMMAND "${Python3_EXECUTABLE}" -c "import sysconfig; print(sysconfig.get_path('purelib', vars={'base': '', 'platbase': ''}).lstrip('/'))"
     OUTPUT_VARIABLE _py_site OUTPUT_STRIP_TRAILING_WHITESPACE)
@@ -35,5 +35,11 @@ if(DISEIL_INSTALL_PYTHON_SOURCES)
 endif()
 
 install(DIRECTORY config DESTINATION share/${PROJECT_NAME})
+
+# One executable per node where `ros2 run diseil_ros <node>` looks: <prefix>/lib/diseil_ros/.
+foreach(NODE sim_bridge policy failure_monitor clusterer prescriber expert_relay coordinator)
+  configure_file(cmake/node_entry.py.in "${CMAKE_CURRENT_BINARY_DIR}/nodes/${NODE}" @ONLY)
+  install(PROGRAMS "${CMAKE_CURRENT_BINARY_DIR}/nodes/${NODE}" DESTINATION lib/${PROJECT_NAME})
+endforeach()
 
 ament_package()

@@ -116,6 +116,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay}
     try:
         return commands[args.command](args)
+    except KeyboardInterrupt:
+        print("diseil: interrupted; every node this run started was stopped", file=sys.stderr)
+        return 130
     except (ConfigError, ValueError, FileNotFoundError, RuntimeError) as err:
         print(f"diseil: error: {err}", file=sys.stderr)
         return 2

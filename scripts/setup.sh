@@ -49,7 +49,7 @@ while IFS= read -r -d '' f; do
 done < <(find "$VENV/share" -name '*__rosidl_generator_pyExport.cmake' -print0)
 
 IFACE_STAMP="$VENV/.diseil-interfaces"
-iface_hash="$(stamp_of CMakeLists.txt package.xml $(ls msg/*.msg srv/*.srv 2>/dev/null))"
+iface_hash="$(stamp_of CMakeLists.txt package.xml cmake/node_entry.py.in $(ls msg/*.msg srv/*.srv 2>/dev/null))"
 if [[ "$(cat "$IFACE_STAMP" 2>/dev/null)" != "$iface_hash" ]] \
    || ! "$VPY" -c 'import diseil_ros.msg' >/dev/null 2>&1; then
   log "building interfaces with rosidl (about 30 s)"

@@ -26,6 +26,7 @@ import yaml
 
 from diseil_ros.config import RunConfig, to_ros_parameters
 from diseil_ros.nodes import topics
+from diseil_ros.nodes.shm import clean_orphaned_segments
 from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config,
                                       ros_environment)
 
@@ -332,6 +333,7 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
         spinner.join(timeout=5)
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+        clean_orphaned_segments(after_own_shutdown=True)
 
 
 class CoordinatorNode:
