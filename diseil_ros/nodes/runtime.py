@@ -9,7 +9,7 @@ from typing import Any, Callable, Iterable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
-from diseil_ros.config import RunConfig, flatten, unflatten, validate_config
+from diseil_ros.config import ConfigError, RunConfig, flatten, unflatten, validate_config
 
 
 def ros_environment() -> None:
@@ -44,6 +44,8 @@ def declare_run_config(node, prefixes: Iterable[str] = ("",)) -> RunConfig:
     Values come from ``--ros-args --params-file config/<task>.yaml`` or ``-p name:=value``;
     parameters not declared by this node keep the config defaults.
     """
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
     prefixes = tuple(prefixes)
     values = flatten(RunConfig().model_dump())
     for name, default in values.items():
@@ -59,7 +61,10 @@ def declare_run_config(node, prefixes: Iterable[str] = ("",)) -> RunConfig:
         elif isinstance(default, float):
             descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo),
                                                                   to_value=float(hi), step=0.0)]
-        values[name] = node.declare_parameter(name, default, descriptor).value
+        try:
+            values[name] = node.declare_parameter(name, default, descriptor).value
+        except (InvalidParameterValueException, InvalidParameterTypeException) as err:
+            raise ConfigError(f"parameter {name} of node {node.get_name()}: {err}") from None
     return validate_config(unflatten(values), f"parameters of node {node.get_name()}")
 
 

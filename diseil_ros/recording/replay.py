@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from mcap_ros2.reader import read_ros2_messages
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
 
 from diseil_ros.config import unwrap_ros_parameters, validate_config
 
@@ -24,8 +25,10 @@ def read_bag(bag_dir: str | Path) -> dict[str, list[Any]]:
     if not files:
         raise FileNotFoundError(f"no .mcap file in {bag_dir}")
     for path in files:
-        for item in read_ros2_messages(str(path)):
-            out.setdefault(item.channel.topic, []).append(item.ros_msg)
+        with open(path, "rb") as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            for _, channel, _, decoded in reader.iter_decoded_messages():
+                out.setdefault(channel.topic, []).append(decoded)
     return out
 
 

@@ -1,0 +1,67 @@
+"""Real processes on real DDS, each test on its own ROS domain, traffic kept on loopback."""
+import itertools
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+_DOMAINS = itertools.count(100 + os.getpid() % 60)
+VENV_BIN = Path(sys.executable).parent
+
+
+def ros_env(domain: int) -> dict[str, str]:
+    env = os.environ.copy()
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               PYTHONUNBUFFERED="1")
+    return env
+
+
+@pytest.fixture
+def domain() -> int:
+    value = next(_DOMAINS)
+    assert value <= 232
+    return value
+
+
+def our_node_processes(domain: int) -> list[str]:
+    """Node processes still running on this test's domain."""
+    left = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+            env = Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if any(b"diseil_ros.nodes." in part for part in cmd) and \
+                f"ROS_DOMAIN_ID={domain}".encode() in env:
+            left.append(b" ".join(cmd).decode(errors="replace"))
+    return left
+
+
+def our_shm_files(domain: int) -> list[str]:
+    """Fast DDS port files of this domain (7400 + 250 * domain + offsets) left in /dev/shm."""
+    base = 7400 + 250 * domain
+    names = []
+    for p in Path("/dev/shm").glob("*fastrtps_port*"):
+        digits = "".join(ch for ch in p.name.split("port", 1)[1] if ch.isdigit())
+        if digits and base <= int(digits) < base + 250:
+            names.append(p.name)
+    return names
+
+
+def run_cli(args: list[str], domain: int, timeout: float = 240) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "diseil_ros.cli", *args], env=ros_env(domain),
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def wait_for(predicate, timeout: float, what: str) -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.1)

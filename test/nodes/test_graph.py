@@ -1,0 +1,175 @@
+"""The whole graph: the coordinator starts six node processes on an isolated domain."""
+import json
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from diseil_ros.config import load_config
+from diseil_ros.recording.replay import read_bag, round_bags
+from diseil_ros.runner.loop import run_in_process
+
+from .conftest import VENV_BIN, our_node_processes, our_shm_files, ros_env, run_cli, wait_for
+
+BUDGET = 3
+DECISIONS = ["n_failures", "n_crossed", "k", "clustered", "silhouette", "mode_sizes",
+             "largest_mode_size", "target_mode_index", "target_mode_size", "target_mean_peak_loss",
+             "target_adjusted_severity", "context_episode_ids", "prescription_kind",
+             "cited_episode_ids", "start_config", "anchor_step", "rejected", "eta", "goodness",
+             "expert_steps", "expert_success", "success_rate"]
+
+
+@pytest.fixture(scope="module")
+def graph_run(tmp_path_factory):
+    from .conftest import _DOMAINS
+
+    domain = next(_DOMAINS)
+    out = tmp_path_factory.mktemp("graph") / "run"
+    result = run_cli(["run", "--task", "gridworld", "--obs", "state", "--method", "diseil",
+                      "--budget", str(BUDGET), "--seed", "0", "--out", str(out)], domain)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return out, result, domain
+
+
+def test_run_writes_summary_manifest_and_one_bag_per_round(graph_run):
+    out, result, domain = graph_run
+    assert result.stdout.strip().splitlines()[-1] == str(out)
+    summary = json.loads((out / "summary.json").read_text())
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["config"]["budget"] == BUDGET and manifest["seed"] == 0
+    assert set(manifest["nodes"]) == {"sim_bridge", "policy", "failure_monitor", "clusterer",
+                                      "prescriber", "expert_relay"}
+    assert {"torch", "numpy", "python"} <= set(manifest["versions"])
+    assert [p.name for p in round_bags(out)] == [f"round_{r:03d}" for r in range(BUDGET + 1)]
+    assert summary["demonstrations_used"] == BUDGET
+    assert not our_node_processes(domain) and not our_shm_files(domain)
+
+
+def test_bags_hold_each_round(graph_run):
+    out, _, _ = graph_run
+    summary = json.loads((out / "summary.json").read_text())
+    first = read_bag(out / "round_000")
+    assert len(first["/diseil/d0_demonstrations"]) == summary["d0_size"]
+    assert first["/diseil/run_info"][0].task == "gridworld"
+    assert first["/diseil/evaluation"][0].success_rate == summary["initial_success_rate"]
+    for r, row in enumerate(summary["rounds"], start=1):
+        bag = read_bag(out / f"round_{r:03d}")
+        failures = bag["/diseil/failures"]
+        assert len(failures) == row["n_failures"]
+        for f in failures:
+            assert len(f.loss_trace) == f.episode_length and f.t_star < f.episode_length
+            assert len(f.descriptor) == 6 and f.peak_loss == max(f.loss_trace)
+        modes = bag["/diseil/mode_set"][0]
+        assert modes.k == row["k"] and sum(len(m.member_indices) for m in modes.modes) == len(failures)
+        prescription = bag["/diseil/prescription"][0]
+        assert prescription.kind == row["prescription_kind"]
+        assert len(prescription.rejected) == len(row["rejected"])
+        demo = bag["/diseil/demonstration"][0]
+        assert demo.expert_steps == row["expert_steps"] == demo.length
+        assert len(demo.actions) == demo.length and len(demo.state) == demo.length * demo.state_dim
+        evaluation = bag["/diseil/evaluation"][0]
+        assert evaluation.n_episodes == summary["heldout_size"] == len(evaluation.successes)
+        report = bag["/diseil/round_report"][0]
+        assert report.shared_seconds > 0 and report.method_seconds > 0
+
+
+def test_bags_decode_without_our_code(graph_run):
+    """rosbags reads the embedded definitions; no diseil_ros type is registered."""
+    from rosbags.highlevel import AnyReader
+
+    out, _, _ = graph_run
+    for bag in round_bags(out):
+        assert (bag / "metadata.yaml").is_file()
+        with AnyReader([bag]) as reader:
+            topics = {c.topic for c in reader.connections}
+            assert {"/diseil/run_info", "/diseil/round_report"} <= topics
+            for connection, _, raw in reader.messages():
+                assert reader.deserialize(raw, connection.msgtype) is not None
+
+
+def test_graph_and_in_process_make_the_same_decisions(graph_run):
+    out, _, _ = graph_run
+    graph = json.loads((out / "summary.json").read_text())
+    local = run_in_process(load_config(overrides={"budget": BUDGET, "seed": 0}), progress=False)
+    assert graph["success_curve"] == local["success_curve"]
+    assert graph["expert_steps"] == local["expert_steps"]
+    for g, l in zip(graph["rounds"], local["rounds"], strict=True):
+        assert {k: g[k] for k in DECISIONS} == {k: l[k] for k in DECISIONS}
+
+
+def test_replay_reproduces_the_live_summary(graph_run, tmp_path):
+    out, _, domain = graph_run
+    target = tmp_path / "replayed.json"
+    result = run_cli(["replay", str(out), "--out", str(target)], domain)
+    assert result.returncode == 0, result.stderr
+    assert target.read_text() == (out / "summary.json").read_text()
+
+
+def test_installed_coordinator_runs_the_graph(tmp_path, domain):
+    """What `ros2 run diseil_ros coordinator` executes, with -p parameters."""
+    exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
+    assert exe.is_file(), "run scripts/setup.sh: it installs lib/diseil_ros/<node>"
+    out = tmp_path / "installed"
+    result = subprocess.run([str(exe), "--ros-args", "-p", "task:=gridworld", "-p", "obs:=state",
+                             "-p", "budget:=1", "-p", "seed:=0", "-p", f"out:={out}"],
+                            env=ros_env(domain), capture_output=True, text=True, timeout=240,
+                            cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert json.loads((out / "summary.json").read_text())["demonstrations_used"] == 1
+    assert (out / "round_001" / "metadata.yaml").is_file()
+    assert not our_node_processes(domain)
+
+
+def test_unknown_coordinator_parameter_is_an_error(tmp_path, domain):
+    exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
+    result = subprocess.run([str(exe), "--ros-args", "-p", "budgett:=3", "-p", f"out:={tmp_path}"],
+                            env=ros_env(domain), capture_output=True, text=True, timeout=60)
+    assert result.returncode == 1 and "budgett" in result.stderr
+
+
+def _start_long_run(out: Path, domain: int) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--budget", "20",
+                             "--out", str(out)], env=ros_env(domain),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _completed_rounds_open(out: Path) -> None:
+    for bag in round_bags(out):
+        assert read_bag(bag)["/diseil/round_report"]
+
+
+def test_ctrl_c_mid_round_stops_every_node(tmp_path, domain):
+    out = tmp_path / "interrupted"
+    proc = _start_long_run(out, domain)
+    wait_for(lambda: (out / "round_001").exists(), 120, "round 1")
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err[-2000:]
+    assert "interrupted" in err
+    assert not our_node_processes(domain) and not our_shm_files(domain)
+    _completed_rounds_open(out)
+
+
+def test_a_killed_node_stops_the_run_with_a_clear_message(tmp_path, domain):
+    out = tmp_path / "killed"
+    proc = _start_long_run(out, domain)
+    wait_for(lambda: (out / "round_001").exists(), 120, "round 1")
+    manifest = json.loads((out / "manifest.json").read_text())
+    import os
+
+    os.kill(manifest["nodes"]["policy"], signal.SIGKILL)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2 and "node policy" in err and "exited with code -9" in err
+    assert not our_node_processes(domain) and not our_shm_files(domain)
+    _completed_rounds_open(out)
+
+
+def test_a_budget_below_zero_is_refused_before_any_node_starts(tmp_path, domain):
+    exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
+    out = tmp_path / "never"
+    result = subprocess.run([str(exe), "--ros-args", "-p", "budget:=-1", "-p", f"out:={out}"],
+                            env=ros_env(domain), capture_output=True, text=True, timeout=60)
+    assert result.returncode == 1 and "budget" in result.stderr and "Traceback" not in result.stderr
+    assert not out.exists() and not our_node_processes(domain)
