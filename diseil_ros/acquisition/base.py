@@ -9,19 +9,21 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
-from diseil_ros.policies.base import DiscretePolicy
 from diseil_ros.tasks.base import Task
+
+if TYPE_CHECKING:
+    from diseil_ros.policies.base import DiscretePolicy
 
 
 @dataclass
 class RoundContext:
     round_index: int
     task: Task
-    policy: DiscretePolicy
+    policy: "DiscretePolicy"
     obs_kind: str
     eta: float
     sample_resets: Callable[[int], np.ndarray]  # n -> (n, L) fresh collection configurations

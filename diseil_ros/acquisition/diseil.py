@@ -13,37 +13,13 @@ from typing import Any
 import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
+from diseil_ros.acquisition.perceive import make_prescriber, perceive
 from diseil_ros.config import RunConfig
 from diseil_ros.core.allocate import Allocation, allocate
-from diseil_ros.core.flagging import flag_step
-from diseil_ros.core.prescribe import (Candidate, Prescriber, Prescription,
-                                       PrescriptionRequest, RepresentativePrescriber, prescribe)
+from diseil_ros.core.prescribe import Candidate, Prescription, PrescriptionRequest, prescribe
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.types import Failure
-from diseil_ros.runner.rollout import Episode, rollout_configs, run_policy
-from diseil_ros.tasks.base import Task
-
-
-def perceive(task: Task, episodes: list[Episode], eta: float, run_length: int) -> list[Failure]:
-    """Flag each failed episode (eq:flag) and describe it at t* (eq:desc)."""
-    failures = []
-    for ep in episodes:
-        if ep.success:
-            continue
-        flag = flag_step(ep.losses, eta, run_length)
-        anchor = ep.anchors[flag.t_star]
-        failures.append(Failure(
-            episode_id=ep.episode_id, start_config=ep.config, loss_trace=ep.losses,
-            t_star=flag.t_star, crossed=flag.crossed, anchor_state=anchor,
-            descriptor=task.descriptor(anchor, flag.t_star, ep.length), episode_length=ep.length,
-        ))
-    return failures
-
-
-def make_prescriber(name: str) -> Prescriber:
-    if name == "representative":
-        return RepresentativePrescriber()
-    raise ValueError(f"unknown prescriber {name!r}")
+from diseil_ros.runner.rollout import rollout_configs, run_policy
 
 
 class Diseil(AcquisitionMethod):

@@ -5,22 +5,14 @@ decision from the same failures.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from diseil_ros.core.context import context_set
 from diseil_ros.core.partition import partition_failures
 from diseil_ros.core.prioritize import ClusterMemory, largest_mode, select_target
-from diseil_ros.core.types import Failure, FailureMode, Partition
+from diseil_ros.core.types import Allocation, Failure
 
-
-@dataclass
-class Allocation:
-    partition: Partition
-    target: FailureMode
-    largest: FailureMode
-    context: list[int]  # failure indices of S, in context order
+__all__ = ["Allocation", "allocate"]
 
 
 def allocate(failures: list[Failure], memory: ClusterMemory, round_index: int, *,

@@ -70,3 +70,13 @@ class Partition:
             if failure_index in mode.members:
                 return mode
         raise KeyError(failure_index)
+
+
+@dataclass
+class Allocation:
+    """The outcome of the allocation stage: the partition, the target, and S."""
+
+    partition: Partition
+    target: FailureMode
+    largest: FailureMode
+    context: list[int]  # failure indices of S, in context order

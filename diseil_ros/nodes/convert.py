@@ -5,9 +5,8 @@ import math
 
 import numpy as np
 
-from diseil_ros.core.allocate import Allocation
 from diseil_ros.core.prescribe import Kind, Prescription, Rejection
-from diseil_ros.core.types import Failure, FailureMode, Partition
+from diseil_ros.core.types import Allocation, Failure, FailureMode, Partition
 from diseil_ros.msg import (Demonstration, FailureMode as FailureModeMsg, FailureRecord, ModeSet,
                             Prescription as PrescriptionMsg, RejectedAttempt)
 from diseil_ros.tasks.base import ExpertTrajectory

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from rclpy.node import Node
 
-from diseil_ros.acquisition.diseil import perceive
+from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.msg import EpisodeEvent, FailureRecord, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure_msg, rows

@@ -11,7 +11,7 @@ import itertools
 
 from rclpy.node import Node
 
-from diseil_ros.acquisition.diseil import make_prescriber
+from diseil_ros.acquisition.perceive import make_prescriber
 from diseil_ros.core.prescribe import Candidate, PrescriptionRequest, prescribe
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import allocation, f64, failure, prescription_msg

@@ -2,11 +2,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from diseil_ros.policies.base import DiscretePolicy
 from diseil_ros.tasks.base import Task, TaskState
+
+if TYPE_CHECKING:  # the policy module imports torch; rollouts themselves do not need it
+    from diseil_ros.policies.base import DiscretePolicy
 
 
 @dataclass
@@ -23,7 +26,7 @@ class Episode:
         return len(self.actions)
 
 
-def run_policy(task: Task, policy: DiscretePolicy, obs_kind: str, state: TaskState,
+def run_policy(task: Task, policy: "DiscretePolicy", obs_kind: str, state: TaskState,
                configs: np.ndarray, first_id: int = 0) -> list[Episode]:
     """Step every episode of ``state`` under the policy until all are done."""
     b = state.batch
@@ -48,11 +51,11 @@ def run_policy(task: Task, policy: DiscretePolicy, obs_kind: str, state: TaskSta
     ]
 
 
-def rollout_configs(task: Task, policy: DiscretePolicy, obs_kind: str, configs: np.ndarray,
+def rollout_configs(task: Task, policy: "DiscretePolicy", obs_kind: str, configs: np.ndarray,
                     first_id: int = 0) -> list[Episode]:
     return run_policy(task, policy, obs_kind, task.reset(configs), configs, first_id)
 
 
-def success_rate(task: Task, policy: DiscretePolicy, obs_kind: str, configs: np.ndarray) -> float:
+def success_rate(task: Task, policy: "DiscretePolicy", obs_kind: str, configs: np.ndarray) -> float:
     episodes = rollout_configs(task, policy, obs_kind, configs)
     return float(np.mean([e.success for e in episodes]))

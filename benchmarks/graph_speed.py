@@ -1,0 +1,89 @@
+"""Node graph against the in-process loop: same seed, same decisions, how much slower.
+
+For each seed it runs `diseil run --in-process` and `diseil run` (the coordinator starting
+the six nodes) as separate processes, one after the other on an idle machine, and records
+the process wall time, the run's own wall time (from the first node answering to the last
+bag closed), the per-round split, and whether both made the same decisions.
+
+    .venv/bin/python benchmarks/graph_speed.py [--seeds 0 1 2] [--budget 20]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+DECISIONS = ["n_failures", "k", "mode_sizes", "target_mode_index", "context_episode_ids",
+             "prescription_kind", "cited_episode_ids", "start_config", "rejected", "goodness",
+             "expert_steps", "eta", "success_rate"]
+
+
+def timed_run(args: list[str], env: dict[str, str]) -> tuple[float, dict]:
+    out = Path(tempfile.mkdtemp(prefix="diseil-speed-")) / "run"
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "diseil_ros.cli", "run", *args, "--out", str(out)],
+                   env=env, check=True, capture_output=True, text=True)
+    return time.perf_counter() - start, json.loads((out / "summary.json").read_text())
+
+
+def per_round(summary: dict) -> dict[str, float]:
+    keys = ["shared_seconds", "fit_seconds", "rollout_seconds", "method_seconds", "expert_seconds"]
+    return {k: float(np.mean([r["timings"][k] for r in summary["rounds"]])) for k in keys}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--budget", type=int, default=20)
+    parser.add_argument("--out", default="results/graph_speed")
+    args = parser.parse_args()
+    env = os.environ.copy()
+    env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(180 + os.getpid() % 40))
+    rows = []
+    for seed in args.seeds:
+        common = ["--task", "gridworld", "--obs", "state", "--method", "diseil",
+                  "--budget", str(args.budget), "--seed", str(seed)]
+        local_s, local = timed_run(common + ["--in-process", "--no-progress"], env)
+        graph_s, graph = timed_run(common, env)
+        same = graph["success_curve"] == local["success_curve"] and all(
+            {k: g[k] for k in DECISIONS} == {k: l[k] for k in DECISIONS}
+            for g, l in zip(graph["rounds"], local["rounds"], strict=True))
+        rows.append({"seed": seed, "in_process_process_s": local_s, "graph_process_s": graph_s,
+                     "in_process_run_s": local["wall_seconds"], "graph_run_s": graph["wall_seconds"],
+                     "ratio_process": graph_s / local_s,
+                     "ratio_run": graph["wall_seconds"] / local["wall_seconds"],
+                     "same_decisions": same,
+                     "per_round_in_process": per_round(local), "per_round_graph": per_round(graph)})
+        print(json.dumps(rows[-1]), flush=True)
+    result = {"command": f"python benchmarks/graph_speed.py --seeds {' '.join(map(str, args.seeds))} "
+                         f"--budget {args.budget}",
+              "budget": args.budget, "runs": rows,
+              "mean_ratio_process": float(np.mean([r["ratio_process"] for r in rows])),
+              "mean_graph_process_s": float(np.mean([r["graph_process_s"] for r in rows])),
+              "mean_in_process_process_s": float(np.mean([r["in_process_process_s"] for r in rows]))}
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.with_suffix(".json").write_text(json.dumps(result, indent=2) + "\n")
+    lines = [f"# Node graph vs in-process, GridWorld state, B = {args.budget}", "",
+             f"Command: `{result['command']}`", "",
+             "| seed | in-process (s) | graph (s) | ratio | run-only ratio | same decisions |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['seed']} | {r['in_process_process_s']:.1f} | {r['graph_process_s']:.1f} | "
+                     f"{r['ratio_process']:.2f} | {r['ratio_run']:.2f} | {r['same_decisions']} |")
+    g, l = rows[0]["per_round_graph"], rows[0]["per_round_in_process"]
+    lines += ["", "Per round (seed %d), graph vs in-process, seconds:" % rows[0]["seed"], ""]
+    lines += [f"- {k}: {g[k]:.3f} vs {l[k]:.3f}" for k in g]
+    out.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
