@@ -66,7 +66,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from diseil_ros.runner.loop import run_in_process, write_summary
+    from diseil_ros.runner.loop import run_in_process
+    from diseil_ros.runner.summary import write_summary
 
     cfg = load_config(args.config, task=args.task,
                       overrides=_overrides(args, ["obs", "method", "budget", "seed"]))
@@ -101,7 +102,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _replay(args: argparse.Namespace) -> int:
     from diseil_ros.recording.replay import summary_from_run
-    from diseil_ros.runner.loop import write_summary_file
+    from diseil_ros.runner.summary import write_summary_file
 
     summary = summary_from_run(args.run_dir)
     if args.out is None:

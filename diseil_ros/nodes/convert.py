@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from array import array
 
 import numpy as np
 
@@ -15,6 +16,19 @@ from sensor_msgs.msg import Image
 
 def f64(values) -> np.ndarray:
     return np.asarray(values, dtype=float)
+
+
+def f64_field(values) -> array:
+    """A float64[] field value without a Python-level loop (rosidl takes array('d') as is)."""
+    out = array("d")
+    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return out
+
+
+def f32_field(values) -> array:
+    out = array("f")
+    out.frombytes(np.ascontiguousarray(values, dtype=np.float32).tobytes())
+    return out
 
 
 def rows(flat, width: int) -> np.ndarray:
@@ -46,7 +60,7 @@ def pack_observations(obs: np.ndarray, target) -> None:
     """Fill the state/images fields of an ObservationBatch or Demonstration."""
     if obs.ndim == 2:
         target.state_dim = obs.shape[1]
-        target.state = np.asarray(obs, np.float32).ravel().tolist()
+        target.state = f32_field(obs.ravel())
     else:
         target.images = [image_msg(o) for o in obs]
 

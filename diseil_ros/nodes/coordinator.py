@@ -124,7 +124,8 @@ class GraphRun:
                 if time.monotonic() > deadline:
                     raise RunFailed(f"service {client.srv_name} did not come up within {timeout:.0f} s")
                 time.sleep(0.02)
-        needs = [(topics.OBSERVATIONS, "subscribers", 3), (topics.ACTIONS, "publishers", 2),
+        needs = [(topics.OBSERVATIONS, "subscribers", 2), (topics.EXPERT_OBSERVATIONS, "subscribers", 1),
+                 (topics.ACTIONS, "publishers", 2),
                  (topics.ACTIONS, "subscribers", 1), (topics.STEP_LOSS, "subscribers", 1),
                  (topics.EPISODE_EVENTS, "subscribers", 1)]
         for topic, side, count in needs:
@@ -169,7 +170,7 @@ class GraphRun:
         from diseil_ros.msg import RoundReport, RunInfo
         from diseil_ros.recording.bags import RoundBag
         from diseil_ros.recording.replay import summary_from_run
-        from diseil_ros.runner.loop import SeedStreams
+        from diseil_ros.runner.seeds import SeedStreams
         from diseil_ros.srv import Fit, GetFailures, Partition, Prescribe, TrajectoryLoss
         from diseil_ros.tasks import make_task
 
@@ -275,9 +276,16 @@ class GraphRun:
 
 
 def package_versions() -> dict[str, str]:
-    import torch
+    """Versions as installed (read from package metadata: the coordinator never imports torch)."""
+    from importlib.metadata import PackageNotFoundError, version
 
-    return {"python": platform.python_version(), "numpy": np.__version__, "torch": torch.__version__}
+    out = {"python": platform.python_version(), "numpy": np.__version__}
+    for name in ("torch", "scikit-learn", "rosbags", "ros-jazzy-rclpy"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "not installed"
+    return out
 
 
 def write_manifest(out: Path, cfg: RunConfig, run_id: str, attach: bool,
@@ -300,7 +308,7 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
-    from diseil_ros.runner.loop import write_summary
+    from diseil_ros.runner.summary import write_summary
 
     ros_environment()
     pick_domain_id()

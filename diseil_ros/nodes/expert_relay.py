@@ -13,7 +13,7 @@ from rclpy.node import Node
 
 from diseil_ros.msg import ActionBatch, ObservationBatch
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import f64, rows
+from diseil_ros.nodes.convert import f64, f64_field, rows
 from diseil_ros.nodes.runtime import PeerDied, ServiceTimeout, call, declare_run_config, spin
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
 from diseil_ros.srv import Demonstrate, Rollout
@@ -29,8 +29,8 @@ class ExpertRelay(Node):
         self.io = Node("expert_relay_io")
         self.companions = [self.io]
         self.action_pub = self.io.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
-        self.io.create_subscription(ObservationBatch, topics.OBSERVATIONS, self._on_observations,
-                                    STREAM_QOS)
+        self.io.create_subscription(ObservationBatch, topics.EXPERT_OBSERVATIONS,
+                                    self._on_observations, STREAM_QOS)
         self.rollout = self.io.create_client(Rollout, topics.ROLLOUT)
         self.create_service(Demonstrate, topics.DEMONSTRATE, self._demonstrate)
         self._ids = itertools.count(topics.EXPERT_ROLLOUTS)
@@ -46,7 +46,7 @@ class ExpertRelay(Node):
             return
         self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
                                             episode_ids=list(msg.episode_ids), action_dim=1,
-                                            actions=[float(a) for a in actions]))
+                                            actions=f64_field(actions)))
 
     def _demonstrate(self, req: Demonstrate.Request, res: Demonstrate.Response):
         rollout = Rollout.Request(rollout_id=next(self._ids), purpose="demonstration",

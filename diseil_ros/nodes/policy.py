@@ -13,7 +13,7 @@ from rclpy.node import Node
 
 from diseil_ros.msg import ActionBatch, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import trajectory, unpack_observations
+from diseil_ros.nodes.convert import f64_field, trajectory, unpack_observations
 from diseil_ros.nodes.runtime import declare_run_config, spin
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
 from diseil_ros.policies import make_policy
@@ -51,12 +51,12 @@ class PolicyNode(Node):
         ids = list(msg.episode_ids)
         self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
                                             episode_ids=ids, action_dim=1,
-                                            actions=[float(a) for a in actions]))
+                                            actions=f64_field(actions)))
         key = (msg.rollout_id, msg.step)
         if key not in self._answered:  # a resent step is answered again but its loss counted once
             self._answered.add(key)
             self.loss_pub.publish(StepLossBatch(rollout_id=msg.rollout_id, step=msg.step,
-                                                episode_ids=ids, losses=[float(v) for v in losses]))
+                                                episode_ids=ids, losses=f64_field(losses)))
 
     def _fit(self, req: Fit.Request, res: Fit.Response) -> Fit.Response:
         try:

@@ -15,7 +15,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
 from diseil_ros.msg import ActionBatch, EpisodeEvent, ObservationBatch
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import demonstration_msg, f64, pack_observations, rows
+from diseil_ros.nodes.convert import demonstration_msg, f64, f64_field, pack_observations, rows
 from diseil_ros.nodes.runtime import declare_run_config, spin
 from diseil_ros.srv import ResetToConfig, RestoreAnchor, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
@@ -38,7 +38,10 @@ class SimBridge(Node):
         self.min_subscribers = self.declare_parameter("min_observation_subscribers", 1).value
         self.io = Node("sim_bridge_io")
         self.companions = [self.io]
-        self.obs_pub = self.create_publisher(ObservationBatch, topics.OBSERVATIONS, STREAM_QOS)
+        self.obs_pubs = {
+            "policy": self.create_publisher(ObservationBatch, topics.OBSERVATIONS, STREAM_QOS),
+            "expert": self.create_publisher(ObservationBatch, topics.EXPERT_OBSERVATIONS, STREAM_QOS),
+        }
         self.event_pub = self.create_publisher(EpisodeEvent, topics.EPISODE_EVENTS, STREAM_QOS)
         self.io.create_subscription(ActionBatch, topics.ACTIONS, self._on_actions, STREAM_QOS)
         self.create_service(Rollout, topics.ROLLOUT, self._rollout)
@@ -60,8 +63,9 @@ class SimBridge(Node):
         self._answered.clear()
         self._pending = (obs_msg.rollout_id, obs_msg.step)
         waited = 0.0
+        publisher = self.obs_pubs[obs_msg.controller]
         while True:
-            self.obs_pub.publish(obs_msg)
+            publisher.publish(obs_msg)
             if self._answered.wait(self.resend_after):
                 break
             waited += self.resend_after
@@ -74,9 +78,9 @@ class SimBridge(Node):
                              f"{list(answer.episode_ids)}, expected {ids}")
         return np.asarray(answer.actions, dtype=float).astype(np.int64)
 
-    def _wait_for_listeners(self) -> None:
+    def _wait_for_listeners(self, controller: str) -> None:
         for _ in range(500):
-            if self.obs_pub.get_subscription_count() >= self.min_subscribers:
+            if self.obs_pubs[controller].get_subscription_count() >= self.min_subscribers:
                 return
             threading.Event().wait(0.01)
 
@@ -113,7 +117,7 @@ class SimBridge(Node):
                                                 event=EpisodeEvent.START, purpose=req.purpose,
                                                 config=f64(configs[i]).tolist(),
                                                 from_anchor=from_anchor))
-        self._wait_for_listeners()
+        self._wait_for_listeners(req.controller)
         expert = req.controller == "expert"
         limit = self.task.horizon * 4
         lengths = np.zeros(b, np.int64)
@@ -127,7 +131,7 @@ class SimBridge(Node):
             pack_observations(obs, msg)
             privileged = self.task.anchor(state)[live]
             msg.privileged_dim = privileged.shape[1]
-            msg.privileged = privileged.ravel().tolist()
+            msg.privileged = f64_field(privileged.ravel())
             actions = self._exchange(msg, [ids[i] for i in live])
             full = np.zeros(b, np.int64)
             full[live] = actions

@@ -1,5 +1,6 @@
 """Topic and service names shared by the nodes."""
-OBSERVATIONS = "/diseil/observations"
+OBSERVATIONS = "/diseil/observations"  # steps the policy controls
+EXPERT_OBSERVATIONS = "/diseil/expert/observations"  # steps the expert controls
 ACTIONS = "/diseil/actions"
 STEP_LOSS = "/diseil/step_loss"
 EPISODE_EVENTS = "/diseil/episode_events"

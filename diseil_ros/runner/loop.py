@@ -8,7 +8,6 @@ has no failure.
 """
 from __future__ import annotations
 
-import json
 import platform
 import sys
 import time
@@ -24,6 +23,7 @@ from diseil_ros.core.budget import DemonstrationBudget
 from diseil_ros.core.flagging import calibrate_threshold
 from diseil_ros.policies import DiscretePolicy, make_policy
 from diseil_ros.runner.rollout import success_rate
+from diseil_ros.runner.seeds import SeedStreams
 from diseil_ros.tasks import Task, make_task
 from diseil_ros.tasks.base import ExpertTrajectory
 
@@ -44,24 +44,6 @@ class Dataset:
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         return np.concatenate(self.observations), np.concatenate(self.actions)
-
-
-class SeedStreams:
-    """Independent, reproducible streams per purpose, derived from the run seed."""
-
-    POLICY_STREAM = 7
-
-    def __init__(self, seed: int) -> None:
-        d0, resets, method = np.random.SeedSequence(seed).spawn(3)
-        self.seed = seed
-        self.d0 = np.random.default_rng(d0)
-        self.resets = np.random.default_rng(resets)
-        self.method = np.random.default_rng(method)
-
-    def policy_seed(self, fit_index: int) -> int:
-        """The torch seed of the fit after ``fit_index`` demonstrations."""
-        sequence = np.random.SeedSequence([self.seed, self.POLICY_STREAM, fit_index])
-        return int(sequence.generate_state(1)[0] % (2**31))
 
 
 def collect_demonstrations(task: Task, obs_kind: str, configs: np.ndarray) -> Dataset:
@@ -166,22 +148,3 @@ def _progress(cfg: RunConfig, enabled: bool):
 
     return tqdm(total=cfg.budget, desc=f"{cfg.task}/{cfg.obs}/{cfg.method} seed {cfg.seed}",
                 unit="demo", file=sys.stderr, leave=False)
-
-
-def write_summary(summary: dict[str, Any], out_dir: str | Path) -> Path:
-    return write_summary_file(summary, Path(out_dir) / "summary.json")
-
-
-def write_summary_file(summary: dict[str, Any], path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(summary, indent=2, default=_jsonable) + "\n")
-    return path
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")

@@ -12,8 +12,9 @@ import numpy as np
 
 from diseil_ros.config import RunConfig
 from diseil_ros.policies import make_policy
-from diseil_ros.runner.loop import SeedStreams, collect_demonstrations, fit_policy
+from diseil_ros.runner.loop import collect_demonstrations, fit_policy
 from diseil_ros.runner.rollout import success_rate
+from diseil_ros.runner.seeds import SeedStreams
 from diseil_ros.tasks import make_task
 
 DEFAULT_SIZES = (2, 4, 8, 12, 16, 20, 24, 32, 40, 60, 80)

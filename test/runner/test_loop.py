@@ -3,7 +3,8 @@ import json
 import pytest
 
 from diseil_ros.config import load_config
-from diseil_ros.runner.loop import run_in_process, write_summary
+from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.summary import write_summary
 from diseil_ros.runner.sweep import sweep_d0
 
 SMALL = {"budget": 3, "rollouts_per_round": 20, "policy": {"train_steps": 120}}
