@@ -18,6 +18,7 @@ import subprocess
 import sys
 import threading
 import time
+import uuid
 from pathlib import Path
 from typing import Any
 
@@ -316,7 +317,8 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
     out.mkdir(parents=True, exist_ok=True)
     if any(out.glob("round_*")):
         raise RunFailed(f"{out} already holds a run; choose a new output folder")
-    run_id = run_id or f"{cfg.task}-{cfg.obs}-{cfg.method}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    run_id = run_id or (f"{cfg.task}-{cfg.obs}-{cfg.method}-s{cfg.seed}-"
+                        f"{time.strftime('%Y%m%d-%H%M%S')}-{uuid.uuid4().hex[:6]}")
     params = out / "params.yaml"
     params.write_text(yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False))
     children = None if attach else Children(params, out / "logs")

@@ -13,7 +13,7 @@ from diseil_ros.runner.loop import run_in_process
 
 from .conftest import VENV_BIN, our_node_processes, our_shm_files, ros_env, run_cli, wait_for
 
-BUDGET = 3
+BUDGET = 20  # the README default
 DECISIONS = ["n_failures", "n_crossed", "k", "clustered", "silhouette", "mode_sizes",
              "largest_mode_size", "target_mode_index", "target_mode_size", "target_mean_peak_loss",
              "target_adjusted_severity", "context_episode_ids", "prescription_kind",
@@ -23,12 +23,17 @@ DECISIONS = ["n_failures", "n_crossed", "k", "clustered", "silhouette", "mode_si
 
 @pytest.fixture(scope="module")
 def graph_run(tmp_path_factory):
+    """The README's default run, through the installed coordinator (what `ros2 run` executes)."""
     from .conftest import _DOMAINS
 
     domain = next(_DOMAINS)
     out = tmp_path_factory.mktemp("graph") / "run"
-    result = run_cli(["run", "--task", "gridworld", "--obs", "state", "--method", "diseil",
-                      "--budget", str(BUDGET), "--seed", "0", "--out", str(out)], domain)
+    exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
+    assert exe.is_file(), "run scripts/setup.sh: it installs lib/diseil_ros/<node>"
+    result = subprocess.run([str(exe), "--ros-args", "-p", "task:=gridworld", "-p", "obs:=state",
+                             "-p", "method:=diseil", "-p", f"budget:={BUDGET}", "-p", "seed:=0",
+                             "-p", f"out:={out}"], env=ros_env(domain), capture_output=True,
+                            text=True, timeout=300, cwd=out.parent)
     assert result.returncode == 0, result.stderr[-3000:]
     return out, result, domain
 
@@ -107,21 +112,6 @@ def test_replay_reproduces_the_live_summary(graph_run, tmp_path):
     assert target.read_text() == (out / "summary.json").read_text()
 
 
-def test_installed_coordinator_runs_the_graph(tmp_path, domain):
-    """What `ros2 run diseil_ros coordinator` executes, with -p parameters."""
-    exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
-    assert exe.is_file(), "run scripts/setup.sh: it installs lib/diseil_ros/<node>"
-    out = tmp_path / "installed"
-    result = subprocess.run([str(exe), "--ros-args", "-p", "task:=gridworld", "-p", "obs:=state",
-                             "-p", "budget:=1", "-p", "seed:=0", "-p", f"out:={out}"],
-                            env=ros_env(domain), capture_output=True, text=True, timeout=240,
-                            cwd=tmp_path)
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert json.loads((out / "summary.json").read_text())["demonstrations_used"] == 1
-    assert (out / "round_001" / "metadata.yaml").is_file()
-    assert not our_node_processes(domain)
-
-
 def test_unknown_coordinator_parameter_is_an_error(tmp_path, domain):
     exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
     result = subprocess.run([str(exe), "--ros-args", "-p", "budgett:=3", "-p", f"out:={tmp_path}"],
@@ -173,3 +163,38 @@ def test_a_budget_below_zero_is_refused_before_any_node_starts(tmp_path, domain)
                             env=ros_env(domain), capture_output=True, text=True, timeout=60)
     assert result.returncode == 1 and "budget" in result.stderr and "Traceback" not in result.stderr
     assert not out.exists() and not our_node_processes(domain)
+
+
+def test_attach_to_nodes_started_elsewhere(tmp_path, domain):
+    """Nodes started by hand (another terminal, another host) and a coordinator that attaches."""
+    import yaml
+
+    from diseil_ros.config import load_config, to_ros_parameters
+    from diseil_ros.nodes.coordinator import CHILDREN
+
+    params = tmp_path / "params.yaml"
+    params.write_text(yaml.safe_dump(to_ros_parameters(load_config())))
+    lib = VENV_BIN.parent / "lib" / "diseil_ros"
+    nodes = [subprocess.Popen([str(lib / name), "--ros-args", "--params-file", str(params)],
+                              env=ros_env(domain), stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL) for name in CHILDREN]
+    try:
+        out = tmp_path / "attached"
+        result = run_cli(["run", "--attach", "--budget", "2", "--out", str(out)], domain)
+        assert result.returncode == 0, result.stderr[-3000:]
+        manifest = json.loads((out / "manifest.json").read_text())
+        assert manifest["attach"] is True and manifest["nodes"] == {}
+        assert json.loads((out / "summary.json").read_text())["demonstrations_used"] == 2
+        assert all(node.poll() is None for node in nodes), "attached nodes must keep running"
+        # a second run on the same nodes starts from a fresh dataset and memory
+        again = run_cli(["run", "--attach", "--budget", "2", "--out", str(tmp_path / "again")], domain)
+        assert again.returncode == 0, again.stderr[-3000:]
+        first = json.loads((out / "summary.json").read_text())
+        second = json.loads((tmp_path / "again" / "summary.json").read_text())
+        assert first["success_curve"] == second["success_curve"]
+    finally:
+        for node in nodes:
+            node.send_signal(signal.SIGINT)
+        for node in nodes:
+            node.wait(timeout=30)
+    assert not our_node_processes(domain)
