@@ -10,11 +10,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 from typing import Any, Sequence
 
 from diseil_ros.config import ConfigError, load_config
+from diseil_ros.paths import default_run_dir
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -71,7 +71,7 @@ def _run(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.config, task=args.task,
                       overrides=_overrides(args, ["obs", "method", "budget", "seed"]))
-    out = args.out or Path("bags") / f"{cfg.task}-{cfg.obs}-{cfg.method}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+    out = args.out or default_run_dir(cfg)
     if args.in_process:
         summary = run_in_process(cfg, progress=not args.no_progress)
         write_summary(summary, out)

@@ -27,3 +27,10 @@ def interface_dir() -> Path:
     from ament_index_python.packages import get_package_share_directory
 
     return Path(get_package_share_directory("diseil_ros")) / "msg"
+
+
+def default_run_dir(cfg) -> Path:
+    """bags/<task>-<obs>-<method>-s<seed>-<time>: where a run goes when no --out is given."""
+    import time
+
+    return Path("bags") / f"{cfg.task}-{cfg.obs}-{cfg.method}-s{cfg.seed}-{time.strftime('%Y%m%d-%H%M%S')}"

@@ -16,7 +16,6 @@ import platform
 import signal
 import subprocess
 import sys
-import threading
 import time
 import uuid
 from pathlib import Path
@@ -27,9 +26,10 @@ import yaml
 
 from diseil_ros.config import RunConfig, to_ros_parameters
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.shm import clean_orphaned_segments
 from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config,
-                                      ros_environment)
+                                      ros_environment, spinning_node)
+from diseil_ros.nodes.shm import clean_orphaned_segments
+from diseil_ros.paths import default_run_dir
 
 CHILDREN = ["sim_bridge", "policy", "failure_monitor", "clusterer", "prescriber", "expert_relay"]
 
@@ -305,10 +305,6 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
               timeout: float = 120.0, startup_timeout: float = 60.0,
               args: list[str] | None = None) -> dict[str, Any]:
     """Start (or attach to) the graph, run, write summary.json, and stop everything."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-
     from diseil_ros.runner.summary import write_summary
 
     ros_environment()
@@ -322,27 +318,17 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
     params = out / "params.yaml"
     params.write_text(yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False))
     children = None if attach else Children(params, out / "logs")
-    context = rclpy.Context()
-    rclpy.init(args=args, context=context)
-    node = Node("coordinator", context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
     try:
-        write_manifest(out, cfg, run_id, attach, children)
-        run = GraphRun(node, cfg, out, run_id, children, timeout)
-        run.wait_for_graph(startup_timeout)
-        summary = run.run()
-        write_summary(summary, out)
-        return summary
+        with spinning_node("coordinator", args) as node:
+            write_manifest(out, cfg, run_id, attach, children)
+            run = GraphRun(node, cfg, out, run_id, children, timeout)
+            run.wait_for_graph(startup_timeout)
+            summary = run.run()
+            write_summary(summary, out)
+            return summary
     finally:
         if children is not None:
             children.stop()
-        executor.shutdown()
-        spinner.join(timeout=5)
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
         clean_orphaned_segments(after_own_shutdown=True)
 
 
@@ -382,8 +368,7 @@ def main(args: list[str] | None = None) -> int:
     argv = sys.argv if args is None else args
     try:
         cfg, extra = CoordinatorNode.read(argv)
-        out = Path(extra["out"] or Path("bags") / f"{cfg.task}-{cfg.obs}-{cfg.method}-s{cfg.seed}-"
-                   f"{time.strftime('%Y%m%d-%H%M%S')}")
+        out = Path(extra["out"]) if extra["out"] else default_run_dir(cfg)
         summary = run_graph(cfg, out, attach=extra["attach"], run_id=extra["run_id"] or None,
                             timeout=extra["service_timeout_s"],
                             startup_timeout=extra["startup_timeout_s"], args=argv)

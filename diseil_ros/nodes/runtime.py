@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import threading
 import time
+from contextlib import contextmanager
 from typing import Any, Callable, Iterable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -119,6 +120,33 @@ def _spin_quietly(executor) -> None:
     except Exception:  # the context went away under a waiting executor at shutdown
         if rclpy.ok():
             raise
+
+
+@contextmanager
+def spinning_node(name: str, args: list[str] | None = None, domain_id: int | None = None):
+    """A node on its own context, spun by a SingleThreadedExecutor on a background thread,
+    so the calling thread can wait on service futures; everything is shut down on exit."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    context = rclpy.Context()
+    if domain_id is None:
+        rclpy.init(args=args, context=context)
+    else:
+        rclpy.init(args=args, context=context, domain_id=domain_id)
+    node = Node(name, context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    spinner = threading.Thread(target=_spin_quietly, args=(executor,), daemon=True)
+    spinner.start()
+    try:
+        yield node
+    finally:
+        executor.shutdown()
+        spinner.join(timeout=5)
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
 
 
 class ServiceTimeout(RuntimeError):

@@ -1,9 +1,7 @@
 """Malformed service requests get an error response, and the node keeps serving."""
 import os
-import threading
 import time
 
-import numpy as np
 import pytest
 
 from diseil_ros.config import load_config, to_ros_parameters
@@ -18,12 +16,10 @@ GOOD = [0, 0, 4, 4, 1, 1, 2, 2, 3, 3]
 @pytest.fixture(scope="module")
 def graph(tmp_path_factory):
     """The six nodes as processes, and a client node in this process."""
-    import rclpy
     import yaml
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
 
     from diseil_ros.nodes.coordinator import Children
+    from diseil_ros.nodes.runtime import spinning_node
 
     domain = next(_DOMAINS)
     tmp = tmp_path_factory.mktemp("services")
@@ -32,21 +28,11 @@ def graph(tmp_path_factory):
     saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
     os.environ.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     children = Children(params, tmp / "logs")
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = Node("probe", context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
     try:
-        yield node, children
+        with spinning_node("probe", domain_id=domain) as node:
+            yield node, children
     finally:
         children.stop()
-        executor.shutdown()
-        spinner.join(timeout=5)
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
         for key, value in saved.items():
             if value is None:
                 os.environ.pop(key, None)
