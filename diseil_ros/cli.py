@@ -55,6 +55,17 @@ def _parser() -> argparse.ArgumentParser:
     replay.add_argument("--out", type=Path, default=None,
                         help="where to write the summary (default: print it)")
 
+    bench = sub.add_parser("bench", help="run a grid of methods and seeds, then aggregate")
+    csv = lambda cast: (lambda text: [cast(v) for v in text.split(",") if v])  # noqa: E731
+    bench.add_argument("--task", type=csv(str), default=["gridworld"])
+    bench.add_argument("--obs", type=csv(str), default=["state"])
+    bench.add_argument("--methods", default="all",
+                       help="comma-separated method names, or 'all' (every method for the task)")
+    bench.add_argument("--seeds", type=int, default=9)
+    bench.add_argument("--budget", type=csv(int), default=[20])
+    bench.add_argument("--jobs", type=int, default=2)
+    bench.add_argument("--out", type=Path, required=True)
+
     sweep = sub.add_parser("sweep-d0", help="behaviour-cloning sweep that picks |D0|")
     _common(sweep)
     sweep.add_argument("--seeds", type=int, default=3)
@@ -112,9 +123,22 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from diseil_ros.acquisition import methods_for
+    from diseil_ros.analysis.bench import grid, run_bench
+
+    methods = {t: methods_for(t) if args.methods == "all" else args.methods.split(",")
+               for t in args.task}
+    jobs = [job for t in args.task
+            for job in grid([t], args.obs, methods[t], args.seeds, args.budget)]
+    run_bench(jobs, args.out, workers=args.jobs)
+    print(args.out / "table.md")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay}
+    commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay, "bench": _bench}
     try:
         return commands[args.command](args)
     except KeyboardInterrupt:

@@ -46,6 +46,13 @@ class Dataset:
         return np.concatenate(self.observations), np.concatenate(self.actions)
 
 
+def fingerprint(configs: np.ndarray) -> str:
+    """A short hash of a set of configurations, so runs can prove they shared it."""
+    import hashlib
+
+    return hashlib.sha256(np.ascontiguousarray(configs, dtype=np.float64).tobytes()).hexdigest()[:16]
+
+
 def collect_demonstrations(task: Task, obs_kind: str, configs: np.ndarray) -> Dataset:
     data = Dataset()
     for config in configs:
@@ -132,6 +139,9 @@ def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
         "total_expert_steps": budget.total_expert_steps,
         "stopped_early": stopped_early,
         "heldout_size": len(heldout),
+        "fairness": {"d0_sha": fingerprint(d0_configs), "heldout_sha": fingerprint(heldout),
+                     "expert": f"{cfg.task}:{type(task).__name__}.expert_actions",
+                     "policy": type(policy).__name__},
         "rounds": rounds,
         "initial_shared_seconds": initial_shared,
         "wall_seconds": time.perf_counter() - wall0,

@@ -1,0 +1,1 @@
+"""Offline analysis of finished runs: tables, figures, reports (no ROS needed)."""

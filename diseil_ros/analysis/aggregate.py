@@ -1,0 +1,83 @@
+"""Per-setting aggregation of run summaries, with the fairness checks built in."""
+from __future__ import annotations
+
+from collections import defaultdict
+from typing import Any
+
+import numpy as np
+
+
+class UnfairComparison(AssertionError):
+    pass
+
+
+def mean_se(values) -> tuple[float, float]:
+    arr = np.asarray(list(values), float)
+    if arr.size == 0:
+        return float("nan"), float("nan")
+    se = float(arr.std(ddof=1) / np.sqrt(arr.size)) if arr.size > 1 else 0.0
+    return float(arr.mean()), se
+
+
+def setting_key(summary: dict[str, Any]) -> str:
+    return f"{summary['task']}/{summary['obs']}/B{summary['budget']}"
+
+
+def check_fairness(runs: list[dict[str, Any]]) -> None:
+    """Same D0, held-out set, expert and policy per seed; exactly B demonstrations or a
+    recorded early stop."""
+    by_seed: dict[int, set[tuple]] = defaultdict(set)
+    heldout = set()
+    for s in runs:
+        f = s["fairness"]
+        by_seed[s["seed"]].add((f["d0_sha"], f["expert"], f["policy"], s["d0_size"]))
+        heldout.add(f["heldout_sha"])
+        if s["demonstrations_used"] != s["budget"] and not s["stopped_early"]:
+            raise UnfairComparison(f"{s['method']} seed {s['seed']} spent {s['demonstrations_used']} "
+                                   f"of {s['budget']} demonstrations without a recorded early stop")
+    if len(heldout) != 1:
+        raise UnfairComparison(f"runs of one setting used {len(heldout)} different held-out sets")
+    for seed, seen in by_seed.items():
+        if len(seen) != 1:
+            raise UnfairComparison(f"seed {seed}: methods differ in D0, expert or policy: {sorted(seen)}")
+
+
+def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
+    """{setting: {"d0_size", "initial_sr", "methods": {method: stats}}}."""
+    settings: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    for s in summaries:
+        settings[setting_key(s)].append(s)
+    out: dict[str, Any] = {}
+    for key, runs in sorted(settings.items()):
+        check_fairness(runs)
+        methods: dict[str, Any] = {}
+        by_method: dict[str, list[dict[str, Any]]] = defaultdict(list)
+        for s in runs:
+            by_method[s["method"]].append(s)
+        for method, group in sorted(by_method.items()):
+            group.sort(key=lambda s: s["seed"])
+            finals = [100 * s["final_success_rate"] for s in group]
+            curves = [np.asarray(s["success_curve"], float) * 100 for s in group]
+            length = max(len(c) for c in curves)
+            padded = np.array([np.pad(c, (0, length - len(c)), mode="edge") for c in curves])
+            goodness = [r["goodness"] for s in group for r in s["rounds"]]
+            m, se = mean_se(finals)
+            g, gse = mean_se(goodness)
+            methods[method] = {
+                "seeds": [s["seed"] for s in group], "per_seed_final": finals,
+                "mean": m, "se": se,
+                "mean_curve": padded.mean(axis=0).tolist(),
+                "se_curve": (padded.std(axis=0, ddof=1) / np.sqrt(len(group))).tolist()
+                if len(group) > 1 else [0.0] * length,
+                "goodness": {"mean": g, "se": gse, "n": len(goodness)},
+                "stopped_early": sum(1 for s in group if s["stopped_early"]),
+                "failures_per_round": float(np.mean([r.get("n_failures", 0) for s in group
+                                                     for r in s["rounds"]] or [0])),
+                "wall_seconds": float(np.mean([s["wall_seconds"] for s in group])),
+            }
+        first = runs[0]
+        out[key] = {"task": first["task"], "obs": first["obs"], "budget": first["budget"],
+                    "d0_size": first["d0_size"],
+                    "initial_sr": mean_se([100 * s["initial_success_rate"] for s in runs])[0],
+                    "methods": methods}
+    return out

@@ -1,0 +1,72 @@
+"""The benchmark harness: a grid of task x obs x method x seed x budget, run in parallel
+processes, resumable (a run whose summary.json exists is skipped), then aggregated."""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from diseil_ros.analysis.aggregate import aggregate
+from diseil_ros.analysis.report import budget_figure, goodness_markdown, learning_curves, table_markdown
+
+
+@dataclass(frozen=True)
+class Job:
+    task: str
+    obs: str
+    method: str
+    seed: int
+    budget: int
+
+    @property
+    def name(self) -> str:
+        return f"{self.task}-{self.obs}-{self.method}-B{self.budget}-s{self.seed}"
+
+
+def _run(job: Job, runs_dir: str) -> tuple[str, float]:
+    from diseil_ros.config import load_config
+    from diseil_ros.runner.loop import run_in_process
+    from diseil_ros.runner.summary import write_summary
+
+    start = time.perf_counter()
+    cfg = load_config(task=job.task, overrides={"obs": job.obs, "method": job.method,
+                                                "seed": job.seed, "budget": job.budget})
+    summary = run_in_process(cfg, progress=False)
+    write_summary(summary, Path(runs_dir) / job.name)
+    return job.name, time.perf_counter() - start
+
+
+def grid(tasks, obs, methods, seeds: int, budgets) -> list[Job]:
+    return [Job(t, o, m, s, b) for t in tasks for o in obs for b in budgets for m in methods
+            for s in range(seeds)]
+
+
+def run_bench(jobs: list[Job], out: Path, workers: int = 2) -> dict[str, Any]:
+    runs_dir = out / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    todo = [j for j in jobs if not (runs_dir / j.name / "summary.json").exists()]
+    print(f"bench: {len(jobs)} runs, {len(jobs) - len(todo)} already done, {len(todo)} to run "
+          f"on {workers} processes", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    if todo:
+        with ProcessPoolExecutor(workers) as pool:
+            futures = [pool.submit(_run, j, str(runs_dir)) for j in todo]
+            for done, future in enumerate(as_completed(futures), start=1):
+                name, seconds = future.result()
+                elapsed = time.perf_counter() - t0
+                eta = elapsed / done * (len(todo) - done)
+                print(f"bench: [{done}/{len(todo)}] {name} {seconds:.1f} s "
+                      f"(elapsed {elapsed:.0f} s, about {eta:.0f} s left)", file=sys.stderr, flush=True)
+    summaries = [json.loads((runs_dir / j.name / "summary.json").read_text()) for j in jobs]
+    results = aggregate(summaries)
+    (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    (out / "table.md").write_text(table_markdown(results))
+    (out / "goodness.md").write_text(goodness_markdown(results))
+    figures = learning_curves(results, out) + budget_figure(results, out)
+    print(f"bench: wrote {out / 'results.json'}, table.md, goodness.md and "
+          f"{len(figures)} figures in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    return results
