@@ -28,6 +28,8 @@ class RoundContext:
     eta: float
     sample_resets: Callable[[int], np.ndarray]  # n -> (n, L) fresh collection configurations
     rng: np.random.Generator  # the method's own seeded stream
+    dataset: Any = None  # D, for methods that fit their own models on it (gates, classifiers)
+    fit_seed: int = 0  # the seed of the round's policy fit; auxiliary models derive theirs
 
 
 @dataclass
@@ -39,10 +41,13 @@ class Acquisition:
     anchor_state: np.ndarray | None
     record: dict[str, Any] = field(default_factory=dict)  # JSON-serialisable round details
     timings: dict[str, float] = field(default_factory=dict)
+    labelled_states: np.ndarray | None = None  # (Q, P) anchors: expert actions at single states
 
 
 class AcquisitionMethod(ABC):
     name: str
+    stop_reason: str | None = None  # why acquire() returned None
+
 
     @abstractmethod
     def acquire(self, ctx: RoundContext) -> Acquisition | None:

@@ -54,6 +54,11 @@ _METHODS: dict[str, Factory] = {
     "a2-random": _lazy("a2_random", "UniformRandomFailure"),
     "a3-greedy": _lazy("a3_greedy", "GreedyWorstLoss"),
     "a8-fallback": _lazy("a8_fallback", "FallbackRuleOnly"),
+    "safedagger": _lazy("safedagger", "SafeDAgger"),
+    "dropoutdagger": _lazy("dropoutdagger", "DropoutDAgger"),
+    "ensembledagger": _lazy("ensembledagger", "EnsembleDAgger"),
+    "thriftydagger": _lazy("thriftydagger", "ThriftyDAgger"),
+    "stagger": _lazy("stagger", "Stagger"),
     "diffdagger": _needs_diffusion,
 }
 

@@ -97,15 +97,20 @@ def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
     round_index = 0
     while not budget.exhausted:
         round_index += 1
-        ctx = RoundContext(round_index, task, policy, cfg.obs, eta, sample_resets, streams.method)
+        ctx = RoundContext(round_index, task, policy, cfg.obs, eta, sample_resets, streams.method,
+                           dataset=data, fit_seed=streams.policy_seed(round_index - 1))
         acquisition = method.acquire(ctx)
         if acquisition is None:
-            stopped_early = f"round {round_index}: no failure in {cfg.rollouts_per_round} rollouts"
+            stopped_early = f"round {round_index}: " + (
+                method.stop_reason or f"no failure in {cfg.rollouts_per_round} rollouts")
             break
         t_expert = time.perf_counter()
-        start = (task.restore(acquisition.anchor_state) if acquisition.from_anchor
-                 else task.reset(acquisition.config))
-        demo = task.expert_demonstration(start, cfg.obs)
+        if acquisition.labelled_states is not None:
+            demo = task.expert_labels(task.restore(acquisition.labelled_states), cfg.obs)
+        else:
+            start = (task.restore(acquisition.anchor_state) if acquisition.from_anchor
+                     else task.reset(acquisition.config))
+            demo = task.expert_demonstration(start, cfg.obs)
         goodness = float(np.mean(policy.loss(demo.observations, demo.actions)))
         budget.spend(demo.expert_steps)
         data.add(demo)

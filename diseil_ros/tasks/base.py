@@ -108,6 +108,10 @@ class Task(ABC):
     @abstractmethod
     def expert_actions(self, state: TaskState) -> np.ndarray: ...
 
+    def expert_labels(self, states: TaskState, kind: str) -> ExpertTrajectory:
+        """The expert's action at each of a batch of single states (no rollout)."""
+        return ExpertTrajectory(self.observe(states, kind), self.expert_actions(states), True)
+
     def expert_demonstration(self, state: TaskState, kind: str) -> ExpertTrajectory:
         """Let the expert control a batch-of-one state until the episode ends."""
         if state.batch != 1:

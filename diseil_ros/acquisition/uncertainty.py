@@ -1,0 +1,107 @@
+"""Auxiliary models the query gates read: bootstrap ensembles, Monte-Carlo dropout, and a
+binary classifier, all of the round policy's own class, fitted on D each round.
+
+Shapes: ``probs(obs)`` returns (K, B, A) action distributions for B observations.
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from diseil_ros.config import PolicyConfig
+from diseil_ros.policies import DiscretePolicy, make_policy
+
+
+def aux_seed(fit_seed: int, stream: int, member: int = 0) -> int:
+    return int(np.random.SeedSequence([fit_seed, 1000 + stream, member]).generate_state(1)[0] % 2**31)
+
+
+def total_variation_spread(probs: np.ndarray) -> np.ndarray:
+    """Mean over members of TV(p_k, p_mean): the disagreement of (K, B, A) distributions."""
+    mean = probs.mean(axis=0, keepdims=True)
+    return 0.5 * np.abs(probs - mean).sum(axis=2).mean(axis=0)
+
+
+def discrepancy(probs: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """1 - mean probability of the learner's action: how much the members disagree with it."""
+    mean = probs.mean(axis=0)
+    return 1.0 - mean[np.arange(len(actions)), actions]
+
+
+class Ensemble:
+    """K members, each fitted on a bootstrap resample of D's demonstrations."""
+
+    def __init__(self, obs_kind: str, obs_shape, n_actions: int, config: PolicyConfig, size: int):
+        self.members = [make_policy(obs_kind, obs_shape, n_actions, config) for _ in range(size)]
+
+    def fit(self, observations: list[np.ndarray], actions: list[np.ndarray], fit_seed: int,
+            stream: int) -> None:
+        rng = np.random.default_rng(aux_seed(fit_seed, stream))
+        for k, member in enumerate(self.members):
+            picks = rng.integers(0, len(actions), len(actions))
+            member.fit(np.concatenate([observations[i] for i in picks]),
+                       np.concatenate([actions[i] for i in picks]), aux_seed(fit_seed, stream, k + 1))
+
+    def probs(self, observations: np.ndarray) -> np.ndarray:
+        return np.stack([np.exp(m.log_probs(observations)) for m in self.members])
+
+
+def with_dropout(net: nn.Module, p: float) -> nn.Module:
+    """Insert Dropout(p) after every ReLU that feeds a Linear layer (the dense head)."""
+    if isinstance(net, nn.Sequential):
+        layers: list[nn.Module] = []
+        children = list(net.children())
+        for i, child in enumerate(children):
+            layers.append(with_dropout(child, p))
+            following = children[i + 1] if i + 1 < len(children) else None
+            if isinstance(child, nn.ReLU) and isinstance(following, nn.Linear):
+                layers.append(nn.Dropout(p))
+        return nn.Sequential(*layers)
+    return net
+
+
+class DropoutModel:
+    """The policy's architecture with dropout in its dense layers, sampled K times (MC dropout)."""
+
+    def __init__(self, obs_kind: str, obs_shape, n_actions: int, config: PolicyConfig,
+                 rate: float, samples: int) -> None:
+        self.policy = make_policy(obs_kind, obs_shape, n_actions, config)
+        base_build = self.policy.build
+        self.policy.build = lambda: with_dropout(base_build(), rate)  # type: ignore[method-assign]
+        self.samples = samples
+
+    def fit(self, observations: np.ndarray, actions: np.ndarray, seed: int) -> None:
+        self.policy.fit(observations, actions, seed)
+
+    @torch.no_grad()
+    def probs(self, observations: np.ndarray, seed: int) -> np.ndarray:
+        net = self.policy._require_fit()
+        x = self.policy._tensor(observations)
+        torch.manual_seed(seed)
+        net.train()  # dropout on
+        try:
+            return np.stack([torch.softmax(net(x), dim=-1).numpy() for _ in range(self.samples)])
+        finally:
+            net.eval()
+
+
+class BinaryClassifier:
+    """P(label = 1 | observation) with the policy's architecture and two outputs."""
+
+    def __init__(self, obs_kind: str, obs_shape, config: PolicyConfig) -> None:
+        self.net: DiscretePolicy = make_policy(obs_kind, obs_shape, 2, config)
+        self.constant: float | None = None
+
+    def fit(self, observations: np.ndarray, labels: np.ndarray, seed: int) -> None:
+        labels = np.asarray(labels, np.int64)
+        if labels.min() == labels.max():  # one class only: nothing to learn
+            self.constant = float(labels[0])
+            return
+        self.constant = None
+        self.net.fit(observations, labels, seed)
+
+    def prob(self, observations: np.ndarray) -> np.ndarray:
+        if self.constant is not None:
+            return np.full(len(observations), self.constant)
+        return np.exp(self.net.log_probs(observations))[:, 1]
