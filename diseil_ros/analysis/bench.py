@@ -3,6 +3,7 @@ processes, resumable (a run whose summary.json exists is skipped), then aggregat
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -33,8 +34,11 @@ def _run(job: Job, runs_dir: str) -> tuple[str, float]:
     from diseil_ros.runner.summary import write_summary
 
     start = time.perf_counter()
-    cfg = load_config(task=job.task, overrides={"obs": job.obs, "method": job.method,
-                                                "seed": job.seed, "budget": job.budget})
+    overrides: dict[str, Any] = {"obs": job.obs, "method": job.method, "seed": job.seed,
+                                 "budget": job.budget}
+    if os.environ.get("DISEIL_BENCH_TINY"):  # the harness's own tests: small and fast
+        overrides.update(rollouts_per_round=12, d0_size=10, policy={"train_steps": 40})
+    cfg = load_config(task=job.task, overrides=overrides)
     summary = run_in_process(cfg, progress=False)
     write_summary(summary, Path(runs_dir) / job.name)
     return job.name, time.perf_counter() - start

@@ -1,0 +1,154 @@
+"""The query gates on constructed cases: the signal crosses -> the expert is called from that state."""
+import numpy as np
+import pytest
+
+from diseil_ros.acquisition.base import RoundContext
+from diseil_ros.acquisition.gated import GatedDAgger
+from diseil_ros.acquisition.uncertainty import discrepancy, total_variation_spread, with_dropout
+from diseil_ros.config import load_config
+from diseil_ros.policies import make_policy
+from diseil_ros.runner.loop import collect_demonstrations, fit_policy
+
+LAYOUT = np.array([[0, 0, 0, 4, 2, 0, 2, 1, 2, 2]], float)  # straight run along row 0
+
+
+class Scripted:
+    """A policy that always moves right, with a fixed NLL."""
+
+    def act(self, obs):
+        return np.full(len(obs), 3), np.full(len(obs), 0.1)
+
+
+def _ctx(gridworld, policy, configs, dataset=None):
+    queue = iter([configs])
+    return RoundContext(1, gridworld, policy, "state", 0.1, lambda n: next(queue),
+                        np.random.default_rng(0), dataset=dataset, fit_seed=3)
+
+
+def test_total_variation_spread_and_discrepancy_by_hand():
+    probs = np.array([[[1.0, 0.0]], [[0.0, 1.0]]])  # two members disagree completely
+    assert total_variation_spread(probs) == pytest.approx([0.5])
+    assert discrepancy(probs, np.array([0])) == pytest.approx([0.5])
+    same = np.array([[[0.7, 0.3]], [[0.7, 0.3]]])
+    assert total_variation_spread(same) == pytest.approx([0.0])
+    assert discrepancy(same, np.array([1])) == pytest.approx([0.7])
+
+
+def test_the_expert_is_called_from_the_state_where_the_gate_first_fires(gridworld):
+    cfg = load_config(overrides={"rollouts_per_round": 1})
+
+    class AtStep2(GatedDAgger):
+        name = "at-step-2"
+
+        def prepare(self, ctx):
+            self.calls = 0
+
+        def gate(self, ctx, observations, actions):
+            self.calls += 1
+            return np.array([self.calls >= 3]), np.array([float(self.calls)])
+
+    method = AtStep2(cfg)
+    acquisition = method.acquire(_ctx(gridworld, Scripted(), LAYOUT))
+    # steps 0 and 1 move right; the gate fires at step 2 with the agent on (0, 2)
+    assert acquisition.from_anchor
+    assert acquisition.anchor_state[:3].tolist() == [0.0, 2.0, 2.0]
+    assert acquisition.record["anchor_step"] == 2
+    demo = gridworld.expert_demonstration(gridworld.restore(acquisition.anchor_state), "state")
+    assert demo.success and demo.expert_steps == 2
+
+
+def test_no_crossing_in_any_pool_stops_with_a_reason(gridworld):
+    cfg = load_config(overrides={"rollouts_per_round": 1})
+
+    class Never(GatedDAgger):
+        name = "never"
+
+        def prepare(self, ctx):
+            pass
+
+        def gate(self, ctx, observations, actions):
+            return np.zeros(len(observations), bool), np.zeros(len(observations))
+
+    method = Never(cfg)
+    ctx = RoundContext(1, gridworld, Scripted(), "state", 0.1, lambda n: LAYOUT,
+                       np.random.default_rng(0), fit_seed=3)
+    assert method.acquire(ctx) is None and "no query" in method.stop_reason
+
+
+@pytest.fixture(scope="module")
+def fitted(gridworld):
+    cfg = load_config(overrides={"policy": {"train_steps": 150}})
+    data = collect_demonstrations(gridworld, "state", gridworld.heldout_configs()[:20])
+    policy = make_policy("state", gridworld.observation_shape("state"), 4, cfg.policy)
+    fit_policy(policy, data, 0, 0.99)
+    return cfg, data, policy
+
+
+def _prepared(method_cls, cfg, data, policy, gridworld):
+    method = method_cls(cfg)
+    method.prepare(_ctx(gridworld, policy, LAYOUT, data))
+    return method
+
+
+def test_ensembledagger_fires_where_the_members_disagree(fitted, gridworld):
+    from diseil_ros.acquisition.ensembledagger import EnsembleDAgger
+
+    cfg, data, policy = fitted
+    method = _prepared(EnsembleDAgger, cfg, data, policy, gridworld)
+    obs, _ = data.arrays()
+    learner, _ = policy.act(obs)
+    fires, _ = method.gate(None, obs, learner)
+    assert fires.mean() <= 0.05  # calibrated at the 0.99 quantile of D's own states
+    # a learner action the ensemble gives no mass to is a discrepancy: the gate fires
+    probs = method.ensemble.probs(obs)
+    unlikely = probs.mean(axis=0).argmin(axis=1)
+    fires, _ = method.gate(None, obs, unlikely)
+    assert fires.mean() > 0.9
+
+
+def test_dropoutdagger_threshold_and_signal(fitted, gridworld):
+    from diseil_ros.acquisition.dropoutdagger import DropoutDAgger
+
+    cfg, data, policy = fitted
+    method = _prepared(DropoutDAgger, cfg, data, policy, gridworld)
+    obs, acts = data.arrays()
+    fires, spread = method.gate(None, obs, acts)
+    assert fires.mean() <= 0.05 and np.all(spread >= 0)
+    noise = np.random.default_rng(0).random(obs.shape).astype(np.float32)  # far from any state
+    fires, spread_far = method.gate(None, noise, acts)
+    assert spread_far.mean() > spread.mean()
+
+
+def test_with_dropout_inserts_dropout_in_the_dense_head():
+    import torch.nn as nn
+
+    net = nn.Sequential(nn.Linear(4, 8), nn.ReLU(), nn.Linear(8, 8), nn.ReLU(), nn.Linear(8, 2))
+    layers = list(with_dropout(net, 0.3).children())
+    assert [type(m).__name__ for m in layers] == ["Linear", "ReLU", "Dropout", "Linear", "ReLU",
+                                                   "Dropout", "Linear"]
+
+
+def test_safedagger_labels_are_cross_fitted_and_the_classifier_fires_on_deviation(fitted, gridworld):
+    from diseil_ros.acquisition.safedagger import SafeDAgger
+
+    cfg, data, policy = fitted
+    method = _prepared(SafeDAgger, cfg, data, policy, gridworld)
+    obs, acts = data.arrays()
+    fires, unsafe = method.gate(None, obs, acts)
+    assert np.all((unsafe >= 0) & (unsafe <= 1))
+    assert np.array_equal(fires, unsafe > 0.5)
+
+
+def test_thriftydagger_fires_on_risk_below_048(fitted, gridworld):
+    from diseil_ros.acquisition.thriftydagger import ThriftyDAgger
+
+    cfg, data, policy = fitted
+    method = _prepared(ThriftyDAgger, cfg, data, policy, gridworld)
+    obs, acts = data.arrays()
+    assert method.critic.constant == 1.0  # only successful expert data so far
+    method.critic.constant = 0.4  # a critic that expects failure everywhere
+    fires, _ = method.gate(None, obs, acts)
+    assert fires.all()
+    method.critic.constant = 0.9
+    fires, _ = method.gate(None, obs, acts)
+    assert fires.mean() <= 0.2  # novelty alone, at the 0.99 quantile of held-out demonstrations

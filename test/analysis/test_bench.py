@@ -1,0 +1,48 @@
+import json
+
+import pytest
+
+from diseil_ros.analysis.aggregate import UnfairComparison, aggregate, check_fairness
+from diseil_ros.analysis.bench import Job, run_bench
+from diseil_ros.analysis.report import table_markdown
+
+
+def _summary(method, seed, final, d0="aa", heldout="hh", used=2, stopped=None):
+    return {"task": "gridworld", "obs": "state", "budget": 2, "method": method, "seed": seed,
+            "d0_size": 20, "initial_success_rate": 0.5, "final_success_rate": final,
+            "success_curve": [0.5, final], "demonstrations_used": used, "stopped_early": stopped,
+            "wall_seconds": 1.0, "rounds": [{"goodness": 1.0, "n_failures": 3}],
+            "fairness": {"d0_sha": d0, "heldout_sha": heldout, "expert": "e", "policy": "p"}}
+
+
+def test_mean_se_and_bold_best_with_ties():
+    runs = [_summary("diseil", 0, 0.8), _summary("diseil", 1, 0.9),
+            _summary("safedagger", 0, 0.9), _summary("safedagger", 1, 0.8)]
+    results = aggregate(runs)
+    stats = results["gridworld/state/B2"]["methods"]["diseil"]
+    assert stats["mean"] == pytest.approx(85.0) and stats["se"] == pytest.approx(5.0)
+    table = table_markdown(results)
+    assert table.count("**85.0±5.0**") == 2  # a tie is bolded on both sides
+
+
+def test_fairness_checks_catch_a_different_d0_heldout_or_budget():
+    with pytest.raises(UnfairComparison, match="D0"):
+        check_fairness([_summary("diseil", 0, 0.8), _summary("safedagger", 0, 0.8, d0="bb")])
+    with pytest.raises(UnfairComparison, match="held-out"):
+        check_fairness([_summary("diseil", 0, 0.8), _summary("safedagger", 0, 0.8, heldout="x")])
+    with pytest.raises(UnfairComparison, match="spent 1 of 2"):
+        check_fairness([_summary("diseil", 0, 0.8, used=1)])
+    check_fairness([_summary("diseil", 0, 0.8, used=1, stopped="round 2: no failure")])
+
+
+def test_bench_runs_the_grid_and_resumes(tmp_path, monkeypatch):
+    jobs = [Job("gridworld", "state", m, s, 1) for m in ("diseil", "a2-random") for s in range(2)]
+    monkeypatch.setenv("DISEIL_BENCH_TINY", "1")
+    run_bench(jobs, tmp_path, workers=2)
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert set(results["gridworld/state/B1"]["methods"]) == {"diseil", "a2-random"}
+    assert (tmp_path / "table.md").is_file() and (tmp_path / "goodness.md").is_file()
+    assert list(tmp_path.glob("curve_*.png"))
+    stamp = (tmp_path / "runs" / jobs[0].name / "summary.json").stat().st_mtime_ns
+    run_bench(jobs, tmp_path, workers=2)  # everything is done: nothing reruns
+    assert (tmp_path / "runs" / jobs[0].name / "summary.json").stat().st_mtime_ns == stamp
