@@ -57,13 +57,20 @@ def goodness_markdown(results: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def learning_curves(results: dict[str, Any], out_dir: Path) -> list[Path]:
+def _pyplot():
+    """matplotlib's pyplot on the headless Agg backend."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    return plt
+
+
+def learning_curves(results: dict[str, Any], out_dir: Path) -> list[Path]:
     import numpy as np
 
+    plt = _pyplot()
     paths = []
     for key, setting in results.items():
         fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -88,11 +95,7 @@ def learning_curves(results: dict[str, Any], out_dir: Path) -> list[Path]:
 
 def budget_figure(results: dict[str, Any], out_dir: Path) -> list[Path]:
     """Final SR against B per (task, obs) with DISEIL's margin over the strongest baseline."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = _pyplot()
     baselines = {"safedagger", "dropoutdagger", "ensembledagger", "thriftydagger", "stagger",
                  "diffdagger"}
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
