@@ -19,6 +19,12 @@ def mean_se(values) -> tuple[float, float]:
     return float(arr.mean()), se
 
 
+def _mean_known(values) -> float | None:
+    """Mean of the values that were recorded (gated methods do not count failures)."""
+    known = [v for v in values if v is not None]
+    return float(np.mean(known)) if known else None
+
+
 def setting_key(summary: dict[str, Any]) -> str:
     return f"{summary['task']}/{summary['obs']}/B{summary['budget']}"
 
@@ -71,8 +77,8 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
                 if len(group) > 1 else [0.0] * length,
                 "goodness": {"mean": g, "se": gse, "n": len(goodness)},
                 "stopped_early": sum(1 for s in group if s["stopped_early"]),
-                "failures_per_round": float(np.mean([r.get("n_failures", 0) for s in group
-                                                     for r in s["rounds"]] or [0])),
+                "failures_per_round": _mean_known(r.get("n_failures") for s in group
+                                                  for r in s["rounds"]),
                 "wall_seconds": float(np.mean([s["wall_seconds"] for s in group])),
             }
         first = runs[0]
