@@ -74,12 +74,17 @@ def learning_curves(results: dict[str, Any], out_dir: Path) -> list[Path]:
     paths = []
     for key, setting in results.items():
         fig, ax = plt.subplots(figsize=(7, 4.5))
-        for m in _columns({key: setting}):
+        colours = plt.get_cmap("tab20").colors
+        for n, m in enumerate(_columns({key: setting})):
             v = setting["methods"][m]
             mean, se = np.asarray(v["mean_curve"]), np.asarray(v["se_curve"])
             x = np.arange(len(mean))
-            ax.plot(x, mean, label=LABELS.get(m, m), linewidth=2.2 if m == "diseil" else 1.2)
-            ax.fill_between(x, mean - se, mean + se, alpha=0.15)
+            style = "-" if m in PAPER_COLUMNS else "--"  # baselines solid, controls dashed
+            colour = "black" if m == "diseil" else colours[n % len(colours)]
+            ax.plot(x, mean, style, color=colour, label=LABELS.get(m, m),
+                    linewidth=2.4 if m == "diseil" else 1.1)
+            ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.12)
+        ax.xaxis.get_major_locator().set_params(integer=True)
         ax.set_xlabel("demonstrations collected")
         ax.set_ylabel("held-out success rate (%)")
         ax.set_title(f"{setting['task']} ({setting['obs']}), B = {setting['budget']}")
