@@ -10,7 +10,6 @@ from __future__ import annotations
 import time
 from typing import Any
 
-import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
 from diseil_ros.acquisition.perceive import make_prescriber, perceive

@@ -33,7 +33,7 @@ class GatedDAgger(AcquisitionMethod):
              ) -> tuple[np.ndarray, np.ndarray]:
         """(fires (B,) bool, signal (B,) float) for the learner's actions at B states."""
 
-    def observe_pool(self, ctx: RoundContext, configs: np.ndarray, anchors: list[list[np.ndarray]],
+    def observe_pool(self, ctx: RoundContext, observations: list[list[np.ndarray]],
                      actions: list[list[int]], success: np.ndarray) -> None:
         """Hook for gates that learn from the states the learner visits (ThriftyDAgger)."""
 
@@ -63,7 +63,7 @@ class GatedDAgger(AcquisitionMethod):
         state = task.reset(configs)
         b = state.batch
         first: dict[int, tuple[int, np.ndarray, float]] = {}
-        anchors: list[list[np.ndarray]] = [[] for _ in range(b)]
+        seen: list[list[np.ndarray]] = [[] for _ in range(b)]
         taken: list[list[int]] = [[] for _ in range(b)]
         while not state.done.all():
             live = np.flatnonzero(~state.done)
@@ -72,14 +72,14 @@ class GatedDAgger(AcquisitionMethod):
             fires, signal = self.gate(ctx, obs, acts)
             anchor = task.anchor(state)
             for j, i in enumerate(live):
-                anchors[i].append(anchor[i])
+                seen[i].append(obs[j])
                 taken[i].append(int(acts[j]))
                 if fires[j] and i not in first:
                     first[i] = (int(state.t[i]), anchor[i], float(signal[j]))
             full = np.zeros(b, np.int64)
             full[live] = acts
             state = task.step(state, full)
-        self.observe_pool(ctx, configs, anchors, taken, state.success.copy())
+        self.observe_pool(ctx, seen, taken, state.success.copy())
         if not first:
             return None
         episode = min(first)

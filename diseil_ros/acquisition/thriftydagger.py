@@ -96,14 +96,13 @@ class ThriftyDAgger(GatedDAgger):
         fires = (novelty > self.novelty_threshold) | (safety < RISK_THRESHOLD)
         return fires, np.maximum(novelty / max(self.novelty_threshold, 1e-12), RISK_THRESHOLD / np.maximum(safety, 1e-6))
 
-    def observe_pool(self, ctx, configs, anchors, actions, success) -> None:
+    def observe_pool(self, ctx, observations, actions, success) -> None:
         """Keep the learner's visited (state, action, outcome) for the next critic."""
         obs, acts, outcome = [], [], []
-        for i, episode in enumerate(anchors):
+        for i, episode in enumerate(observations):
             if not episode:
                 continue
-            states = ctx.task.restore(np.stack(episode))
-            obs.append(ctx.task.observe(states, ctx.obs_kind))
+            obs.append(np.stack(episode))
             acts.append(np.asarray(actions[i], np.int64))
             outcome.append(np.full(len(episode), float(success[i]), np.float32))
         if obs:

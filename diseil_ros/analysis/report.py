@@ -67,6 +67,14 @@ def _pyplot():
     return plt
 
 
+def _save(plt, fig, ax, path: Path) -> Path:
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def learning_curves(results: dict[str, Any], out_dir: Path) -> list[Path]:
     import numpy as np
 
@@ -89,12 +97,8 @@ def learning_curves(results: dict[str, Any], out_dir: Path) -> list[Path]:
         ax.set_ylabel("held-out success rate (%)")
         ax.set_title(f"{setting['task']} ({setting['obs']}), B = {setting['budget']}")
         ax.legend(fontsize=7, ncol=2)
-        ax.grid(alpha=0.3)
-        path = out_dir / f"curve_{setting['task']}_{setting['obs']}_B{setting['budget']}.png"
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(_save(plt, fig, ax, out_dir / f"curve_{setting['task']}_{setting['obs']}_"
+                                              f"B{setting['budget']}.png"))
     return paths
 
 
@@ -130,10 +134,5 @@ def budget_figure(results: dict[str, Any], out_dir: Path) -> list[Path]:
         ax.set_ylabel("final held-out success rate (%)")
         ax.set_title(f"{task} ({obs}): DISEIL's margin over the strongest baseline")
         ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
-        path = out_dir / f"budget_{task}_{obs}.png"
-        fig.tight_layout()
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(_save(plt, fig, ax, out_dir / f"budget_{task}_{obs}.png"))
     return paths
