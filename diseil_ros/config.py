@@ -11,6 +11,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from diseil_ros.core.context import ContextRule
 from diseil_ros.paths import config_dir
 
 
@@ -53,9 +54,50 @@ class MemoryConfig(_Strict):
 
 
 class PrescribeConfig(_Strict):
+    """Prescribe (eq:verify) and the context set it is given (eq:context)."""
+
     kappa: int = Field(3, ge=1, le=50)
     j_max: int = Field(5, ge=1, le=100)
-    prescriber: Literal["representative"] = "representative"
+    prescriber: Literal["representative", "language_model"] = Field(
+        "representative", description="representative: the deterministic rule (A4); "
+        "language_model: the reasoning stack's prescription model")
+    label_failures: bool = Field(
+        False, description="label cited failures with the reasoning stack even when the "
+        "prescriber is the deterministic rule (A4 keeps labelling)")
+    bridging: bool = Field(True, description="offer BRIDGE where the store allows it (A7: false)")
+    context_rule: ContextRule = Field("full", description="context-set composition (A9, A12)")
+
+    @property
+    def uses_models(self) -> bool:
+        return self.prescriber == "language_model" or self.label_failures
+
+
+class ReasoningConfig(_Strict):
+    """The VLM / PM stack over an OpenAI-compatible server (vLLM in production).
+
+    ``server`` picks how structured outputs are sent: ``vllm`` (>= 0.12) takes a JSON
+    schema in ``response_format`` and ``structured_outputs`` (regex) in the request body;
+    ``llama_cpp`` (llama-cpp-python's server, used by the tests) takes a JSON schema in a
+    ``json_object`` response format and a GBNF ``grammar``. The API key is read from the
+    environment variable named by ``api_key_env`` (never from a file).
+    """
+
+    base_url: str = Field("http://127.0.0.1:8000/v1", min_length=1)
+    server: Literal["vllm", "llama_cpp"] = "vllm"
+    api_key_env: str = Field("DISEIL_LLM_API_KEY", min_length=1)
+    pm_model: str = Field("Qwen/Qwen3-32B", min_length=1)
+    vlm_model: str = Field("Qwen/Qwen3-VL-32B-Instruct", min_length=1)
+    use_vlm: bool = Field(True, description="describe cited failures from frames (A5: false)")
+    use_constraints: bool = Field(True, description="the constraint store in prompts and "
+                                  "checks (A6: false)")
+    thinking: bool = Field(False, description="Qwen3 thinking, via chat_template_kwargs")
+    timeout_s: float = Field(120.0, gt=0.0, le=3600.0)
+    max_retries: int = Field(2, ge=0, le=10)
+    temperature: float = Field(0.0, ge=0.0, le=2.0)
+    request_seed: int = Field(0, ge=0, le=2**31 - 1)
+    max_tokens_perception: int = Field(256, ge=16, le=32_768)
+    max_tokens_labelling: int = Field(160, ge=16, le=32_768)
+    max_tokens_prescription: int = Field(320, ge=16, le=32_768)
 
 
 class RunConfig(_Strict):
@@ -71,6 +113,7 @@ class RunConfig(_Strict):
     partition: PartitionConfig = PartitionConfig()
     memory: MemoryConfig = MemoryConfig()
     prescribe: PrescribeConfig = PrescribeConfig()
+    reasoning: ReasoningConfig = ReasoningConfig()
 
 
 class ConfigError(ValueError):

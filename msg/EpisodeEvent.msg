@@ -10,3 +10,4 @@ float64[] config           # the configuration the episode was reset to
 bool from_anchor
 bool success               # END only
 uint32 length              # END only: steps taken in this rollout
+float64[] final_state      # END only: privileged state after the last step (the 'end' frame)

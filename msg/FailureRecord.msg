@@ -7,6 +7,7 @@ bool crossed               # false when t_star fell back to argmax of the loss t
 uint32 episode_length      # T_i
 float64 eta                # threshold in force when the episode was flagged
 float64[] anchor_state     # privileged simulator state at t_star (restore-anchor input)
+float64[] final_state      # privileged state when the episode ended (the 'end' frame)
 float64[] start_config     # the configuration the episode was reset to
 float64[] descriptor       # phi_i, the task's 6-D geometric descriptor
 float64 peak_loss          # max_t loss

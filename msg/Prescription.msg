@@ -11,3 +11,4 @@ float64[] anchor_state
 RejectedAttempt[] rejected
 int32 confidence           # 0-100 when the prescriber reports one, -1 otherwise
 string rationale
+string target_label       # the target mode's majority root-cause label; empty when unlabelled

@@ -12,13 +12,17 @@ from typing import Any
 
 
 from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
-from diseil_ros.acquisition.perceive import make_prescriber, perceive
+from diseil_ros.acquisition.perceive import bridging_allowed, make_prescriber, perceive
 from diseil_ros.config import RunConfig
 from diseil_ros.core.allocate import Allocation, allocate
-from diseil_ros.core.prescribe import Candidate, Prescription, PrescriptionRequest, prescribe
+from diseil_ros.core.prescribe import (Candidate, Prescriber, Prescription, PrescriptionRequest,
+                                       prescribe)
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.types import Failure
+from diseil_ros.reasoning.client import CallRecord
+from diseil_ros.reasoning.stack import ReasoningStack, reasoning_summary
 from diseil_ros.runner.rollout import rollout_configs, run_policy
+from diseil_ros.tasks.base import InvalidConfiguration
 
 
 class Diseil(AcquisitionMethod):
@@ -27,21 +31,31 @@ class Diseil(AcquisitionMethod):
     def __init__(self, cfg: RunConfig) -> None:
         self.cfg = cfg
         self.memory = ClusterMemory(cfg.memory.weight, cfg.memory.recency, cfg.memory.bandwidth)
-        self.prescriber = make_prescriber(cfg.prescribe.prescriber)
+        self.prescriber: Prescriber | None = None
+        self.stack: ReasoningStack | None = None
 
     def verifier(self, ctx: RoundContext):
-        """eq:verify: V_K (the store's checks) and the solvability screen."""
+        """eq:verify: V_K (the store's checks) and the solvability screen.
+
+        Under A6 (the store removed) V_K is skipped; the simulator still refuses a
+        configuration it cannot build, and that refusal is the rejection.
+        """
+        use_store = self.cfg.reasoning.use_constraints or not self.cfg.prescribe.uses_models
+
         def verify(candidate: Candidate) -> tuple[str, str] | None:
-            verdict = ctx.task.checker.check(candidate.config)
+            verdict = ctx.task.checker.check(candidate.config) if use_store else None
             if verdict is not None:
                 return verdict
-            if candidate.from_anchor:
-                state = ctx.task.restore(candidate.anchor_state)
-                episode = run_policy(ctx.task, ctx.policy, ctx.obs_kind, state,
-                                     candidate.config[None, :])[0]
-            else:
-                episode = rollout_configs(ctx.task, ctx.policy, ctx.obs_kind,
-                                          candidate.config[None, :])[0]
+            try:
+                if candidate.from_anchor:
+                    state = ctx.task.restore(candidate.anchor_state)
+                    episode = run_policy(ctx.task, ctx.policy, ctx.obs_kind, state,
+                                         candidate.config[None, :])[0]
+                else:
+                    episode = rollout_configs(ctx.task, ctx.policy, ctx.obs_kind,
+                                              candidate.config[None, :])[0]
+            except InvalidConfiguration as err:
+                return ("simulator", f"the simulator refused this configuration: {err}")
             if episode.success:
                 where = f"from t*={candidate.anchor_step}" if candidate.from_anchor else "from this start"
                 return ("solved", f"the current policy already solves this configuration {where}; "
@@ -63,22 +77,28 @@ class Diseil(AcquisitionMethod):
         alloc = allocate(failures, self.memory, ctx.round_index,
                          min_to_cluster=self.cfg.partition.min_to_cluster,
                          k_cap=self.cfg.partition.k_cap, fixed_k=self.cfg.partition.fixed_k,
-                         kappa=self.cfg.prescribe.kappa)
+                         kappa=self.cfg.prescribe.kappa,
+                         context_rule=self.cfg.prescribe.context_rule, seed=self.cfg.seed)
         context = [failures[i] for i in alloc.context]
         request = PrescriptionRequest(
             ctx.round_index, alloc.target, context, failures, alloc.partition,
-            ctx.task.config_length, bridging_allowed=ctx.task.store.metadata.bridging_applicable)
+            ctx.task.config_length, bridging_allowed=bridging_allowed(self.cfg, ctx.task))
+        if self.prescriber is None:
+            self.prescriber, self.stack = make_prescriber(self.cfg, ctx.task)
+        if self.stack is not None:
+            self.stack.begin_round(ctx.round_index)
         prescription = prescribe(self.prescriber, request, self.verifier(ctx),
                                  self.cfg.prescribe.j_max)
         timings["method_seconds"] = time.perf_counter() - t1
 
-        record = round_record(failures, alloc, context, prescription)
+        calls = list(self.stack.transcript) if self.stack is not None else []
+        record = round_record(failures, alloc, context, prescription, calls)
         return Acquisition(prescription.config, prescription.from_anchor,
                            prescription.anchor_state, record, timings)
 
 
 def round_record(failures: list[Failure], alloc: Allocation, context: list[Failure],
-                 prescription: Prescription) -> dict[str, Any]:
+                 prescription: Prescription, calls: list[CallRecord] = ()) -> dict[str, Any]:
     """The summary fields of one DISEIL round (the bag replay rebuilds the same dict)."""
     partition, target = alloc.partition, alloc.target
     return {
@@ -93,6 +113,7 @@ def round_record(failures: list[Failure], alloc: Allocation, context: list[Failu
         "target_mode_size": target.size,
         "target_mean_peak_loss": target.mean_peak_loss,
         "target_adjusted_severity": target.adjusted_severity,
+        "target_mode_label": target.label,
         "context_episode_ids": [f.episode_id for f in context],
         "prescription_kind": prescription.kind.value,
         "prescriber": prescription.prescriber,
@@ -105,4 +126,5 @@ def round_record(failures: list[Failure], alloc: Allocation, context: list[Failu
              "kind": r.kind.value if r.kind else None, "cited": list(r.cited)}
             for r in prescription.rejected
         ],
+        "reasoning": reasoning_summary(list(calls)),
     }

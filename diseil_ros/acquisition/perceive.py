@@ -2,11 +2,17 @@
 and the failure_monitor / prescriber nodes, and free of torch and scikit-learn."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+from diseil_ros.config import RunConfig
 from diseil_ros.core.flagging import flag_step
 from diseil_ros.core.prescribe import Prescriber, RepresentativePrescriber
 from diseil_ros.core.types import Failure
 from diseil_ros.runner.rollout import Episode
 from diseil_ros.tasks.base import Task
+
+if TYPE_CHECKING:
+    from diseil_ros.reasoning.stack import ReasoningStack
 
 
 def perceive(task: Task, episodes: list[Episode], eta: float, run_length: int) -> list[Failure]:
@@ -21,11 +27,22 @@ def perceive(task: Task, episodes: list[Episode], eta: float, run_length: int) -
             episode_id=ep.episode_id, start_config=ep.config, loss_trace=ep.losses,
             t_star=flag.t_star, crossed=flag.crossed, anchor_state=anchor,
             descriptor=task.descriptor(anchor, flag.t_star, ep.length), episode_length=ep.length,
+            final_state=ep.final_state,
         ))
     return failures
 
 
-def make_prescriber(name: str) -> Prescriber:
-    if name == "representative":
-        return RepresentativePrescriber()
-    raise ValueError(f"unknown prescriber {name!r}")
+def bridging_allowed(cfg: RunConfig, task: Task) -> bool:
+    """BRIDGE is offered where the store allows it and the run has not switched it off (A7)."""
+    return task.store.metadata.bridging_applicable and cfg.prescribe.bridging
+
+
+def make_prescriber(cfg: RunConfig, task: Task) -> tuple[Prescriber, "ReasoningStack | None"]:
+    """The configured prescriber, and the reasoning stack behind it when it uses models."""
+    if not cfg.prescribe.uses_models:
+        if cfg.prescribe.prescriber != "representative":
+            raise ValueError(f"unknown prescriber {cfg.prescribe.prescriber!r}")
+        return RepresentativePrescriber(), None
+    from diseil_ros.reasoning.stack import make_reasoning_prescriber
+
+    return make_reasoning_prescriber(task, cfg.prescribe, cfg.reasoning)

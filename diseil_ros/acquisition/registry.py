@@ -23,12 +23,20 @@ def _override(**changes) -> Factory:
     def factory(cfg: RunConfig) -> AcquisitionMethod:
         from diseil_ros.acquisition.diseil import Diseil
 
-        data = cfg.model_dump()
-        for dotted, value in changes.items():
-            section, key = dotted.split("__")
-            data[section][key] = value
-        return Diseil(RunConfig.model_validate(data))
+        return Diseil(apply_overrides(cfg, changes))
+    factory.changes = changes  # type: ignore[attr-defined]
     return factory
+
+
+def apply_overrides(cfg: RunConfig, changes: dict) -> RunConfig:
+    data = cfg.model_dump()
+    for dotted, value in changes.items():
+        section, key = dotted.split("__")
+        data[section][key] = value
+    return RunConfig.model_validate(data)
+
+
+_LM = {"prescribe__prescriber": "language_model"}
 
 
 def _lazy(module: str, cls: str) -> Factory:
@@ -60,6 +68,19 @@ _METHODS: dict[str, Factory] = {
     "thriftydagger": _lazy("thriftydagger", "ThriftyDAgger"),
     "stagger": _lazy("stagger", "Stagger"),
     "diffdagger": _needs_diffusion,
+    # the reasoning stack (issue 5): these need an OpenAI-compatible server
+    "diseil-llm": _override(**_LM),
+    "a4-rule-prescription": _override(prescribe__label_failures=True),
+    "a5-no-vlm": _override(**_LM, reasoning__use_vlm=False),
+    "a6-no-constraints": _override(**_LM, reasoning__use_constraints=False),
+    "a7-no-bridge": _override(**_LM, prescribe__bridging=False),
+    "a9-no-representative": _override(**_LM, prescribe__context_rule="no_representative"),
+    "a9-no-worst": _override(**_LM, prescribe__context_rule="no_worst"),
+    "a9-no-diversity": _override(**_LM, prescribe__context_rule="no_diversity"),
+    "a9-random": _override(**_LM, prescribe__context_rule="random"),
+    "a12-k2": _override(**_LM, prescribe__kappa=2),
+    "a12-k5": _override(**_LM, prescribe__kappa=5),
+    "a12-top-peak": _override(**_LM, prescribe__context_rule="top_peak"),
 }
 
 
@@ -72,10 +93,31 @@ def method_names() -> list[str]:
     return sorted(_METHODS)
 
 
-def methods_for(task: str) -> list[str]:
-    """Every registered method that applies to ``task``."""
+def graph_config(cfg: RunConfig) -> RunConfig:
+    """The configuration the node graph runs for ``cfg.method``: DISEIL and the knockouts
+    that are DISEIL with overrides (the graph's nodes are DISEIL's stages)."""
+    if cfg.method == "diseil":
+        return cfg
+    changes = getattr(_METHODS.get(cfg.method), "changes", None)
+    if changes is None:
+        raise ValueError(f"the node graph runs DISEIL and its knockouts; {cfg.method!r} runs "
+                         "with --in-process")
+    return apply_overrides(cfg, changes)
+
+
+def needs_models(name: str) -> bool:
+    """True for the methods that call the VLM / PM (they need a server at run time)."""
+    changes = getattr(_METHODS.get(name), "changes", {})
+    return changes.get("prescribe__prescriber") == "language_model" or \
+        bool(changes.get("prescribe__label_failures"))
+
+
+def methods_for(task: str, with_models: bool = False) -> list[str]:
+    """Every registered method that applies to ``task`` (those needing a model server only
+    with ``with_models``)."""
     return [m for m in method_names()
-            if m not in _NOT_FOR.get(task, set()) and task in _ONLY_FOR.get(m, {task})]
+            if m not in _NOT_FOR.get(task, set()) and task in _ONLY_FOR.get(m, {task})
+            and (with_models or not needs_models(m))]
 
 
 def make_method(cfg: RunConfig) -> AcquisitionMethod:

@@ -24,6 +24,7 @@ class Failure:
     episode_length: int
     root_cause: str | None = None
     phase: str | None = None
+    final_state: np.ndarray | None = None  # privileged state when the episode ended
 
     @property
     def peak_loss(self) -> float:

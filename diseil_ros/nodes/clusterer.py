@@ -16,7 +16,8 @@ from diseil_ros.srv import Partition
 class Clusterer(Node):
     def __init__(self) -> None:
         super().__init__("clusterer")
-        self.cfg = declare_run_config(self, ["partition.", "memory.", "prescribe.kappa"])
+        self.cfg = declare_run_config(self, ["seed", "partition.", "memory.", "prescribe.kappa",
+                                             "prescribe.context_rule"])
         self.run_id: str | None = None
         self.memory = self._new_memory()
         self.lock = threading.Lock()
@@ -35,7 +36,9 @@ class Clusterer(Node):
                 p = self.cfg.partition
                 alloc = allocate(failures, self.memory, req.round_index,
                                  min_to_cluster=p.min_to_cluster, k_cap=p.k_cap,
-                                 fixed_k=p.fixed_k, kappa=self.cfg.prescribe.kappa)
+                                 fixed_k=p.fixed_k, kappa=self.cfg.prescribe.kappa,
+                                 context_rule=self.cfg.prescribe.context_rule,
+                                 seed=self.cfg.seed)
             res.mode_set = mode_set_msg(alloc, failures, req.round_index)
             res.ok = True
         except ValueError as err:

@@ -9,7 +9,9 @@ import numpy as np
 from diseil_ros.core.prescribe import Kind, Prescription, Rejection
 from diseil_ros.core.types import Allocation, Failure, FailureMode, Partition
 from diseil_ros.msg import (Demonstration, FailureMode as FailureModeMsg, FailureRecord, ModeSet,
-                            Prescription as PrescriptionMsg, RejectedAttempt)
+                            Prescription as PrescriptionMsg, ReasoningCall as ReasoningCallMsg,
+                            RejectedAttempt)
+from diseil_ros.reasoning.client import CallRecord
 from diseil_ros.tasks.base import ExpertTrajectory
 from sensor_msgs.msg import Image
 
@@ -96,6 +98,7 @@ def failure_msg(f: Failure, round_index: int, eta: float) -> FailureRecord:
     return FailureRecord(
         episode_id=f.episode_id, round_index=round_index, t_star=f.t_star, crossed=f.crossed,
         episode_length=f.episode_length, eta=eta, anchor_state=f64(f.anchor_state).tolist(),
+        final_state=f64(f.final_state).tolist() if f.final_state is not None else [],
         start_config=f64(f.start_config).tolist(), descriptor=f64(f.descriptor).tolist(),
         peak_loss=f.peak_loss, loss_trace=f64(f.loss_trace).tolist(),
         root_cause=f.root_cause or "", phase=f.phase or "")
@@ -111,7 +114,8 @@ def failure(msg: FailureRecord) -> Failure:
                    loss_trace=f64(msg.loss_trace), t_star=msg.t_star, crossed=msg.crossed,
                    anchor_state=f64(msg.anchor_state), descriptor=f64(msg.descriptor),
                    episode_length=msg.episode_length, root_cause=msg.root_cause or None,
-                   phase=msg.phase or None)
+                   phase=msg.phase or None,
+                   final_state=f64(msg.final_state) if len(msg.final_state) else None)
 
 
 # modes ----------------------------------------------------------------------------------
@@ -158,7 +162,7 @@ def allocation(msg: ModeSet) -> Allocation:
 
 
 # prescriptions --------------------------------------------------------------------------
-def prescription_msg(p: Prescription, round_index: int) -> PrescriptionMsg:
+def prescription_msg(p: Prescription, round_index: int, target_label: str | None = None) -> PrescriptionMsg:
     return PrescriptionMsg(
         round_index=round_index, prescriber=p.prescriber, kind=p.kind.value,
         cited_episode_ids=list(p.cited), config=f64(p.config).tolist(), from_anchor=p.from_anchor,
@@ -168,7 +172,30 @@ def prescription_msg(p: Prescription, round_index: int) -> PrescriptionMsg:
             attempt=r.attempt, kind=r.kind.value if r.kind else "", cited_episode_ids=list(r.cited),
             config=list(r.config) if r.config is not None else [], check=r.check, reason=r.reason)
             for r in p.rejected],
-        confidence=p.confidence if p.confidence is not None else -1, rationale=p.rationale)
+        confidence=p.confidence if p.confidence is not None else -1, rationale=p.rationale,
+        target_label=target_label or "")
+
+
+def reasoning_call_msg(c: CallRecord, round_index: int) -> ReasoningCallMsg:
+    return ReasoningCallMsg(
+        round_index=round_index, call=c.call, attempt=c.attempt, episode_ids=list(c.episode_ids),
+        model=c.model, frames=list(c.frames), system_prompt=c.system_prompt,
+        user_prompt=c.user_prompt, structured_output=c.structured_output,
+        constraint=c.constraint, reply=c.reply, finish_reason=c.finish_reason,
+        prompt_tokens=c.prompt_tokens, completion_tokens=c.completion_tokens,
+        latency_s=float(c.latency_s), ok=c.ok, error=c.error, parsed=c.parsed)
+
+
+def reasoning_call(msg) -> CallRecord:
+    """A recorded call back from its message (bags decoded by any reader work too)."""
+    return CallRecord(
+        call=msg.call, model=msg.model, system_prompt=msg.system_prompt,
+        user_prompt=msg.user_prompt, episode_ids=[int(i) for i in msg.episode_ids],
+        attempt=int(msg.attempt), frames=list(msg.frames),
+        structured_output=msg.structured_output, constraint=msg.constraint, reply=msg.reply,
+        finish_reason=msg.finish_reason, prompt_tokens=int(msg.prompt_tokens),
+        completion_tokens=int(msg.completion_tokens), latency_s=float(msg.latency_s),
+        ok=bool(msg.ok), error=msg.error, parsed=msg.parsed)
 
 
 def prescription(msg: PrescriptionMsg) -> Prescription:

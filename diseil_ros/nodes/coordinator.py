@@ -109,11 +109,20 @@ class GraphRun:
         return self.children.dead() if self.children is not None else None
 
     def call(self, name: str, request):
-        response = call(self.clients[name], request, self.timeout, self.alive)
+        response = call(self.clients[name], request, self.deadline(name), self.alive)
         ok = getattr(response, "ok", True)
         if not ok:
             raise RunFailed(f"{self.clients[name].srv_name} refused the request: {response.message}")
         return response
+
+    def deadline(self, name: str) -> float:
+        """Seconds to wait for a service; a prescription with models may make 2 kappa + J_max
+        calls, each allowed the client's timeout and retries."""
+        if name != "prescribe" or not self.cfg.prescribe.uses_models:
+            return self.timeout
+        r = self.cfg.reasoning
+        calls = 2 * self.cfg.prescribe.kappa + self.cfg.prescribe.j_max
+        return max(self.timeout, self.timeout + calls * r.timeout_s * (r.max_retries + 1))
 
     def wait_for_graph(self, timeout: float) -> None:
         """Every service answers and every stream has its publishers and subscribers."""
@@ -176,8 +185,6 @@ class GraphRun:
         from diseil_ros.tasks import make_task
 
         cfg = self.cfg
-        if cfg.method != "diseil":
-            raise RunFailed(f"the node graph runs method 'diseil'; {cfg.method!r} runs with --in-process")
         task = make_task(cfg.task)
         heldout = task.heldout_configs()
         excluded = {tuple(c) for c in heldout}
@@ -235,8 +242,9 @@ class GraphRun:
                 break
             modes = self.call("partition", Partition.Request(
                 run_id=self.run_id, round_index=round_index, failures=failures)).mode_set
-            prescription = self.call("prescribe", Prescribe.Request(
-                round_index=round_index, mode_set=modes, failures=failures)).prescription
+            prescribed = self.call("prescribe", Prescribe.Request(
+                round_index=round_index, mode_set=modes, failures=failures))
+            prescription = prescribed.prescription
             method_seconds = time.perf_counter() - t_method
 
             t_expert = time.perf_counter()
@@ -265,6 +273,8 @@ class GraphRun:
                 for record in failures:
                     bag.write("/diseil/failures", self.serialize(record))
                 bag.write("/diseil/mode_set", self.serialize(modes))
+                for reasoning_call in prescribed.calls:
+                    bag.write("/diseil/reasoning_calls", self.serialize(reasoning_call))
                 bag.write("/diseil/prescription", self.serialize(prescription))
                 bag.write("/diseil/demonstration", self.serialize(demo))
                 bag.write("/diseil/evaluation", self.serialize(evaluation))
@@ -307,6 +317,12 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
     """Start (or attach to) the graph, run, write summary.json, and stop everything."""
     from diseil_ros.runner.summary import write_summary
 
+    from diseil_ros.acquisition.registry import graph_config
+
+    try:
+        cfg = graph_config(cfg)
+    except ValueError as err:
+        raise RunFailed(str(err)) from None
     ros_environment()
     pick_domain_id()
     out = Path(out)

@@ -32,6 +32,7 @@ class EpisodeTrace:
     config: np.ndarray | None = None
     losses: dict[int, float] = field(default_factory=dict)
     anchors: dict[int, np.ndarray] = field(default_factory=dict)
+    final_state: np.ndarray | None = None
     ended: bool = False
     success: bool = False
     length: int = 0
@@ -89,6 +90,7 @@ class FailureMonitor(Node):
             trace.config = np.asarray(msg.config, float)
             if msg.event == EpisodeEvent.END:
                 trace.ended, trace.success, trace.length = True, msg.success, msg.length
+                trace.final_state = np.asarray(msg.final_state, float)
 
     def _get(self, req: GetFailures.Request, res: GetFailures.Response):
         deadline = time.monotonic() + (req.timeout_s or 10.0)
@@ -123,7 +125,8 @@ class FailureMonitor(Node):
         steps = range(trace.length)
         return Episode(episode_id, trace.config, np.zeros(trace.length, np.int64),
                        np.array([trace.losses[t] for t in steps], float),
-                       np.stack([trace.anchors[t] for t in steps]), trace.success)
+                       np.stack([trace.anchors[t] for t in steps]), trace.success,
+                       trace.final_state)
 
 
 def main(args: list[str] | None = None) -> None:

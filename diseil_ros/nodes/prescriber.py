@@ -11,10 +11,11 @@ import itertools
 
 from rclpy.node import Node
 
-from diseil_ros.acquisition.perceive import make_prescriber
+from diseil_ros.acquisition.perceive import bridging_allowed, make_prescriber
 from diseil_ros.core.prescribe import Candidate, PrescriptionRequest, prescribe
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import allocation, f64, failure, prescription_msg
+from diseil_ros.nodes.convert import (allocation, f64, failure, prescription_msg,
+                                      reasoning_call_msg)
 from diseil_ros.nodes.runtime import PeerDied, ServiceTimeout, call, declare_run_config, spin
 from diseil_ros.srv import CheckConstraint, Prescribe, Rollout
 from diseil_ros.tasks import make_task
@@ -23,9 +24,10 @@ from diseil_ros.tasks import make_task
 class PrescriberNode(Node):
     def __init__(self) -> None:
         super().__init__("prescriber")
-        self.cfg = declare_run_config(self, ["task", "prescribe."])
+        self.cfg = declare_run_config(self, ["task", "prescribe.", "reasoning."])
         self.task = make_task(self.cfg.task)
-        self.prescriber = make_prescriber(self.cfg.prescribe.prescriber)
+        self.prescriber, self.stack = make_prescriber(self.cfg, self.task)
+        self.use_store = self.cfg.reasoning.use_constraints or not self.cfg.prescribe.uses_models
         self.timeout = self.declare_parameter("service_timeout_s", 60.0).value
         self.io = Node("prescriber_io")
         self.companions = [self.io]
@@ -47,13 +49,14 @@ class PrescriberNode(Node):
         return bool(res.successes[0])
 
     def _verify(self, candidate: Candidate) -> tuple[str, str] | None:
-        verdict = self.task.checker.check(candidate.config)
+        """V_K, then the solvability screen; under A6 only the simulator's own refusal."""
+        verdict = self.task.checker.check(candidate.config) if self.use_store else None
         if verdict is not None:
             return verdict
         try:
             solved = self._solves(candidate)
         except ValueError as err:
-            return ("workspace", f"the simulator refused this configuration: {err}")
+            return ("simulator", f"the simulator refused this configuration: {err}")
         if solved:
             where = f"from t*={candidate.anchor_step}" if candidate.from_anchor else "from this start"
             return ("solved", f"the current policy already solves this configuration {where}; "
@@ -73,9 +76,13 @@ class PrescriberNode(Node):
             request = PrescriptionRequest(
                 req.round_index, alloc.target, [failures[i] for i in alloc.context], failures,
                 alloc.partition, self.task.config_length,
-                bridging_allowed=self.task.store.metadata.bridging_applicable)
+                bridging_allowed=bridging_allowed(self.cfg, self.task))
+            if self.stack is not None:
+                self.stack.begin_round(req.round_index)
             result = prescribe(self.prescriber, request, self._verify, self.cfg.prescribe.j_max)
-            res.prescription = prescription_msg(result, req.round_index)
+            res.prescription = prescription_msg(result, req.round_index, request.target.label)
+            if self.stack is not None:
+                res.calls = [reasoning_call_msg(c, req.round_index) for c in self.stack.transcript]
             res.ok = True
         except (ValueError, ServiceTimeout, PeerDied) as err:
             res.ok, res.message = False, str(err)

@@ -141,13 +141,15 @@ class SimBridge(Node):
             lengths[live] += 1
             state = self.task.step(state, full, ignore_horizon=expert)
             step += 1
+        final = self.task.anchor(state)
         for i in range(b):
             self.event_pub.publish(EpisodeEvent(rollout_id=req.rollout_id, episode_id=ids[i],
                                                 event=EpisodeEvent.END, purpose=req.purpose,
                                                 config=f64(configs[i]).tolist(),
                                                 from_anchor=from_anchor,
                                                 success=bool(state.success[i]),
-                                                length=int(lengths[i])))
+                                                length=int(lengths[i]),
+                                                final_state=f64(final[i]).tolist()))
         res.episode_ids = ids
         res.successes = [bool(s) for s in state.success]
         res.lengths = [int(n) for n in lengths]

@@ -22,6 +22,7 @@ TOPICS: dict[str, str] = {
     "/diseil/d0_demonstrations": "Demonstration",
     "/diseil/failures": "FailureRecord",
     "/diseil/mode_set": "ModeSet",
+    "/diseil/reasoning_calls": "ReasoningCall",
     "/diseil/prescription": "Prescription",
     "/diseil/demonstration": "Demonstration",
     "/diseil/evaluation": "Evaluation",

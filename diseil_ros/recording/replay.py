@@ -16,6 +16,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from diseil_ros.config import unwrap_ros_parameters, validate_config
+from diseil_ros.reasoning.stack import reasoning_summary
 
 
 def read_bag(bag_dir: str | Path) -> dict[str, list[Any]]:
@@ -79,9 +80,11 @@ def _round(bag: dict[str, list[Any]], where: Path) -> dict[str, Any]:
         "start_config": [float(v) for v in pres.config],
         "anchor_step": pres.anchor_step if pres.from_anchor else None,
         "confidence": None if pres.confidence < 0 else pres.confidence,
+        "target_mode_label": pres.target_label or None,
         "rejected": [{"attempt": r.attempt, "check": r.check, "reason": r.reason,
                       "kind": r.kind or None, "cited": list(r.cited_episode_ids)}
                      for r in pres.rejected],
+        "reasoning": reasoning_summary(bag.get("/diseil/reasoning_calls", [])),
         "eta": report.eta,
         "goodness": report.goodness,
         "expert_steps": demo.expert_steps,

@@ -20,6 +20,7 @@ class Episode:
     losses: np.ndarray  # (T,) per-step loss of the policy on the action it took
     anchors: np.ndarray  # (T, P) privileged state before each step
     success: bool
+    final_state: np.ndarray | None = None  # (P,) privileged state after the last step
 
     @property
     def length(self) -> int:
@@ -44,9 +45,11 @@ def run_policy(task: Task, policy: "DiscretePolicy", obs_kind: str, state: TaskS
             losses[i].append(float(loss[j]))
             anchors[i].append(anchor[i])
         state = task.step(state, full)
+    final = task.anchor(state)
     return [
         Episode(first_id + i, np.asarray(configs[i], float), np.asarray(actions[i], np.int64),
-                np.asarray(losses[i], float), np.stack(anchors[i]), bool(state.success[i]))
+                np.asarray(losses[i], float), np.stack(anchors[i]), bool(state.success[i]),
+                final[i])
         for i in range(b)
     ]
 

@@ -108,6 +108,14 @@ class Task(ABC):
     @abstractmethod
     def expert_actions(self, state: TaskState) -> np.ndarray: ...
 
+    @abstractmethod
+    def render_frames(self, anchors: np.ndarray) -> np.ndarray:
+        """(B, H, W, 3) uint8 pictures of privileged states, for the vision-language model."""
+
+    @abstractmethod
+    def describe_state(self, anchor: np.ndarray) -> str:
+        """One line of text naming what a privileged state holds (the prompts' evidence)."""
+
     def expert_labels(self, states: TaskState, kind: str) -> ExpertTrajectory:
         """The expert's action at each of a batch of single states (no rollout)."""
         return ExpertTrajectory(self.observe(states, kind), self.expert_actions(states), True)

@@ -195,6 +195,29 @@ class GridWorld(Task):
         progress = t_star / max(1, episode_length)
         return np.array([row, col, d_row, d_col, progress, abs(d_row) + abs(d_col)], dtype=float)
 
+    def render_frames(self, anchors: np.ndarray, pixels: int = 16) -> np.ndarray:
+        """A top-down picture of the whole grid, ``pixels`` per cell: black floor, grey
+        obstacles, green goal, blue start cell, red agent, a dark grid line between cells."""
+        arr = np.atleast_2d(np.asarray(anchors, float)).astype(np.int64)
+        frames = np.zeros((len(arr), self.rows, self.cols, 3), np.uint8)
+        for i, a in enumerate(arr):
+            agent, start, goal = a[0:2], a[3:5], a[5:7]
+            frames[i, start[0], start[1]] = (40, 60, 200)
+            for j in range(self.n_obstacles):
+                frames[i, a[7 + 2 * j], a[8 + 2 * j]] = (128, 128, 128)
+            frames[i, goal[0], goal[1]] = (0, 200, 0)
+            frames[i, agent[0], agent[1]] = (220, 30, 30)
+        big = frames.repeat(pixels, axis=1).repeat(pixels, axis=2)
+        big[:, ::pixels, :, :] = (60, 60, 60)
+        big[:, :, ::pixels, :] = (60, 60, 60)
+        return big
+
+    def describe_state(self, anchor: np.ndarray) -> str:
+        a = np.asarray(anchor, float).astype(np.int64)
+        cells = ";".join(f"({a[7 + 2 * j]},{a[8 + 2 * j]})" for j in range(self.n_obstacles))
+        return (f"agent=({a[0]},{a[1]}) start=({a[3]},{a[4]}) goal=({a[5]},{a[6]}) "
+                f"obstacles={cells} t={a[2]}")
+
     def expert_actions(self, state: GridState) -> np.ndarray:
         """The first move of a BFS shortest path (up, down, left, right expansion order)."""
         actions = np.zeros(state.batch, np.int64)
