@@ -13,6 +13,8 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
+import yaml
+
 from diseil_ros.config import ConfigError, load_config
 from diseil_ros.paths import default_run_dir
 
@@ -23,10 +25,25 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", type=Path, default=None,
                         help="YAML run config (default: config/<task>.yaml)")
     parser.add_argument("--seed", type=int, default=None)
+    parser.add_argument("--set", dest="settings", action="append", default=[],
+                        metavar="KEY=VALUE",
+                        help="override one config value, e.g. reasoning.base_url=http://h:8000/v1 "
+                             "(repeatable; VALUE is read as YAML)")
 
 
 def _overrides(args: argparse.Namespace, names: Sequence[str]) -> dict[str, Any]:
     out: dict[str, Any] = {"task": args.task}
+    for setting in getattr(args, "settings", []):
+        key, sep, text = setting.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--set takes KEY=VALUE, got {setting!r}")
+        node = out
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"--set {key}: {part} is not a section")
+        node[leaf] = yaml.safe_load(text) if text else ""
     for name in names:
         value = getattr(args, name, None)
         if value is not None:
@@ -60,7 +77,8 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--task", type=csv(str), default=["gridworld"])
     bench.add_argument("--obs", type=csv(str), default=["state"])
     bench.add_argument("--methods", default="all",
-                       help="comma-separated method names, or 'all' (every method for the task)")
+                       help="comma-separated method names, 'all' (every method for the task "
+                            "that needs no model server) or 'models' (those that do)")
     bench.add_argument("--seeds", type=int, default=9)
     bench.add_argument("--budget", type=csv(int), default=[20])
     bench.add_argument("--jobs", type=int, default=2)
@@ -125,10 +143,15 @@ def _replay(args: argparse.Namespace) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     from diseil_ros.acquisition import methods_for
+    from diseil_ros.acquisition.registry import needs_models
     from diseil_ros.analysis.bench import grid, run_bench
 
-    methods = {t: methods_for(t) if args.methods == "all" else args.methods.split(",")
-               for t in args.task}
+    def named(task: str) -> list[str]:
+        if args.methods in ("all", "models"):
+            return [m for m in methods_for(task, with_models=args.methods == "models")
+                    if args.methods == "all" or needs_models(m)]
+        return args.methods.split(",")
+    methods = {t: named(t) for t in args.task}
     jobs = [job for t in args.task
             for job in grid([t], args.obs, methods[t], args.seeds, args.budget)]
     run_bench(jobs, args.out, workers=args.jobs)

@@ -20,3 +20,25 @@ def gridworld():
 @pytest.fixture
 def rng():
     return np.random.default_rng(0)
+
+
+@pytest.fixture(scope="session")
+def model_server(tmp_path_factory):
+    """A real OpenAI-compatible server on 127.0.0.1 (llama-cpp-python, SmolLM2-135M)."""
+    from diseil_ros.reasoning.local_server import LocalModelServer
+
+    log = tmp_path_factory.mktemp("model_server") / "server.log"
+    server = LocalModelServer(log=log)
+    try:
+        yield server.start()
+    finally:
+        server.stop()
+
+
+@pytest.fixture(scope="session")
+def small_model_config(model_server):
+    """Reasoning settings that point the stack at the test server (text-only model)."""
+    from diseil_ros.reasoning.local_server import MODEL_ALIAS
+
+    return {"base_url": model_server, "server": "llama_cpp", "pm_model": MODEL_ALIAS,
+            "vlm_model": MODEL_ALIAS, "use_vlm": False}

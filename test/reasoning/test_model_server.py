@@ -1,0 +1,37 @@
+"""The stack's calls answered by a real model over real HTTP (llama.cpp's server on
+127.0.0.1 with SmolLM2-135M): the request fields are accepted, the constraints hold, the
+replies parse. The quality of the reasoning is not what is tested."""
+from diseil_ros.config import PrescribeConfig, ReasoningConfig
+from diseil_ros.core.prescribe import Kind, prescribe
+from diseil_ros.reasoning.replies import parse_label, parse_prescription
+from diseil_ros.reasoning.stack import make_reasoning_prescriber
+
+from .test_stack import TASK, round_request
+
+
+def test_labelling_and_prescription_through_a_real_server(small_model_config):
+    cfg = ReasoningConfig(**small_model_config)
+    prescriber, stack = make_reasoning_prescriber(
+        TASK, PrescribeConfig(prescriber="language_model"), cfg)
+    request = round_request()
+    stack.begin_round(request.round_index)
+    result = prescribe(prescriber, request, lambda c: TASK.checker.check(c.config), j_max=5)
+    labelling = [c for c in stack.transcript if c.call == "labelling"]
+    attempts = [c for c in stack.transcript if c.call == "prescription"]
+    assert len(labelling) == len(request.context) and attempts
+    md = TASK.store.metadata
+    for call in labelling:  # the JSON schema was enforced by the server's grammar
+        assert call.ok, call.error
+        assert call.structured_output == "json_schema" and call.prompt_tokens > 0
+        label = parse_label(call.reply, md.root_causes, md.phases)
+        assert call.parsed == f"root_cause={label.root_cause} phase={label.phase}"
+    for call in attempts:
+        assert call.structured_output == "grammar" and call.finish_reason
+        if call.ok:
+            parsed = parse_prescription(call.reply)
+            assert call.parsed.startswith(parsed.decision_line)
+    assert request.target.label in md.root_causes
+    assert result.kind in (Kind.SELECT, Kind.BRIDGE, Kind.FALLBACK)
+    if result.kind is not Kind.FALLBACK:
+        assert TASK.checker.check(result.config) is None
+        assert 0 <= result.confidence <= 100
