@@ -84,6 +84,14 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--jobs", type=int, default=2)
     bench.add_argument("--out", type=Path, required=True)
 
+    expert = sub.add_parser("expert-eval", help="success rate of the task's scripted expert")
+    expert.add_argument("--task", required=True)
+    expert.add_argument("--episodes", type=int, default=100)
+    expert.add_argument("--takeover", action="store_true",
+                        help="start the expert from anchored mid-episode states reached by "
+                             "random perturbation of held-out starts")
+    expert.add_argument("--seed", type=int, default=0)
+
     sweep = sub.add_parser("sweep-d0", help="behaviour-cloning sweep that picks |D0|")
     _common(sweep)
     sweep.add_argument("--seeds", type=int, default=3)
@@ -141,6 +149,20 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _expert_eval(args: argparse.Namespace) -> int:
+    from diseil_ros.runner.expert_eval import evaluate_expert
+    from diseil_ros.tasks import make_task
+
+    if args.episodes < 1:
+        raise ConfigError("--episodes must be >= 1")
+    result = evaluate_expert(make_task(args.task), args.episodes, args.takeover, args.seed)
+    print(f"{args.task}: {result.successes}/{result.episodes} "
+          f"{'takeovers' if result.takeover else 'held-out starts'}, "
+          f"{result.mean_steps:.1f} expert steps on average")
+    print(f"success_rate={result.success_rate:.4f}")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from diseil_ros.acquisition import methods_for
     from diseil_ros.acquisition.registry import needs_models
@@ -161,7 +183,8 @@ def _bench(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay, "bench": _bench}
+    commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay, "bench": _bench,
+                "expert-eval": _expert_eval}
     try:
         return commands[args.command](args)
     except KeyboardInterrupt:

@@ -32,6 +32,7 @@ if [[ "$(cat "$REQ_STAMP" 2>/dev/null)" != "$req_hash" ]]; then
   pip_q install "torch==2.13.0"
   log "installing pinned requirements"
   pip_q install -r requirements.txt
+  pip_q install --no-deps "robosuite==1.5.2"
   echo "$req_hash" > "$REQ_STAMP"
 fi
 

@@ -62,6 +62,24 @@ class SymbolicChecker:
 
     def _check_box(self, values: np.ndarray) -> tuple[str, str] | None:
         named = dict(zip(self.fields, values))
+        return self._check_ranges(named) or self._check_reach(named)
+
+    def _check_reach(self, named: dict[str, float]) -> tuple[str, str] | None:
+        """Robot nodes with ``base_xy``, ``reach_m`` and ``reach_fields`` (the x, y config
+        fields of the object the arm must reach): planar distance from the base <= reach."""
+        for robot in self.store.nodes_of("Robot"):
+            props = robot.properties
+            if not {"base_xy", "reach_m", "reach_fields"} <= set(props):
+                continue
+            fx, fy = props["reach_fields"]
+            distance = float(np.hypot(named[fx] - props["base_xy"][0], named[fy] - props["base_xy"][1]))
+            if distance > float(props["reach_m"]):
+                return ("reachability", f"({fx}, {fy}) = ({named[fx]:.3f}, {named[fy]:.3f}) is "
+                        f"{distance:.3f} m from the {robot.label} base, beyond its "
+                        f"{float(props['reach_m']):.2f} m reach")
+        return None
+
+    def _check_ranges(self, named: dict[str, float]) -> tuple[str, str] | None:
         for ws in self.workspaces:
             for key, bound in ws.properties.items():
                 if key not in named or not isinstance(bound, list) or len(bound) != 2:

@@ -50,7 +50,8 @@ class ExpertTrajectory:
 class Task(ABC):
     name: str
     horizon: int
-    n_actions: int
+    n_actions: int  # discrete tasks; continuous ones give action_dim
+    action_kind: str = "discrete"
     observation_kinds: tuple[str, ...] = ("state", "image")
 
     def __init__(self, store: ConstraintStore) -> None:
@@ -129,9 +130,10 @@ class Task(ABC):
         while not state.done[0] and len(actions) < limit:
             observations.append(self.observe(state, kind)[0])
             action = self.expert_actions(state)
-            actions.append(int(action[0]))
+            actions.append(action[0])
             state = self.step(state, action, ignore_horizon=True)
         if not actions:
             raise ValueError("the expert was handed a finished episode")
-        return ExpertTrajectory(np.stack(observations), np.asarray(actions, dtype=np.int64),
+        dtype = np.int64 if self.action_kind == "discrete" else np.float64
+        return ExpertTrajectory(np.stack(observations), np.asarray(actions, dtype=dtype),
                                 bool(state.success[0]))

@@ -14,7 +14,13 @@ def _gridworld() -> Task:
     return GridWorld(load_store(config_dir() / "constraints" / "gridworld.json"))
 
 
-_TASKS: dict[str, Callable[[], Task]] = {"gridworld": _gridworld}
+def _lift() -> Task:
+    from diseil_ros.tasks.lift import Lift
+
+    return Lift(load_store(config_dir() / "constraints" / "lift.json"))
+
+
+_TASKS: dict[str, Callable[[], Task]] = {"gridworld": _gridworld, "lift": _lift}
 
 
 def task_names() -> list[str]:

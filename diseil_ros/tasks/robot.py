@@ -1,0 +1,247 @@
+"""RoboSuite tasks (robosuite 1.5.2, mujoco 3.3.7, UR5e, headless) behind the batched Task
+interface.
+
+One simulator instance serves a whole batch: each episode's full MuJoCo state (time, qpos,
+qvel) lives in the batch state, and stepping an episode writes its state into the
+simulator, steps it, and reads it back. The OSC_POSE controller takes deltas and recomputes
+its goal from the current pose at every step, so the MuJoCo state (plus the task's own
+state, e.g. Wipe's markers, and the configuration a reset placed) is all an episode is:
+what an anchor saves and a SELECT restores. Rendering uses the settings that made cameras
+about 8x faster here (no reflections or shadows, ``offsamples = 0``, an 84x84 buffer), and
+``hard_reset=False`` with no initialisation noise so that a configuration fixes the start.
+
+Anchor / privileged state: (t, *config, *simulator state), the simulator state being the
+MuJoCo state, the solver warm start and the grippers' commands (see ``_load``).
+"""
+from __future__ import annotations
+
+import os
+from abc import abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from diseil_ros.constraints import ConstraintStore
+from diseil_ros.tasks.base import InvalidConfiguration, Task, TaskState
+
+CAMERA = "agentview"
+IMAGE_SIZE = 84
+
+
+@dataclass
+class RobotState(TaskState):
+    config: np.ndarray  # (B, L)
+    sim: np.ndarray  # (B, S) flattened MuJoCo state
+
+
+class RobosuiteTask(Task):
+    """Subclasses name the environment and implement placement, observation, descriptor
+    and expert on one simulator state at a time."""
+
+    env_name: str
+    action_kind = "continuous"
+    n_actions = 0
+    observation_kinds = ("state", "image")
+
+    def __init__(self, store: ConstraintStore, cameras: bool = False) -> None:
+        super().__init__(store)
+        self.horizon = int(self.store.node("succ").properties["horizon"])
+        self.cameras = cameras
+        self._env = None
+        self._heldout: np.ndarray | None = None
+
+    # the simulator ---------------------------------------------------------------------
+    @property
+    def env(self):
+        if self._env is None:
+            self._env = self._make_env()
+        return self._env
+
+    def _make_env(self):
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        import robosuite as suite
+
+        env = suite.make(self.env_name, robots="UR5e", has_renderer=False,
+                         has_offscreen_renderer=self.cameras, use_camera_obs=False,
+                         render_camera=CAMERA, hard_reset=False, control_freq=20,
+                         horizon=10 * self.horizon, ignore_done=True, initialization_noise=None,
+                         reward_shaping=False)
+        env.reset()
+        if self.cameras:
+            model = env.sim.model
+            model.vis.quality.offsamples = 0
+            model.vis.quality.shadowsize = 0
+            model.mat_reflectance[:] = 0.0
+            model.light_castshadow[:] = 0
+        self._env = env
+        self.home_mujoco = env.sim.get_state().flatten()
+        for gripper in self._grippers():  # its steady-state command shape, zeroed
+            shape = np.shape(gripper.format_action(np.zeros(gripper.dof)))
+            gripper.current_action = np.zeros(shape)
+        self.home = self._save()
+        return env
+
+    @property
+    def sim_width(self) -> int:
+        self.env  # noqa: B018 - builds the simulator and its home state
+        return len(self.home)
+
+    @property
+    def action_dim(self) -> int:
+        return int(self.env.action_dim)
+
+    def _grippers(self) -> list:
+        return list(self.env.robots[0].gripper.values())
+
+    def _load(self, sim_state: np.ndarray) -> None:
+        """Write one episode into the simulator: the MuJoCo state (time, qpos, qvel), the
+        solver's warm start, and each gripper's rate-limited command (robosuite keeps it
+        between steps), so that stepping is a function of this vector alone."""
+        sim = self.env.sim
+        s = np.asarray(sim_state, float)
+        n, nv = len(self.home_mujoco), sim.model.nv
+        sim.set_state_from_flattened(s[:n])
+        sim.data.qacc_warmstart[:] = s[n:n + nv]
+        offset = n + nv
+        for gripper in self._grippers():
+            size = len(gripper.current_action)
+            gripper.current_action = s[offset:offset + size].copy()
+            offset += size
+        sim.forward()
+
+    def _save(self) -> np.ndarray:
+        sim = self.env.sim
+        return np.concatenate([sim.get_state().flatten(), sim.data.qacc_warmstart,
+                               *[g.current_action for g in self._grippers()]]).astype(float)
+
+    @abstractmethod
+    def _place(self, config: np.ndarray) -> None:
+        """Put the scene in ``config`` (the simulator holds the home state)."""
+
+    @abstractmethod
+    def _success(self) -> bool: ...
+
+    @abstractmethod
+    def _state_obs(self) -> np.ndarray: ...
+
+    @abstractmethod
+    def _expert(self) -> np.ndarray:
+        """The scripted expert's action at the simulator's current state (closed loop)."""
+
+    # configurations --------------------------------------------------------------------
+    def workspace(self) -> dict[str, tuple[float, float]]:
+        props = self.store.nodes_of("Workspace")[0].properties
+        return {f: (float(props[f][0]), float(props[f][1])) for f in self.store.metadata.config_fields}
+
+    def native_ranges(self) -> dict[str, tuple[float, float]]:
+        """The task's own reset distribution (the store's workspace is this, padded)."""
+        return self.workspace()
+
+    def sample_configs(self, rng: np.random.Generator, n: int,
+                       exclude: set[tuple[float, ...]] | None = None) -> np.ndarray:
+        ranges = self.native_ranges()
+        out = np.stack([rng.uniform(lo, hi, n) for lo, hi in ranges.values()], axis=1)
+        return np.round(out, 6)
+
+    def heldout_configs(self) -> np.ndarray:
+        if self._heldout is None:
+            self._heldout = self.sample_configs(np.random.default_rng(self.heldout_seed), self.heldout_size)
+        return self._heldout.copy()
+
+    heldout_seed = 20_260_101
+    heldout_size = 100
+
+    # the batched interface ---------------------------------------------------------------
+    def reset(self, configs: np.ndarray) -> RobotState:
+        arr = self.validate(configs)
+        env = self.env
+        sims = []
+        for config in arr:
+            self._load(self.home)
+            self._place(config)
+            env.sim.forward()
+            sims.append(self._save())
+        b = len(arr)
+        return RobotState(t=np.zeros(b, np.int64), done=np.zeros(b, bool), success=np.zeros(b, bool),
+                          config=arr.copy(), sim=np.stack(sims))
+
+    def step(self, state: RobotState, actions: np.ndarray, ignore_horizon: bool = False) -> RobotState:
+        acts = np.asarray(actions, float).reshape(state.batch, -1)
+        sim, t = state.sim.copy(), state.t.copy()
+        done, success = state.done.copy(), state.success.copy()
+        for i in np.flatnonzero(~state.done):
+            self._load(sim[i])
+            self.env.step(np.clip(acts[i], -1.0, 1.0))
+            sim[i] = self._save()
+            t[i] += 1
+            success[i] = self._success()
+            done[i] = success[i] or (not ignore_horizon and t[i] >= self.horizon)
+        return RobotState(t=t, done=done, success=success, config=state.config.copy(), sim=sim)
+
+    def observation_shape(self, kind: str) -> tuple[int, ...]:
+        if kind == "state":
+            return (len(self._probe_state_obs()),)
+        if kind == "image":
+            return (3, IMAGE_SIZE, IMAGE_SIZE)
+        raise ValueError(f"unknown observation kind {kind!r}; use one of {self.observation_kinds}")
+
+    def _probe_state_obs(self) -> np.ndarray:
+        self._load(self.home)
+        return self._state_obs()
+
+    def observe(self, state: RobotState, kind: str) -> np.ndarray:
+        out = []
+        for i in range(state.batch):
+            self._load(state.sim[i])
+            if kind == "state":
+                out.append(self._state_obs())
+            elif kind == "image":
+                out.append(self._camera()[::-1].transpose(2, 0, 1))
+            else:
+                raise ValueError(f"unknown observation kind {kind!r}")
+        return np.stack(out)
+
+    def _camera(self, size: int = IMAGE_SIZE) -> np.ndarray:
+        if not self.cameras:
+            raise RuntimeError(f"{self.name} was made without cameras (cameras=True renders)")
+        return self.env.sim.render(camera_name=CAMERA, width=size, height=size)
+
+    def anchor(self, state: RobotState) -> np.ndarray:
+        return np.concatenate([state.t[:, None].astype(float), state.config, state.sim], axis=1)
+
+    def configs_of(self, state: RobotState) -> np.ndarray:
+        return state.config.copy()
+
+    def restore(self, anchors: np.ndarray) -> RobotState:
+        arr = np.atleast_2d(np.asarray(anchors, float))
+        width = 1 + self.config_length + self.sim_width
+        if arr.shape[1] != width:
+            raise InvalidConfiguration(f"a {self.name} anchor has {width} values (t, configuration, "
+                                       f"simulator state), got shape {np.shape(anchors)}")
+        config = self.validate(arr[:, 1:1 + self.config_length])
+        t = arr[:, 0].astype(np.int64)
+        if (t < 0).any() or (t >= self.horizon).any():
+            raise InvalidConfiguration(f"an anchor's step must be in [0, {self.horizon})")
+        sim = arr[:, 1 + self.config_length:].copy()
+        success = np.zeros(len(arr), bool)
+        for i in range(len(arr)):
+            self._load(sim[i])
+            success[i] = self._success()
+        if success.any():
+            raise InvalidConfiguration("an anchor's task is already solved")
+        return RobotState(t=t, done=np.zeros(len(arr), bool), success=success, config=config, sim=sim)
+
+    def expert_actions(self, state: RobotState) -> np.ndarray:
+        out = []
+        for i in range(state.batch):
+            self._load(state.sim[i])
+            out.append(self._expert())
+        return np.stack(out)
+
+    def render_frames(self, anchors: np.ndarray) -> np.ndarray:
+        arr = np.atleast_2d(np.asarray(anchors, float))
+        frames = []
+        for a in arr:
+            self._load(a[1 + self.config_length:])
+            frames.append(self._camera(256)[::-1].copy())
+        return np.stack(frames)
