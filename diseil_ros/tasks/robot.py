@@ -28,6 +28,25 @@ CAMERA = "agentview"
 IMAGE_SIZE = 84
 
 
+def make_robosuite_env(env_name: str, horizon: int, cameras: bool):
+    """A headless UR5e environment, reset once; with ``cameras``, the fast render settings."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import robosuite as suite
+
+    env = suite.make(env_name, robots="UR5e", has_renderer=False,
+                     has_offscreen_renderer=cameras, use_camera_obs=False,
+                     render_camera=CAMERA, hard_reset=False, control_freq=20, horizon=horizon,
+                     ignore_done=True, initialization_noise=None, reward_shaping=False)
+    env.reset()
+    if cameras:
+        model = env.sim.model
+        model.vis.quality.offsamples = 0
+        model.vis.quality.shadowsize = 0
+        model.mat_reflectance[:] = 0.0
+        model.light_castshadow[:] = 0
+    return env
+
+
 @dataclass
 class RobotState(TaskState):
     config: np.ndarray  # (B, L)
@@ -58,21 +77,7 @@ class RobosuiteTask(Task):
         return self._env
 
     def _make_env(self):
-        os.environ.setdefault("MUJOCO_GL", "egl")
-        import robosuite as suite
-
-        env = suite.make(self.env_name, robots="UR5e", has_renderer=False,
-                         has_offscreen_renderer=self.cameras, use_camera_obs=False,
-                         render_camera=CAMERA, hard_reset=False, control_freq=20,
-                         horizon=10 * self.horizon, ignore_done=True, initialization_noise=None,
-                         reward_shaping=False)
-        env.reset()
-        if self.cameras:
-            model = env.sim.model
-            model.vis.quality.offsamples = 0
-            model.vis.quality.shadowsize = 0
-            model.mat_reflectance[:] = 0.0
-            model.light_castshadow[:] = 0
+        env = make_robosuite_env(self.env_name, 10 * self.horizon, self.cameras)
         self._env = env
         self.home_mujoco = env.sim.get_state().flatten()
         for gripper in self._grippers():  # its steady-state command shape, zeroed
