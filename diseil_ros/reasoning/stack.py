@@ -149,8 +149,8 @@ class ReasoningStack:
 
 
 def mode_name(mode: FailureMode, failures: list[Failure]) -> str | None:
-    """The majority root-cause label of a mode's labelled members (ties: vocabulary order
-    of first appearance among the members)."""
+    """The majority root-cause label of a mode's labelled members (a tie goes to the label
+    met first in member order)."""
     labels = [failures[i].root_cause for i in mode.members if failures[i].root_cause]
     if not labels:
         return None
