@@ -3,7 +3,7 @@
 Configuration xi = (cube_x, cube_y, cube_yaw), the cube's pose on the table, as the task's
 own UniformRandomSampler draws it (x, y in [-0.03, 0.03] m, yaw uniform); the store pads
 the position range by 1 cm. Horizon 150 control steps at 20 Hz (the scripted expert needs
-about 45 from a fresh start). State observation (19): end-effector position (3) and
+about 60 from a fresh start). State observation (19): end-effector position (3) and
 quaternion (4), gripper joint positions (2 of the driver joints), cube position (3) and
 quaternion (4), gripper-to-cube vector (3). Descriptor phi (Table tab:descriptor): cube
 planar position (2), progress, gripper-to-cube distance, gripper height above the table,
@@ -95,8 +95,9 @@ class Lift(RobosuiteTask):
                 f"t={int(a[0])}")
 
     def _expert(self) -> np.ndarray:
-        """Above the cube, yaw-aligned to a face; descend; close; lift. Closed loop on the
-        state, so it takes over from any anchored state as well as from a fresh start."""
+        """Above the cube, pointing down and yaw-aligned to a face; descend; close; lift.
+        Closed loop on the state, so it takes over from any anchored state (a perturbed
+        gripper is turned back to pointing down) as well as from a fresh start."""
         cube, cube_q = self._cube()
         eef, mat = self._eef()
         action = np.zeros(7)
@@ -104,16 +105,49 @@ class Lift(RobosuiteTask):
             action[2], action[6] = 1.0, 1.0
             return action
         offset = cube[:2] - eef[:2]
-        yaw_error = wrap(yaw_of(cube_q) - float(np.arctan2(mat[1, 0], mat[0, 0])), np.pi / 2)
+        eef_yaw = float(np.arctan2(mat[1, 0], mat[0, 0]))
+        target_yaw = eef_yaw + wrap(yaw_of(cube_q) - eef_yaw, np.pi / 2)  # the nearest face
+        rotation = _rotvec(_rot_z(target_yaw) @ self._down() @ mat.T)  # also undoes roll, pitch
         if np.linalg.norm(offset) < 0.01 and eef[2] - cube[2] < 0.01:
             action[6] = 1.0  # at the cube: close and hold
             return action
-        aligned = np.linalg.norm(offset) < 0.015 and abs(yaw_error) < 0.08
+        aligned = np.linalg.norm(offset) < 0.015 and np.linalg.norm(rotation) < 0.08
         target = np.r_[cube[:2], cube[2] - 0.005 if aligned else cube[2] + 0.08]
         action[:3] = np.clip((target - eef) / 0.05 * 1.5, -1.0, 1.0)
-        action[5] = np.clip(yaw_error / 0.5 * 1.5, -1.0, 1.0)
+        action[3:6] = np.clip(rotation / 0.5 * 1.5, -1.0, 1.0)
         action[6] = -1.0
         return action
+
+    def _make_env(self):
+        env = super()._make_env()
+        _, mat = self._eef()  # the simulator holds the home state here
+        self._down_mat = _rot_z(-float(np.arctan2(mat[1, 0], mat[0, 0]))) @ mat
+        return env
+
+    def _down(self) -> np.ndarray:
+        """The home gripper orientation (pointing down) with its yaw removed."""
+        self.env  # noqa: B018 - builds the simulator (and this matrix) on first use
+        return self._down_mat
+
+
+def _rot_z(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _rotvec(rotation: np.ndarray) -> np.ndarray:
+    """Axis-angle vector of a rotation matrix (angle in [0, pi])."""
+    cos = np.clip((np.trace(rotation) - 1.0) / 2.0, -1.0, 1.0)
+    angle = float(np.arccos(cos))
+    if angle < 1e-9:
+        return np.zeros(3)
+    axis = np.array([rotation[2, 1] - rotation[1, 2], rotation[0, 2] - rotation[2, 0],
+                     rotation[1, 0] - rotation[0, 1]])
+    norm = np.linalg.norm(axis)
+    if norm < 1e-9:  # angle near pi: the axis from the symmetric part
+        axis = np.sqrt(np.clip((np.diag(rotation) + 1.0) / 2.0, 0.0, None))
+        norm = np.linalg.norm(axis)
+    return axis / norm * angle
 
 
 def _mat_to_quat(mat: np.ndarray) -> np.ndarray:

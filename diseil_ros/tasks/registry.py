@@ -8,27 +8,30 @@ from diseil_ros.paths import config_dir
 from diseil_ros.tasks.base import Task
 
 
-def _gridworld() -> Task:
+def _gridworld(cameras: bool = False) -> Task:
     from diseil_ros.tasks.gridworld import GridWorld
 
     return GridWorld(load_store(config_dir() / "constraints" / "gridworld.json"))
 
 
-def _lift() -> Task:
+def _lift(cameras: bool = False) -> Task:
     from diseil_ros.tasks.lift import Lift
 
-    return Lift(load_store(config_dir() / "constraints" / "lift.json"))
+    return Lift(load_store(config_dir() / "constraints" / "lift.json"), cameras=cameras)
 
 
-_TASKS: dict[str, Callable[[], Task]] = {"gridworld": _gridworld, "lift": _lift}
+_TASKS: dict[str, Callable[..., Task]] = {"gridworld": _gridworld, "lift": _lift}
 
 
 def task_names() -> list[str]:
     return sorted(_TASKS)
 
 
-def make_task(name: str) -> Task:
+def make_task(name: str, cameras: bool = False) -> Task:
+    """``cameras``: a simulator task renders (image observations, VLM frames); GridWorld
+    always can."""
     try:
-        return _TASKS[name]()
+        factory = _TASKS[name]
     except KeyError:
         raise ValueError(f"unknown task {name!r}; known tasks: {task_names()}") from None
+    return factory(cameras=cameras)

@@ -25,7 +25,8 @@ from diseil_ros.constraints import ConstraintStore
 from diseil_ros.tasks.base import InvalidConfiguration, Task, TaskState
 
 CAMERA = "agentview"
-IMAGE_SIZE = 84
+IMAGE_SIZE = 84  # the policy's camera observation
+FRAME_SIZE = 256  # the frames shown to the vision-language model
 
 
 def make_robosuite_env(env_name: str, horizon: int, cameras: bool):
@@ -34,16 +35,23 @@ def make_robosuite_env(env_name: str, horizon: int, cameras: bool):
     import robosuite as suite
 
     env = suite.make(env_name, robots="UR5e", has_renderer=False,
-                     has_offscreen_renderer=cameras, use_camera_obs=False,
+                     has_offscreen_renderer=False, use_camera_obs=False,
                      render_camera=CAMERA, hard_reset=False, control_freq=20, horizon=horizon,
                      ignore_done=True, initialization_noise=None, reward_shaping=False)
     env.reset()
     if cameras:
+        from robosuite.utils.binding_utils import MjRenderContextOffscreen
+
         model = env.sim.model
         model.vis.quality.offsamples = 0
         model.vis.quality.shadowsize = 0
         model.mat_reflectance[:] = 0.0
         model.light_castshadow[:] = 0
+        # our own context, made after these settings so its framebuffer is small and plain
+        context = MjRenderContextOffscreen(env.sim, device_id=env.render_gpu_device_id,
+                                           max_width=FRAME_SIZE, max_height=FRAME_SIZE)
+        env.sim.add_render_context(context)
+        context.vopt.geomgroup[0] = 0
     return env
 
 
@@ -248,5 +256,5 @@ class RobosuiteTask(Task):
         frames = []
         for a in arr:
             self._load(a[1 + self.config_length:])
-            frames.append(self._camera(256)[::-1].copy())
+            frames.append(self._camera(FRAME_SIZE)[::-1].copy())
         return np.stack(frames)

@@ -60,3 +60,15 @@ def test_descriptor_and_text(lift):
     phi = lift.descriptor(anchor, 10, 40)
     assert phi.shape == (6,) and phi[2] == 0.25 and phi[5] == 0.0
     assert "cube=(" in lift.describe_state(anchor) and "grasped=False" in lift.describe_state(anchor)
+
+
+def test_camera_observation_and_frames():
+    task = make_task("lift", cameras=True)
+    state = task.reset(task.heldout_configs()[:2])
+    images = task.observe(state, "image")
+    assert images.shape == (2, 3, 84, 84) == (2, *task.observation_shape("image"))
+    assert images.dtype == np.uint8 and images.std() > 5  # a scene, not a blank buffer
+    frames = task.render_frames(task.anchor(state))
+    assert frames.shape == (2, 256, 256, 3)
+    with pytest.raises(RuntimeError, match="without cameras"):
+        make_task("lift").observe(state, "image")
