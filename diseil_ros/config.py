@@ -30,6 +30,25 @@ class PolicyConfig(_Strict):
     threads: int = Field(1, ge=1, le=64)
 
 
+class DiffusionConfig(_Strict):
+    """The robot tasks' diffusion policy: DDPM training, few-step DDIM sampling, chunks."""
+
+    chunk: int = Field(8, ge=1, le=64, description="actions predicted per inference")
+    diffusion_steps: int = Field(50, ge=2, le=1000, description="DDPM training steps T")
+    sampling_steps: int = Field(4, ge=1, le=1000, description="DDIM steps at rollout")
+    hidden: int = Field(256, ge=16, le=4096)
+    train_steps: int = Field(2000, ge=1, le=1_000_000)
+    batch_size: int = Field(128, ge=1, le=65_536)
+    learning_rate: float = Field(1e-3, gt=0.0, le=1.0)
+    weight_decay: float = Field(1e-6, ge=0.0, le=1.0)
+    loss_samples: int = Field(10, ge=1, le=1000,
+                              description="diffusion steps (spread over T) averaged in the "
+                                          "per-step loss")
+    loss_seed: int = Field(0, ge=0, le=2**31 - 1,
+                           description="fixes the loss's noise, so the loss is deterministic")
+    threads: int = Field(1, ge=1, le=64)
+
+
 class FlagConfig(_Strict):
     """eq:flag: eta is this quantile of the training-loss distribution; K the run length."""
 

@@ -1,0 +1,187 @@
+"""A diffusion policy for continuous actions (Chi et al., 2023), with the per-step loss
+DISEIL flags failures by and Diff-DAgger gates on.
+
+Shapes: observations (B, *obs_shape) -> an action chunk (B, H, A), H = ``chunk``. Training
+is DDPM (epsilon prediction, T = ``diffusion_steps``, squared-cosine schedule) on
+(observation, next-H-actions) pairs, the chunk padded with the episode's last action.
+Rollouts sample with ``sampling_steps`` deterministic DDIM steps, batched over episodes,
+and execute the chunk's first action at every step (receding horizon). The per-step loss is
+the denoising loss of the executed (observation, chunk): the mean over ``loss_samples``
+diffusion steps spread evenly over [0, T) (Diff-DAgger cycles through all of them) of
+||eps - eps_theta(x_t, t, o)||^2 / (H A), with noise drawn from ``loss_seed``, so the same
+observation and chunk always get the same loss. The observation encoder is trained from scratch with the noise predictor:
+an MLP for state vectors, a small CNN for 84 x 84 images (pretrained R3M weights cannot be
+downloaded here).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from diseil_ros.config import DiffusionConfig
+
+
+@dataclass(frozen=True)
+class DiffusionFitReport:
+    training_losses: np.ndarray  # per-sample denoising loss on the training set after fitting
+    seconds: float
+    samples: int
+
+
+def cosine_alpha_bars(steps: int) -> torch.Tensor:
+    """abar_t for t = 1..T (Nichol & Dhariwal's squared-cosine schedule), clipped."""
+    s = 0.008
+    t = torch.arange(steps + 1, dtype=torch.float64) / steps
+    f = torch.cos((t + s) / (1 + s) * math.pi / 2) ** 2
+    abar = (f / f[0])[1:]
+    return abar.clamp(1e-5, 0.9999).float()
+
+
+def action_chunks(actions: np.ndarray, chunk: int) -> np.ndarray:
+    """(T, A) -> (T, H, A): the next H actions from each step, padded with the last one."""
+    acts = np.asarray(actions, np.float32)
+    idx = np.minimum(np.arange(len(acts))[:, None] + np.arange(chunk)[None, :], len(acts) - 1)
+    return acts[idx]
+
+
+class _Encoder(nn.Module):
+    def __init__(self, obs_shape: tuple[int, ...], width: int) -> None:
+        super().__init__()
+        if len(obs_shape) == 1:
+            self.net = nn.Sequential(nn.Linear(obs_shape[0], width), nn.Mish(),
+                                     nn.Linear(width, width), nn.Mish())
+        else:
+            c, h, w = obs_shape
+            conv = nn.Sequential(nn.Conv2d(c, 16, 8, 4), nn.ReLU(), nn.Conv2d(16, 32, 4, 2),
+                                 nn.ReLU(), nn.Conv2d(32, 32, 3, 1), nn.ReLU(), nn.Flatten())
+            with torch.no_grad():
+                flat = conv(torch.zeros(1, c, h, w)).shape[1]
+            self.net = nn.Sequential(conv, nn.Linear(flat, width), nn.Mish())
+        self.image = len(obs_shape) == 3
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs / 255.0 if self.image else obs)
+
+
+class _NoiseNet(nn.Module):
+    """eps_theta(x_t, t, o): MLP over [flattened noisy chunk, encoded obs, t embedding]."""
+
+    def __init__(self, obs_shape, chunk: int, action_dim: int, width: int) -> None:
+        super().__init__()
+        self.encoder = _Encoder(obs_shape, width)
+        self.chunk, self.action_dim = chunk, action_dim
+        self.t_embed = nn.Sequential(nn.Linear(32, width), nn.Mish())
+        self.body = nn.Sequential(nn.Linear(chunk * action_dim + 2 * width, width), nn.Mish(),
+                                  nn.Linear(width, width), nn.Mish(),
+                                  nn.Linear(width, chunk * action_dim))
+
+    @staticmethod
+    def sinusoid(t: torch.Tensor, dim: int = 32) -> torch.Tensor:
+        freqs = torch.exp(-math.log(1000.0) * torch.arange(dim // 2) / (dim // 2))
+        angles = t.float()[:, None] * freqs[None, :]
+        return torch.cat([angles.sin(), angles.cos()], dim=1)
+
+    def forward(self, noisy: torch.Tensor, t: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
+        h = torch.cat([noisy.flatten(1), self.encoder(obs), self.t_embed(self.sinusoid(t))], dim=1)
+        return self.body(h).view(-1, self.chunk, self.action_dim)
+
+
+class DiffusionPolicy:
+    kind = "continuous"
+
+    def __init__(self, obs_shape: tuple[int, ...], action_dim: int, config: DiffusionConfig) -> None:
+        self.obs_shape, self.action_dim, self.config = tuple(obs_shape), action_dim, config
+        self.abar = cosine_alpha_bars(config.diffusion_steps)
+        self.net: _NoiseNet | None = None
+        torch.set_num_threads(config.threads)
+
+    def _tensor(self, observations: np.ndarray) -> torch.Tensor:
+        x = torch.as_tensor(np.asarray(observations), dtype=torch.float32)
+        if tuple(x.shape[1:]) != self.obs_shape:
+            raise ValueError(f"observations must be (B, {', '.join(map(str, self.obs_shape))}), "
+                             f"got {tuple(x.shape)}")
+        return x
+
+    def _chunks(self, chunks: np.ndarray) -> torch.Tensor:
+        y = torch.as_tensor(np.asarray(chunks), dtype=torch.float32)
+        want = (self.config.chunk, self.action_dim)
+        if y.ndim != 3 or tuple(y.shape[1:]) != want:
+            raise ValueError(f"action chunks must be (B, {want[0]}, {want[1]}), got {tuple(y.shape)}")
+        return y
+
+    def _require_fit(self) -> _NoiseNet:
+        if self.net is None:
+            raise RuntimeError("the policy has not been fitted")
+        return self.net
+
+    def fit(self, observations: np.ndarray, chunks: np.ndarray, seed: int) -> DiffusionFitReport:
+        """DDPM from scratch on (observation, chunk) pairs; m = 1, seeded."""
+        start = time.perf_counter()
+        cfg = self.config
+        x, y = self._tensor(observations), self._chunks(chunks)
+        if len(x) != len(y) or len(x) == 0:
+            raise ValueError(f"fit needs matching non-empty data, got {len(x)} obs, {len(y)} chunks")
+        torch.manual_seed(seed)
+        generator = torch.Generator().manual_seed(seed)
+        self.net = _NoiseNet(self.obs_shape, cfg.chunk, self.action_dim, cfg.hidden)
+        optimizer = torch.optim.AdamW(self.net.parameters(), lr=cfg.learning_rate,
+                                      weight_decay=cfg.weight_decay)
+        batch = min(cfg.batch_size, len(x))
+        self.net.train()
+        for _ in range(cfg.train_steps):
+            idx = torch.randint(0, len(x), (batch,), generator=generator)
+            t = torch.randint(0, cfg.diffusion_steps, (batch,), generator=generator)
+            eps = torch.randn(y[idx].shape, generator=generator)
+            ab = self.abar[t][:, None, None]
+            noisy = ab.sqrt() * y[idx] + (1 - ab).sqrt() * eps
+            optimizer.zero_grad(set_to_none=True)
+            loss = ((self.net(noisy, t, x[idx]) - eps) ** 2).mean()
+            loss.backward()
+            optimizer.step()
+        self.net.eval()
+        return DiffusionFitReport(self.loss(observations, chunks), time.perf_counter() - start, len(x))
+
+    @torch.no_grad()
+    def sample(self, observations: np.ndarray, seed: int = 0) -> np.ndarray:
+        """(B, H, A) chunks by deterministic DDIM over ``sampling_steps`` of the T steps."""
+        net = self._require_fit()
+        cfg = self.config
+        obs = self._tensor(observations)
+        generator = torch.Generator().manual_seed(seed)
+        a = torch.randn((len(obs), cfg.chunk, self.action_dim), generator=generator)
+        steps = torch.linspace(cfg.diffusion_steps - 1, 0, cfg.sampling_steps).round().long()
+        for i, t in enumerate(steps):
+            ab = self.abar[t]
+            eps = net(a, t.repeat(len(obs)), obs)
+            a0 = ((a - (1 - ab).sqrt() * eps) / ab.sqrt()).clamp(-1.0, 1.0)
+            ab_next = self.abar[steps[i + 1]] if i + 1 < len(steps) else torch.tensor(1.0)
+            a = ab_next.sqrt() * a0 + (1 - ab_next).sqrt() * eps
+        return a.numpy()
+
+    @torch.no_grad()
+    def loss(self, observations: np.ndarray, chunks: np.ndarray) -> np.ndarray:
+        """Per-step denoising loss (B,) of given (observation, chunk) pairs, deterministic."""
+        net = self._require_fit()
+        cfg = self.config
+        obs, y = self._tensor(observations), self._chunks(chunks)
+        generator = torch.Generator().manual_seed(cfg.loss_seed)
+        k = torch.arange(cfg.loss_samples, dtype=torch.float64)
+        t = ((k + 0.5) * cfg.diffusion_steps / cfg.loss_samples).long()  # stratified over T
+        eps = torch.randn((cfg.loss_samples, cfg.chunk, self.action_dim), generator=generator)
+        total = torch.zeros(len(obs))
+        for k in range(cfg.loss_samples):
+            ab = self.abar[t[k]]
+            noisy = ab.sqrt() * y + (1 - ab).sqrt() * eps[k]
+            pred = net(noisy, t[k].repeat(len(obs)), obs)
+            total += ((pred - eps[k]) ** 2).mean(dim=(1, 2))
+        return (total / cfg.loss_samples).numpy()
+
+    def act(self, observations: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """The first action of a sampled chunk (B, A), and that chunk's per-step loss (B,)."""
+        chunks = self.sample(observations, seed)
+        return chunks[:, 0], self.loss(observations, chunks)

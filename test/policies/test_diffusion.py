@@ -1,0 +1,61 @@
+"""The diffusion policy: schedule, chunking, deterministic per-step loss, learning."""
+import numpy as np
+import pytest
+import torch
+
+from diseil_ros.config import DiffusionConfig
+from diseil_ros.policies.diffusion import DiffusionPolicy, action_chunks, cosine_alpha_bars
+
+SMALL = DiffusionConfig(chunk=4, diffusion_steps=20, sampling_steps=4, hidden=64,
+                        train_steps=600, batch_size=64, learning_rate=3e-3)
+
+
+def test_cosine_schedule_decreases_inside_the_unit_interval():
+    abar = cosine_alpha_bars(50)
+    assert abar.shape == (50,) and torch.all(abar[1:] < abar[:-1])
+    assert 0.99 < abar[0] < 1.0 and 0.0 < abar[-1] < 0.01
+
+
+def test_chunks_pad_with_the_last_action():
+    acts = np.array([[0.0], [1.0], [2.0]])
+    assert action_chunks(acts, 2)[:, :, 0].tolist() == [[0, 1], [1, 2], [2, 2]]
+
+
+@pytest.fixture(scope="module")
+def fitted():
+    """A policy fitted on a - 0.5 * o mapping (each chunk repeats it)."""
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-1, 1, (512, 3)).astype(np.float32)
+    target = -0.5 * obs[:, :2]
+    chunks = np.repeat(target[:, None, :], SMALL.chunk, axis=1)
+    policy = DiffusionPolicy((3,), 2, SMALL)
+    report = policy.fit(obs, chunks, seed=0)
+    return policy, obs, chunks, report
+
+
+def test_learns_the_mapping_and_acts_batched(fitted):
+    policy, obs, chunks, report = fitted
+    assert report.training_losses.shape == (512,) and report.seconds > 0
+    actions, losses = policy.act(obs[:64])
+    assert actions.shape == (64, 2) and losses.shape == (64,)
+    assert np.abs(actions - chunks[:64, 0]).mean() < 0.15
+    assert np.all(np.abs(policy.sample(obs[:8])) <= 1.0)
+
+
+def test_per_step_loss_is_deterministic_and_flags_off_policy_actions(fitted):
+    policy, obs, chunks, _ = fitted
+    first = policy.loss(obs[:32], chunks[:32])
+    assert np.array_equal(first, policy.loss(obs[:32], chunks[:32]))
+    wrong = np.clip(chunks[:32] + 0.8, -1, 1)
+    assert policy.loss(obs[:32], wrong).mean() > 2 * first.mean()
+
+
+def test_shapes_are_checked_and_images_are_encoded():
+    policy = DiffusionPolicy((3, 84, 84), 7, SMALL.model_copy(update={"train_steps": 3}))
+    with pytest.raises(RuntimeError, match="not been fitted"):
+        policy.sample(np.zeros((1, 3, 84, 84), np.uint8))
+    images = np.random.default_rng(0).integers(0, 255, (16, 3, 84, 84), dtype=np.uint8)
+    policy.fit(images, np.zeros((16, SMALL.chunk, 7), np.float32), seed=1)
+    assert policy.act(images[:2])[0].shape == (2, 7)
+    with pytest.raises(ValueError, match="action chunks"):
+        policy.loss(images[:2], np.zeros((2, 7)))
