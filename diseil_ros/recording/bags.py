@@ -6,6 +6,7 @@ know nothing of diseil_ros can decode every message from the schemas in the file
 """
 from __future__ import annotations
 
+import shutil
 import time
 from functools import lru_cache
 from pathlib import Path
@@ -49,13 +50,19 @@ def round_bag_path(run_dir: str | Path, round_index: int) -> Path:
 
 
 class RoundBag:
-    """One round's bag; closed (and valid) when the round ends."""
+    """One round's bag, written into ``<run>/.partial/round_NNN`` and moved into place when
+    the round closes, so every ``round_NNN`` folder is a complete, valid bag: a crash or a
+    Ctrl-C mid-round leaves earlier rounds intact and no half-written bag among them."""
 
     def __init__(self, run_dir: str | Path, round_index: int) -> None:
         self.path = round_bag_path(run_dir, round_index)
         if self.path.exists():
             raise FileExistsError(f"{self.path} already exists; use a new output folder")
-        self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.staging = Path(run_dir) / ".partial" / self.path.name
+        if self.staging.exists():  # left by an earlier run that died mid-round
+            shutil.rmtree(self.staging)
+        self.staging.parent.mkdir(parents=True, exist_ok=True)
+        self.writer = Writer(self.staging, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
         self.connections: dict[str, object] = {}
 
@@ -69,9 +76,22 @@ class RoundBag:
 
     def close(self) -> None:
         self.writer.close()
+        self.staging.rename(self.path)
+        try:
+            self.staging.parent.rmdir()
+        except OSError:
+            pass
+
+    def abandon(self) -> None:
+        """The round did not finish: drop its partial bag."""
+        self.writer.close()
+        shutil.rmtree(self.staging, ignore_errors=True)
 
     def __enter__(self) -> "RoundBag":
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abandon()
