@@ -24,6 +24,15 @@ class FitReport:
     samples: int
 
 
+def observation_tensor(observations: np.ndarray, obs_shape: tuple[int, ...]) -> torch.Tensor:
+    """A float32 batch (B, *obs_shape), or a ValueError naming the expected shape."""
+    x = torch.as_tensor(np.asarray(observations), dtype=torch.float32)
+    if tuple(x.shape[1:]) != tuple(obs_shape):
+        raise ValueError(f"observations must be (B, {', '.join(map(str, obs_shape))}), "
+                         f"got {tuple(x.shape)}")
+    return x
+
+
 class DiscretePolicy:
     """A categorical policy over ``n_actions``; subclasses build the network."""
 
@@ -40,11 +49,7 @@ class DiscretePolicy:
         raise NotImplementedError
 
     def _tensor(self, observations: np.ndarray) -> torch.Tensor:
-        x = torch.as_tensor(np.asarray(observations), dtype=torch.float32)
-        if tuple(x.shape[1:]) != self.obs_shape:
-            raise ValueError(f"observations must be (B, {', '.join(map(str, self.obs_shape))}), "
-                             f"got {tuple(x.shape)}")
-        return x
+        return observation_tensor(observations, self.obs_shape)
 
     def fit(self, observations: np.ndarray, actions: np.ndarray, seed: int) -> FitReport:
         import time

@@ -24,6 +24,7 @@ import torch
 from torch import nn
 
 from diseil_ros.config import DiffusionConfig
+from diseil_ros.policies.base import observation_tensor
 
 
 @dataclass(frozen=True)
@@ -101,11 +102,7 @@ class DiffusionPolicy:
         torch.set_num_threads(config.threads)
 
     def _tensor(self, observations: np.ndarray) -> torch.Tensor:
-        x = torch.as_tensor(np.asarray(observations), dtype=torch.float32)
-        if tuple(x.shape[1:]) != self.obs_shape:
-            raise ValueError(f"observations must be (B, {', '.join(map(str, self.obs_shape))}), "
-                             f"got {tuple(x.shape)}")
-        return x
+        return observation_tensor(observations, self.obs_shape)
 
     def _chunks(self, chunks: np.ndarray) -> torch.Tensor:
         y = torch.as_tensor(np.asarray(chunks), dtype=torch.float32)
