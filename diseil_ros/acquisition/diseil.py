@@ -12,7 +12,8 @@ from typing import Any
 
 
 from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
-from diseil_ros.acquisition.perceive import bridging_allowed, make_prescriber, perceive
+from diseil_ros.acquisition.perceive import (bridging_allowed, make_prescriber, perceive,
+                                             store_checks_on)
 from diseil_ros.config import RunConfig
 from diseil_ros.core.allocate import Allocation, allocate
 from diseil_ros.core.prescribe import (Candidate, Prescriber, Prescription, PrescriptionRequest,
@@ -40,7 +41,7 @@ class Diseil(AcquisitionMethod):
         Under A6 (the store removed) V_K is skipped; the simulator still refuses a
         configuration it cannot build, and that refusal is the rejection.
         """
-        use_store = self.cfg.reasoning.use_constraints or not self.cfg.prescribe.uses_models
+        use_store = store_checks_on(self.cfg)
 
         def verify(candidate: Candidate) -> tuple[str, str] | None:
             verdict = ctx.task.checker.check(candidate.config) if use_store else None

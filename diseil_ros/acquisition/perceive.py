@@ -37,6 +37,11 @@ def bridging_allowed(cfg: RunConfig, task: Task) -> bool:
     return task.store.metadata.bridging_applicable and cfg.prescribe.bridging
 
 
+def store_checks_on(cfg: RunConfig) -> bool:
+    """The store's symbolic checks run unless A6 removed the store from a model run."""
+    return cfg.reasoning.use_constraints or not cfg.prescribe.uses_models
+
+
 def make_prescriber(cfg: RunConfig, task: Task) -> tuple[Prescriber, "ReasoningStack | None"]:
     """The configured prescriber, and the reasoning stack behind it when it uses models."""
     if not cfg.prescribe.uses_models:

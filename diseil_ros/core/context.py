@@ -7,7 +7,7 @@ reference control), or take the plain top-kappa by peak loss (A12).
 """
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -15,8 +15,7 @@ from diseil_ros.core.types import FailureMode
 
 ContextRule = Literal["full", "no_representative", "no_worst", "no_diversity", "random",
                       "top_peak"]
-CONTEXT_RULES: tuple[str, ...] = ("full", "no_representative", "no_worst", "no_diversity",
-                                  "random", "top_peak")
+CONTEXT_RULES: tuple[str, ...] = get_args(ContextRule)
 
 
 def context_set(mode: FailureMode, standardized: np.ndarray, peak_losses: np.ndarray,
@@ -47,13 +46,12 @@ def context_set(mode: FailureMode, standardized: np.ndarray, peak_losses: np.nda
         chosen.append(mode.representative)
     if rule != "no_worst" and len(chosen) < target_size and by_peak[0] not in chosen:
         chosen.append(by_peak[0])
+    if rule == "no_diversity":
+        return chosen + [i for i in by_peak if i not in chosen][:target_size - len(chosen)]
     if not chosen:  # neither seed rule: start the fill from the lowest index
         chosen.append(members[0])
     while len(chosen) < target_size:
         rest = [i for i in members if i not in chosen]
-        if rule == "no_diversity":
-            chosen.append(min(rest, key=lambda i: (-peaks[i], i)))
-            continue
         def spread(i: int) -> float:
             return float(min(np.linalg.norm(standardized[i] - standardized[j]) for j in chosen))
         chosen.append(max(rest, key=lambda i: (spread(i), -i)))

@@ -186,18 +186,6 @@ def reasoning_call_msg(c: CallRecord, round_index: int) -> ReasoningCallMsg:
         latency_s=float(c.latency_s), ok=c.ok, error=c.error, parsed=c.parsed)
 
 
-def reasoning_call(msg) -> CallRecord:
-    """A recorded call back from its message (bags decoded by any reader work too)."""
-    return CallRecord(
-        call=msg.call, model=msg.model, system_prompt=msg.system_prompt,
-        user_prompt=msg.user_prompt, episode_ids=[int(i) for i in msg.episode_ids],
-        attempt=int(msg.attempt), frames=list(msg.frames),
-        structured_output=msg.structured_output, constraint=msg.constraint, reply=msg.reply,
-        finish_reason=msg.finish_reason, prompt_tokens=int(msg.prompt_tokens),
-        completion_tokens=int(msg.completion_tokens), latency_s=float(msg.latency_s),
-        ok=bool(msg.ok), error=msg.error, parsed=msg.parsed)
-
-
 def prescription(msg: PrescriptionMsg) -> Prescription:
     return Prescription(
         kind=Kind(msg.kind), cited=tuple(int(c) for c in msg.cited_episode_ids),

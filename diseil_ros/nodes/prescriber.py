@@ -11,7 +11,7 @@ import itertools
 
 from rclpy.node import Node
 
-from diseil_ros.acquisition.perceive import bridging_allowed, make_prescriber
+from diseil_ros.acquisition.perceive import bridging_allowed, make_prescriber, store_checks_on
 from diseil_ros.core.prescribe import Candidate, PrescriptionRequest, prescribe
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (allocation, f64, failure, prescription_msg,
@@ -27,7 +27,7 @@ class PrescriberNode(Node):
         self.cfg = declare_run_config(self, ["task", "prescribe.", "reasoning."])
         self.task = make_task(self.cfg.task)
         self.prescriber, self.stack = make_prescriber(self.cfg, self.task)
-        self.use_store = self.cfg.reasoning.use_constraints or not self.cfg.prescribe.uses_models
+        self.use_store = store_checks_on(self.cfg)
         self.timeout = self.declare_parameter("service_timeout_s", 60.0).value
         self.io = Node("prescriber_io")
         self.companions = [self.io]

@@ -152,9 +152,17 @@ class RobosuiteTask(Task):
 
     def sample_configs(self, rng: np.random.Generator, n: int,
                        exclude: set[tuple[float, ...]] | None = None) -> np.ndarray:
-        ranges = self.native_ranges()
-        out = np.stack([rng.uniform(lo, hi, n) for lo, hi in ranges.values()], axis=1)
-        return np.round(out, 6)
+        """n starts drawn uniformly from the native ranges (rounded to 1e-6), none in
+        ``exclude`` (a start that lands in it is drawn again)."""
+        ranges = list(self.native_ranges().values())
+
+        def draw(count: int) -> np.ndarray:
+            return np.round(np.stack([rng.uniform(lo, hi, count) for lo, hi in ranges], axis=1), 6)
+
+        out = draw(n)
+        while exclude and (hits := [i for i, c in enumerate(out) if tuple(c) in exclude]):
+            out[hits] = draw(len(hits))
+        return out
 
     def heldout_configs(self) -> np.ndarray:
         if self._heldout is None:

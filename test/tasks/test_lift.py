@@ -72,3 +72,10 @@ def test_camera_observation_and_frames():
     assert frames.shape == (2, 256, 256, 3)
     with pytest.raises(RuntimeError, match="without cameras"):
         make_task("lift").observe(state, "image")
+
+
+def test_sampled_starts_avoid_the_excluded_ones(lift):
+    first = lift.sample_configs(np.random.default_rng(5), 4)
+    again = lift.sample_configs(np.random.default_rng(5), 4, exclude={tuple(first[1])})
+    assert tuple(first[1]) not in {tuple(c) for c in again}
+    assert np.array_equal(again[[0, 2, 3]], first[[0, 2, 3]])
