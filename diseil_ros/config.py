@@ -127,7 +127,11 @@ class RunConfig(_Strict):
     seed: int = Field(0, ge=0, le=2**31 - 1)
     d0_size: int = Field(20, ge=1, le=10_000)
     rollouts_per_round: int = Field(60, ge=1, le=100_000)
+    heldout_limit: int | None = Field(None, ge=1, le=100_000,
+                                      description="evaluate on the first N held-out starts only "
+                                                  "(small CPU runs of the robot tasks)")
     policy: PolicyConfig = PolicyConfig()
+    diffusion: DiffusionConfig = DiffusionConfig()
     flag: FlagConfig = FlagConfig()
     partition: PartitionConfig = PartitionConfig()
     memory: MemoryConfig = MemoryConfig()

@@ -6,6 +6,9 @@ fitted on D; at every step 16 dropout samples give 16 action distributions and t
 is their spread (mean total-variation distance to their mean). The threshold is the 0.99
 quantile of that signal over D's own states (the novice is trusted where it is as certain
 as on its training data), recalibrated every round; never tuned on the held-out set.
+On the continuous robot tasks the dropout copy is the diffusion policy with dropout in its
+noise network; its 16 samples start from one noise draw, so their spread is dropout's
+alone, and the signal is their mean RMS distance to the mean action.
 """
 from __future__ import annotations
 
@@ -14,6 +17,7 @@ import numpy as np
 from diseil_ros.acquisition.base import RoundContext
 from diseil_ros.acquisition.gated import GatedDAgger
 from diseil_ros.acquisition.uncertainty import DropoutModel, aux_seed, total_variation_spread
+from diseil_ros.policies import make_task_policy
 
 RATE, SAMPLES, QUANTILE = 0.25, 16, 0.99
 
@@ -22,15 +26,32 @@ class DropoutDAgger(GatedDAgger):
     name = "dropoutdagger"
 
     def prepare(self, ctx: RoundContext) -> None:
+        if ctx.task.action_kind == "continuous":
+            self._prepare_continuous(ctx)
+            return
+        self.continuous = False
         shape = ctx.task.observation_shape(ctx.obs_kind)
         self.model = DropoutModel(ctx.obs_kind, shape, ctx.task.n_actions, self.cfg.policy,
                                   RATE, SAMPLES)
         obs, acts = ctx.dataset.arrays()
         self.model.fit(obs, acts, aux_seed(ctx.fit_seed, 2))
         self.seed = aux_seed(ctx.fit_seed, 2, 1)
-        spread = total_variation_spread(self.model.probs(obs, self.seed))
-        self.threshold = float(np.quantile(spread, QUANTILE))
+        self.threshold = float(np.quantile(self._spread(obs), QUANTILE))
 
-    def gate(self, ctx, observations, actions):
-        spread = total_variation_spread(self.model.probs(observations, self.seed))
+    def _prepare_continuous(self, ctx: RoundContext) -> None:
+        self.continuous = True
+        self.model = make_task_policy(ctx.task, ctx.obs_kind, self.cfg, dropout=RATE)
+        obs, chunks = ctx.dataset.arrays(self.model.targets)
+        self.model.fit(obs, chunks, aux_seed(ctx.fit_seed, 2))
+        self.seed = aux_seed(ctx.fit_seed, 2, 1)
+        self.threshold = float(np.quantile(self._spread(obs), QUANTILE))
+
+    def _spread(self, observations: np.ndarray) -> np.ndarray:
+        if not self.continuous:
+            return total_variation_spread(self.model.probs(observations, self.seed))
+        samples = self.model.dropout_samples(observations, SAMPLES, self.seed)
+        return np.sqrt(((samples - samples.mean(axis=0)) ** 2).mean(axis=2)).mean(axis=0)
+
+    def gate(self, ctx, observations, actions, losses, episodes):
+        spread = self._spread(observations)
         return spread > self.threshold, spread

@@ -32,7 +32,7 @@ class EnsembleDAgger(GatedDAgger):
         self.tau_variance = float(np.quantile(total_variation_spread(probs), QUANTILE))
         self.tau_discrepancy = float(np.quantile(discrepancy(probs, learner), QUANTILE))
 
-    def gate(self, ctx, observations, actions):
+    def gate(self, ctx, observations, actions, losses, episodes):
         probs = self.ensemble.probs(observations)
         variance, disagreement = total_variation_spread(probs), discrepancy(probs, actions)
         fires = (variance > self.tau_variance) | (disagreement > self.tau_discrepancy)

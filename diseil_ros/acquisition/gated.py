@@ -16,6 +16,7 @@ import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
 from diseil_ros.config import RunConfig
+from diseil_ros.runner.rollout import batch_actions
 
 
 class GatedDAgger(AcquisitionMethod):
@@ -29,12 +30,17 @@ class GatedDAgger(AcquisitionMethod):
         """Fit the gate's models on D and calibrate its thresholds (once per round)."""
 
     @abstractmethod
-    def gate(self, ctx: RoundContext, observations: np.ndarray, actions: np.ndarray
-             ) -> tuple[np.ndarray, np.ndarray]:
-        """(fires (B,) bool, signal (B,) float) for the learner's actions at B states."""
+    def gate(self, ctx: RoundContext, observations: np.ndarray, actions: np.ndarray,
+             losses: np.ndarray, episodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(fires (B,) bool, signal (B,) float) for the learner's actions at B states, given
+        the policy's per-step loss of those actions and which episodes (pool indices) the B
+        states belong to (a gate with a patience window keeps per-episode history)."""
+
+    def start_pool(self, batch: int) -> None:
+        """Hook called before each pool's rollout (per-episode gate state resets here)."""
 
     def observe_pool(self, ctx: RoundContext, observations: list[list[np.ndarray]],
-                     actions: list[list[int]], success: np.ndarray) -> None:
+                     actions: list[list[np.ndarray]], success: np.ndarray) -> None:
         """Hook for gates that learn from the states the learner visits (ThriftyDAgger)."""
 
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
@@ -64,21 +70,20 @@ class GatedDAgger(AcquisitionMethod):
         b = state.batch
         first: dict[int, tuple[int, np.ndarray, float]] = {}
         seen: list[list[np.ndarray]] = [[] for _ in range(b)]
-        taken: list[list[int]] = [[] for _ in range(b)]
+        taken: list[list[np.ndarray]] = [[] for _ in range(b)]
+        self.start_pool(b)
         while not state.done.all():
             live = np.flatnonzero(~state.done)
             obs = task.observe(state, ctx.obs_kind)[live]
-            acts, _ = policy.act(obs)
-            fires, signal = self.gate(ctx, obs, acts)
+            acts, losses = policy.act(obs)
+            fires, signal = self.gate(ctx, obs, acts, losses, live)
             anchor = task.anchor(state)
             for j, i in enumerate(live):
                 seen[i].append(obs[j])
-                taken[i].append(int(acts[j]))
+                taken[i].append(acts[j])
                 if fires[j] and i not in first:
                     first[i] = (int(state.t[i]), anchor[i], float(signal[j]))
-            full = np.zeros(b, np.int64)
-            full[live] = acts
-            state = task.step(state, full)
+            state = task.step(state, batch_actions(task, b, live, acts))
         self.observe_pool(ctx, seen, taken, state.success.copy())
         if not first:
             return None

@@ -47,11 +47,6 @@ def _lazy(module: str, cls: str) -> Factory:
     return factory
 
 
-def _needs_diffusion(cfg: RunConfig) -> AcquisitionMethod:
-    raise ValueError("diffdagger needs a diffusion policy's denoising loss; it runs on the robot "
-                     "tasks (issue 6), not on GridWorld")
-
-
 _METHODS: dict[str, Factory] = {
     "diseil": _diseil,
     "a1-no-memory": _override(memory__weight=0.0),
@@ -67,7 +62,7 @@ _METHODS: dict[str, Factory] = {
     "ensembledagger": _lazy("ensembledagger", "EnsembleDAgger"),
     "thriftydagger": _lazy("thriftydagger", "ThriftyDAgger"),
     "stagger": _lazy("stagger", "Stagger"),
-    "diffdagger": _needs_diffusion,
+    "diffdagger": _lazy("diffdagger", "DiffDAgger"),
     # the reasoning stack (issue 5): these need an OpenAI-compatible server
     "diseil-llm": _override(**_LM),
     "a4-rule-prescription": _override(prescribe__label_failures=True),
@@ -85,7 +80,11 @@ _METHODS: dict[str, Factory] = {
 
 
 # methods that do not apply to a task (the paper's dashes)
-_NOT_FOR = {"gridworld": {"diffdagger"}}
+# EnsembleDAgger and ThriftyDAgger are built on discrete action distributions; their
+# continuous forms (five diffusion policies per round) are not built yet
+_DISCRETE_ONLY = {"ensembledagger", "thriftydagger"}
+_NOT_FOR = {"gridworld": {"diffdagger"}, "lift": _DISCRETE_ONLY, "door": _DISCRETE_ONLY,
+            "wipe": _DISCRETE_ONLY}
 _ONLY_FOR = {"stagger": {"gridworld"}}
 
 
@@ -125,4 +124,7 @@ def make_method(cfg: RunConfig) -> AcquisitionMethod:
         factory = _METHODS[cfg.method]
     except KeyError:
         raise ValueError(f"unknown method {cfg.method!r}; known methods: {method_names()}") from None
+    if cfg.method not in methods_for(cfg.task, with_models=True):
+        raise ValueError(f"{cfg.method} does not apply to {cfg.task}; methods for it: "
+                         f"{methods_for(cfg.task, with_models=True)}")
     return factory(cfg)

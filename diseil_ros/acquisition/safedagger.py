@@ -3,10 +3,13 @@ action deviates from the expert's at a state; the expert takes over when it says
 
 Labels come from cross-fitting, as the original trains its safety policy on data the
 learner was not fitted to: D's demonstrations are split in two folds, a learner of the
-same class is fitted on each fold and labels the other (1 when its greedy action differs
-from the expert's, the discrete form of ||pi(s) - pi*(s)|| > tau). The classifier, the
-policy's architecture with two outputs, is fitted on all of D with those labels. The gate
-fires when P(unsafe | s) > 0.5, the classifier's own decision rule.
+same class is fitted on each fold and labels the other: 1 when its greedy action differs
+from the expert's (discrete actions, the discrete form of ||pi(s) - pi*(s)|| > tau), or,
+on the continuous robot tasks, when the RMS per-dimension deviation of its action from the
+expert's exceeds tau = 0.25 (an eighth of the [-1, 1] action range; the original leaves tau
+a fixed hyperparameter of the action space). The classifier, the MLP / CNN of the task's
+observations with two outputs, is fitted on all of D with those labels. The gate fires when
+P(unsafe | s) > 0.5, the classifier's own decision rule.
 """
 from __future__ import annotations
 
@@ -15,9 +18,19 @@ import numpy as np
 from diseil_ros.acquisition.base import RoundContext
 from diseil_ros.acquisition.gated import GatedDAgger
 from diseil_ros.acquisition.uncertainty import BinaryClassifier, aux_seed
-from diseil_ros.policies import make_policy
+from diseil_ros.policies import make_task_policy
 
 THRESHOLD = 0.5
+TAU_CONTINUOUS = 0.25
+
+
+def deviates(predicted: np.ndarray, expert: np.ndarray) -> np.ndarray:
+    """Per-state 0/1 labels: the learner's action is not the expert's (within tau)."""
+    predicted, expert = np.asarray(predicted), np.asarray(expert)
+    if expert.ndim == 1:
+        return (predicted != expert).astype(np.int64)
+    rms = np.sqrt(np.mean((predicted - expert) ** 2, axis=1))
+    return (rms > TAU_CONTINUOUS).astype(np.int64)
 
 
 class SafeDAgger(GatedDAgger):
@@ -31,16 +44,16 @@ class SafeDAgger(GatedDAgger):
         for k, (train, held) in enumerate([(folds[0], folds[1]), (folds[1], folds[0])]):
             if not train or not held:
                 continue
-            learner = make_policy(ctx.obs_kind, shape, task.n_actions, self.cfg.policy)
+            learner = make_task_policy(task, ctx.obs_kind, self.cfg)
             learner.fit(np.concatenate([data.observations[i] for i in train]),
-                        np.concatenate([data.actions[i] for i in train]), aux_seed(ctx.fit_seed, 1, k))
+                        np.concatenate([learner.targets(data.actions[i]) for i in train]),
+                        aux_seed(ctx.fit_seed, 1, k))
             for i in held:
-                predicted, _ = learner.act(data.observations[i])
-                labels[i] = (predicted != data.actions[i]).astype(np.int64)
+                labels[i] = deviates(learner.predict(data.observations[i]), data.actions[i])
         self.classifier = BinaryClassifier(ctx.obs_kind, shape, self.cfg.policy)
         self.classifier.fit(np.concatenate(data.observations), np.concatenate(labels),
                             aux_seed(ctx.fit_seed, 1, 9))
 
-    def gate(self, ctx, observations, actions):
+    def gate(self, ctx, observations, actions, losses, episodes):
         unsafe = self.classifier.prob(observations)
         return unsafe > THRESHOLD, unsafe

@@ -90,7 +90,7 @@ class ThriftyDAgger(GatedDAgger):
         self.critic.fit(np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
                         np.concatenate([p[2] for p in parts]), aux_seed(ctx.fit_seed, 4, 99))
 
-    def gate(self, ctx, observations, actions):
+    def gate(self, ctx, observations, actions, losses, episodes):
         novelty = total_variation_spread(self.ensemble.probs(observations))
         safety = self.critic.safety(observations, actions)
         fires = (novelty > self.novelty_threshold) | (safety < RISK_THRESHOLD)

@@ -88,6 +88,14 @@ class DiscretePolicy:
         net = self._require_fit()
         return torch.log_softmax(net(self._tensor(observations)), dim=-1).numpy()
 
+    def targets(self, actions: np.ndarray) -> np.ndarray:
+        """What one trajectory's actions train this policy on: the actions themselves."""
+        return np.asarray(actions, np.int64)
+
+    def predict(self, observations: np.ndarray) -> np.ndarray:
+        """Greedy actions (B,) without their loss (held-out evaluation)."""
+        return self.log_probs(observations).argmax(axis=1)
+
     def act(self, observations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Greedy actions (B,) and their per-step NLL (B,)."""
         logp = self.log_probs(observations)

@@ -70,15 +70,19 @@ class _Encoder(nn.Module):
 
 
 class _NoiseNet(nn.Module):
-    """eps_theta(x_t, t, o): MLP over [flattened noisy chunk, encoded obs, t embedding]."""
+    """eps_theta(x_t, t, o): MLP over [flattened noisy chunk, encoded obs, t embedding];
+    ``dropout`` > 0 puts dropout after each hidden layer of the MLP (DropoutDAgger's
+    Monte-Carlo samples)."""
 
-    def __init__(self, obs_shape, chunk: int, action_dim: int, width: int) -> None:
+    def __init__(self, obs_shape, chunk: int, action_dim: int, width: int,
+                 dropout: float = 0.0) -> None:
         super().__init__()
         self.encoder = _Encoder(obs_shape, width)
         self.chunk, self.action_dim = chunk, action_dim
         self.t_embed = nn.Sequential(nn.Linear(32, width), nn.Mish())
+        drop = [nn.Dropout(dropout)] if dropout > 0 else []
         self.body = nn.Sequential(nn.Linear(chunk * action_dim + 2 * width, width), nn.Mish(),
-                                  nn.Linear(width, width), nn.Mish(),
+                                  *drop, nn.Linear(width, width), nn.Mish(), *drop,
                                   nn.Linear(width, chunk * action_dim))
 
     @staticmethod
@@ -95,8 +99,10 @@ class _NoiseNet(nn.Module):
 class DiffusionPolicy:
     kind = "continuous"
 
-    def __init__(self, obs_shape: tuple[int, ...], action_dim: int, config: DiffusionConfig) -> None:
+    def __init__(self, obs_shape: tuple[int, ...], action_dim: int, config: DiffusionConfig,
+                 dropout: float = 0.0) -> None:
         self.obs_shape, self.action_dim, self.config = tuple(obs_shape), action_dim, config
+        self.dropout = dropout
         self.abar = cosine_alpha_bars(config.diffusion_steps)
         self.net: _NoiseNet | None = None
         torch.set_num_threads(config.threads)
@@ -125,7 +131,7 @@ class DiffusionPolicy:
             raise ValueError(f"fit needs matching non-empty data, got {len(x)} obs, {len(y)} chunks")
         torch.manual_seed(seed)
         generator = torch.Generator().manual_seed(seed)
-        self.net = _NoiseNet(self.obs_shape, cfg.chunk, self.action_dim, cfg.hidden)
+        self.net = _NoiseNet(self.obs_shape, cfg.chunk, self.action_dim, cfg.hidden, self.dropout)
         optimizer = torch.optim.AdamW(self.net.parameters(), lr=cfg.learning_rate,
                                       weight_decay=cfg.weight_decay)
         batch = min(cfg.batch_size, len(x))
@@ -143,14 +149,24 @@ class DiffusionPolicy:
         self.net.eval()
         return DiffusionFitReport(self.loss(observations, chunks), time.perf_counter() - start, len(x))
 
+    def targets(self, actions: np.ndarray) -> np.ndarray:
+        """One trajectory's (T, A) actions -> the (T, H, A) chunks this policy trains on."""
+        acts = np.asarray(actions, np.float32)
+        if acts.ndim != 2 or acts.shape[1] != self.action_dim or not len(acts):
+            raise ValueError(f"a trajectory's actions must be (T, {self.action_dim}), got {acts.shape}")
+        return action_chunks(acts, self.config.chunk)
+
     @torch.no_grad()
-    def sample(self, observations: np.ndarray, seed: int = 0) -> np.ndarray:
-        """(B, H, A) chunks by deterministic DDIM over ``sampling_steps`` of the T steps."""
+    def sample(self, observations: np.ndarray, seed: int = 0,
+               noise: torch.Tensor | None = None) -> np.ndarray:
+        """(B, H, A) chunks by deterministic DDIM over ``sampling_steps`` of the T steps,
+        from ``noise`` or from noise drawn with ``seed``."""
         net = self._require_fit()
         cfg = self.config
         obs = self._tensor(observations)
         generator = torch.Generator().manual_seed(seed)
-        a = torch.randn((len(obs), cfg.chunk, self.action_dim), generator=generator)
+        a = noise.clone() if noise is not None else \
+            torch.randn((len(obs), cfg.chunk, self.action_dim), generator=generator)
         steps = torch.linspace(cfg.diffusion_steps - 1, 0, cfg.sampling_steps).round().long()
         for i, t in enumerate(steps):
             ab = self.abar[t]
@@ -177,6 +193,25 @@ class DiffusionPolicy:
             pred = net(noisy, t[k].repeat(len(obs)), obs)
             total += ((pred - eps[k]) ** 2).mean(dim=(1, 2))
         return (total / cfg.loss_samples).numpy()
+
+    def predict(self, observations: np.ndarray, seed: int = 0) -> np.ndarray:
+        """The first action of a sampled chunk (B, A), without its loss (held-out runs)."""
+        return self.sample(observations, seed)[:, 0]
+
+    @torch.no_grad()
+    def dropout_samples(self, observations: np.ndarray, samples: int, seed: int) -> np.ndarray:
+        """(K, B, A) first actions of K chunks sampled from one noise draw with dropout on:
+        the Monte-Carlo spread DropoutDAgger reads."""
+        net = self._require_fit()
+        generator = torch.Generator().manual_seed(seed)
+        noise = torch.randn((len(observations), self.config.chunk, self.action_dim),
+                            generator=generator)
+        torch.manual_seed(seed)
+        net.train()
+        try:
+            return np.stack([self.sample(observations, noise=noise)[:, 0] for _ in range(samples)])
+        finally:
+            net.eval()
 
     def act(self, observations: np.ndarray, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """The first action of a sampled chunk (B, A), and that chunk's per-step loss (B,)."""

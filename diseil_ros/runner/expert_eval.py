@@ -22,11 +22,15 @@ class ExpertEvaluation:
 
 
 def perturbed_anchors(task: Task, configs: np.ndarray, rng: np.random.Generator,
-                      steps: tuple[int, int] = (5, 30)) -> np.ndarray:
-    """Anchors reached by a weak controller: uniform random actions for a random number of
-    steps (drawn per episode from ``steps``), keeping the episodes that are still running."""
+                      steps: tuple[int, int] | None = None, expert_share: float = 0.5) -> np.ndarray:
+    """Anchors reached by a weak controller: at each step the expert's action with
+    probability ``expert_share``, else a uniform random action, for a number of steps drawn
+    per episode from ``steps`` (default 5 to half the horizon). The states so reached lie
+    along the task (a grasp half made, a door half open) and off it; episodes that finished
+    before their stop are dropped."""
+    low, high = steps or (5, task.horizon // 2)
     state = task.reset(configs)
-    stop = rng.integers(steps[0], steps[1] + 1, len(configs))
+    stop = rng.integers(low, high + 1, len(configs))
     anchors: list[np.ndarray | None] = [None] * len(configs)
     for step in range(int(stop.max()) + 1):
         for i in np.flatnonzero((stop == step) & ~state.done):
@@ -34,9 +38,12 @@ def perturbed_anchors(task: Task, configs: np.ndarray, rng: np.random.Generator,
         if step == stop.max():
             break
         if task.action_kind == "discrete":
-            actions = rng.integers(0, task.n_actions, len(configs))
+            noise = rng.integers(0, task.n_actions, len(configs))
         else:
-            actions = rng.uniform(-1.0, 1.0, (len(configs), task.action_dim))
+            noise = rng.uniform(-1.0, 1.0, (len(configs), task.action_dim))
+        use_expert = rng.random(len(configs)) < expert_share
+        actions = np.where(use_expert.reshape(-1, *[1] * (noise.ndim - 1)),
+                           task.expert_actions(state), noise)
         state = task.step(state, actions)
     return np.stack([a for a in anchors if a is not None])
 
@@ -44,14 +51,24 @@ def perturbed_anchors(task: Task, configs: np.ndarray, rng: np.random.Generator,
 def evaluate_expert(task: Task, episodes: int, takeover: bool = False,
                     seed: int = 0) -> ExpertEvaluation:
     """The expert from the first ``episodes`` held-out starts, or (``takeover``) from
-    anchored states perturbed away from them; success within the task's horizon."""
-    configs = task.heldout_configs()[:episodes]
+    anchored states reached from them by the weak controller of ``perturbed_anchors``
+    (drawing more starts until ``episodes`` anchors exist); success within one horizon of
+    expert steps from wherever the expert starts."""
+    configs = task.heldout_configs()
     if takeover:
-        state = task.restore(perturbed_anchors(task, configs, np.random.default_rng(seed)))
+        rng = np.random.default_rng(seed)
+        anchors = perturbed_anchors(task, configs[:episodes], rng)
+        extra = episodes
+        while len(anchors) < episodes and extra < len(configs):
+            more = perturbed_anchors(task, configs[extra:extra + episodes - len(anchors)], rng)
+            anchors, extra = np.concatenate([anchors, more]), extra + episodes
+        state = task.restore(anchors[:episodes])
     else:
-        state = task.reset(configs)
+        state = task.reset(configs[:episodes])
     start_t = state.t.copy()
     while not state.done.all():
-        state = task.step(state, task.expert_actions(state))
+        # a takeover gets a full horizon from its anchor, as a SELECT demonstration does
+        state = task.step(state, task.expert_actions(state), ignore_horizon=True)
+        state.done |= state.t - start_t >= task.horizon
     return ExpertEvaluation(state.batch, int(state.success.sum()),
                             float(np.mean(state.t - start_t)), takeover)

@@ -12,7 +12,7 @@ import platform
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -20,7 +20,7 @@ from diseil_ros.acquisition import RoundContext, make_method
 from diseil_ros.config import RunConfig
 from diseil_ros.core.budget import DemonstrationBudget
 from diseil_ros.core.flagging import calibrate_threshold
-from diseil_ros.policies import DiscretePolicy, make_policy
+from diseil_ros.policies import Policy, make_task_policy
 from diseil_ros.runner.rollout import success_rate
 from diseil_ros.runner.seeds import SeedStreams
 from diseil_ros.tasks import Task, make_task
@@ -41,8 +41,12 @@ class Dataset:
     def __len__(self) -> int:
         return len(self.actions)
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.concatenate(self.observations), np.concatenate(self.actions)
+    def arrays(self, targets: Callable[[np.ndarray], np.ndarray] | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """(observations, actions), or with ``targets`` what each trajectory's actions
+        train the policy on (a diffusion policy's chunks never cross a trajectory)."""
+        acts = self.actions if targets is None else [targets(a) for a in self.actions]
+        return np.concatenate(self.observations), np.concatenate(acts)
 
 
 def fingerprint(configs: np.ndarray) -> str:
@@ -59,9 +63,9 @@ def collect_demonstrations(task: Task, obs_kind: str, configs: np.ndarray) -> Da
     return data
 
 
-def fit_policy(policy: DiscretePolicy, data: Dataset, seed: int, quantile: float) -> tuple[float, float]:
+def fit_policy(policy: Policy, data: Dataset, seed: int, quantile: float) -> tuple[float, float]:
     """Refit from scratch; return (eta, seconds)."""
-    obs, acts = data.arrays()
+    obs, acts = data.arrays(policy.targets)
     report = policy.fit(obs, acts, seed)
     return calibrate_threshold(report.training_losses, quantile), report.seconds
 
@@ -69,10 +73,10 @@ def fit_policy(policy: DiscretePolicy, data: Dataset, seed: int, quantile: float
 def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
     """Run Algorithm 1 and return the run summary."""
     wall0 = time.perf_counter()
-    task = make_task(cfg.task)
+    task = make_task(cfg.task, cameras=cfg.obs == "image")
     if cfg.obs not in task.observation_kinds:
         raise ValueError(f"task {cfg.task} has no {cfg.obs!r} observations")
-    heldout = task.heldout_configs()
+    heldout = task.heldout_configs()[:cfg.heldout_limit]
     excluded = {tuple(c) for c in heldout}
     streams = SeedStreams(cfg.seed)
     method = make_method(cfg)
@@ -82,7 +86,7 @@ def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
 
     d0_configs = task.sample_configs(streams.d0, cfg.d0_size, exclude=excluded)
     data = collect_demonstrations(task, cfg.obs, d0_configs)
-    policy = make_policy(cfg.obs, task.observation_shape(cfg.obs), task.n_actions, cfg.policy)
+    policy = make_task_policy(task, cfg.obs, cfg)
 
     t = time.perf_counter()
     eta, _ = fit_policy(policy, data, streams.policy_seed(0), cfg.flag.eta_quantile)
@@ -110,7 +114,7 @@ def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
             start = (task.restore(acquisition.anchor_state) if acquisition.from_anchor
                      else task.reset(acquisition.config))
             demo = task.expert_demonstration(start, cfg.obs)
-        goodness = float(np.mean(policy.loss(demo.observations, demo.actions)))
+        goodness = float(np.mean(policy.loss(demo.observations, policy.targets(demo.actions))))
         budget.spend(demo.expert_steps)
         data.add(demo)
         expert_seconds = time.perf_counter() - t_expert

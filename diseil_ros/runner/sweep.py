@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from diseil_ros.config import RunConfig
-from diseil_ros.policies import make_policy
+from diseil_ros.policies import make_task_policy
 from diseil_ros.runner.loop import collect_demonstrations, fit_policy
 from diseil_ros.runner.rollout import success_rate
 from diseil_ros.runner.seeds import SeedStreams
@@ -35,8 +35,8 @@ def sweep_d0(cfg: RunConfig, sizes: tuple[int, ...] = DEFAULT_SIZES, seeds: int 
         raise ValueError(f"prefix sizes must be positive, got {sizes}")
     if seeds < 1:
         raise ValueError(f"the sweep needs at least one seed, got {seeds}")
-    task = make_task(cfg.task)
-    heldout = task.heldout_configs()
+    task = make_task(cfg.task, cameras=cfg.obs == "image")
+    heldout = task.heldout_configs()[:cfg.heldout_limit]
     excluded = {tuple(c) for c in heldout}
     sizes = tuple(sorted(set(sizes)))
     per_seed: list[list[float]] = []
@@ -46,7 +46,7 @@ def sweep_d0(cfg: RunConfig, sizes: tuple[int, ...] = DEFAULT_SIZES, seeds: int 
         row = []
         for size in sizes:
             data = collect_demonstrations(task, cfg.obs, pool[:size])
-            policy = make_policy(cfg.obs, task.observation_shape(cfg.obs), task.n_actions, cfg.policy)
+            policy = make_task_policy(task, cfg.obs, cfg)
             fit_policy(policy, data, streams.policy_seed(0), cfg.flag.eta_quantile)
             row.append(success_rate(task, policy, cfg.obs, heldout))
         per_seed.append(row)

@@ -13,19 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from diseil_ros.tasks.geometry import mat_to_quat, rot_z, rotvec, wrap, yaw_of
 from diseil_ros.tasks.robot import RobosuiteTask
 
 TABLE_Z = 0.8
 LIFT_HEIGHT = 0.04
-
-
-def yaw_of(quat_xyzw: np.ndarray) -> float:
-    x, y, z, w = quat_xyzw
-    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
-
-
-def wrap(angle: float, period: float) -> float:
-    return float((angle + period / 2) % period - period / 2)
 
 
 class Lift(RobosuiteTask):
@@ -42,14 +34,6 @@ class Lift(RobosuiteTask):
         body = sim.model.body_name2id(self.env.cube.root_body)
         wxyz = sim.data.body_xquat[body]
         return sim.data.body_xpos[body].copy(), np.r_[wxyz[1:], wxyz[0]]
-
-    def _eef(self) -> tuple[np.ndarray, np.ndarray]:
-        robot = self.env.robots[0]
-        sim = self.env.sim
-        site = robot.eef_site_id["right"]
-        pos = sim.data.site_xpos[site].copy()
-        mat = sim.data.site_xmat[site].reshape(3, 3)
-        return pos, mat
 
     def _grasped(self) -> bool:
         return bool(self.env._check_grasp(gripper=self.env.robots[0].gripper,
@@ -71,10 +55,8 @@ class Lift(RobosuiteTask):
     def _state_obs(self) -> np.ndarray:
         cube, cube_q = self._cube()
         eef, mat = self._eef()
-        robot = self.env.robots[0]
-        grip = self.env.sim.data.qpos[robot._ref_gripper_joint_pos_indexes["right"]][:2]
-        eef_q = _mat_to_quat(mat)
-        return np.concatenate([eef, eef_q, grip, cube, cube_q, cube - eef]).astype(np.float32)
+        return np.concatenate([eef, mat_to_quat(mat), self._gripper_joints(), cube, cube_q,
+                               cube - eef]).astype(np.float32)
 
     # descriptor, text, expert -----------------------------------------------------------
     def descriptor(self, anchor: np.ndarray, t_star: int, episode_length: int) -> np.ndarray:
@@ -107,7 +89,7 @@ class Lift(RobosuiteTask):
         offset = cube[:2] - eef[:2]
         eef_yaw = float(np.arctan2(mat[1, 0], mat[0, 0]))
         target_yaw = eef_yaw + wrap(yaw_of(cube_q) - eef_yaw, np.pi / 2)  # the nearest face
-        rotation = _rotvec(_rot_z(target_yaw) @ self._down() @ mat.T)  # also undoes roll, pitch
+        rotation = rotvec(rot_z(target_yaw) @ self._down() @ mat.T)  # also undoes roll, pitch
         if np.linalg.norm(offset) < 0.01 and eef[2] - cube[2] < 0.01:
             action[6] = 1.0  # at the cube: close and hold
             return action
@@ -121,40 +103,10 @@ class Lift(RobosuiteTask):
     def _make_env(self):
         env = super()._make_env()
         _, mat = self._eef()  # the simulator holds the home state here
-        self._down_mat = _rot_z(-float(np.arctan2(mat[1, 0], mat[0, 0]))) @ mat
+        self._down_mat = rot_z(-float(np.arctan2(mat[1, 0], mat[0, 0]))) @ mat
         return env
 
     def _down(self) -> np.ndarray:
         """The home gripper orientation (pointing down) with its yaw removed."""
         self.env  # noqa: B018 - builds the simulator (and this matrix) on first use
         return self._down_mat
-
-
-def _rot_z(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _rotvec(rotation: np.ndarray) -> np.ndarray:
-    """Axis-angle vector of a rotation matrix (angle in [0, pi])."""
-    cos = np.clip((np.trace(rotation) - 1.0) / 2.0, -1.0, 1.0)
-    angle = float(np.arccos(cos))
-    if angle < 1e-9:
-        return np.zeros(3)
-    axis = np.array([rotation[2, 1] - rotation[1, 2], rotation[0, 2] - rotation[2, 0],
-                     rotation[1, 0] - rotation[0, 1]])
-    norm = np.linalg.norm(axis)
-    if norm < 1e-9:  # angle near pi: the axis from the symmetric part
-        axis = np.sqrt(np.clip((np.diag(rotation) + 1.0) / 2.0, 0.0, None))
-        norm = np.linalg.norm(axis)
-    return axis / norm * angle
-
-
-def _mat_to_quat(mat: np.ndarray) -> np.ndarray:
-    """Rotation matrix -> quaternion (x, y, z, w), w >= 0."""
-    m = np.asarray(mat, float)
-    w = np.sqrt(max(0.0, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
-    x = np.copysign(np.sqrt(max(0.0, 1.0 + m[0, 0] - m[1, 1] - m[2, 2])) / 2, m[2, 1] - m[1, 2])
-    y = np.copysign(np.sqrt(max(0.0, 1.0 - m[0, 0] + m[1, 1] - m[2, 2])) / 2, m[0, 2] - m[2, 0])
-    z = np.copysign(np.sqrt(max(0.0, 1.0 - m[0, 0] - m[1, 1] + m[2, 2])) / 2, m[1, 0] - m[0, 1])
-    return np.array([x, y, z, w])

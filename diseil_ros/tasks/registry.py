@@ -20,7 +20,20 @@ def _lift(cameras: bool = False) -> Task:
     return Lift(load_store(config_dir() / "constraints" / "lift.json"), cameras=cameras)
 
 
-_TASKS: dict[str, Callable[..., Task]] = {"gridworld": _gridworld, "lift": _lift}
+def _door(cameras: bool = False) -> Task:
+    from diseil_ros.tasks.door import Door
+
+    return Door(load_store(config_dir() / "constraints" / "door.json"), cameras=cameras)
+
+
+def _wipe(cameras: bool = False) -> Task:
+    from diseil_ros.tasks.wipe import Wipe
+
+    return Wipe(load_store(config_dir() / "constraints" / "wipe.json"), cameras=cameras)
+
+
+_TASKS: dict[str, Callable[..., Task]] = {"gridworld": _gridworld, "lift": _lift, "door": _door,
+                                          "wipe": _wipe}
 
 
 def task_names() -> list[str]:

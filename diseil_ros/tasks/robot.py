@@ -11,7 +11,8 @@ about 8x faster here (no reflections or shadows, ``offsamples = 0``, an 84x84 bu
 ``hard_reset=False`` with no initialisation noise so that a configuration fixes the start.
 
 Anchor / privileged state: (t, *config, *simulator state), the simulator state being the
-MuJoCo state, the solver warm start and the grippers' commands (see ``_load``).
+MuJoCo state, the solver warm start, the grippers' commands and the task's own state that
+MuJoCo keeps outside ``mjData`` (the door's pose, Wipe's markers; see ``_load``).
 """
 from __future__ import annotations
 
@@ -87,12 +88,16 @@ class RobosuiteTask(Task):
     def _make_env(self):
         env = make_robosuite_env(self.env_name, 10 * self.horizon, self.cameras)
         self._env = env
+        self._bind()
         self.home_mujoco = env.sim.get_state().flatten()
         for gripper in self._grippers():  # its steady-state command shape, zeroed
             shape = np.shape(gripper.format_action(np.zeros(gripper.dof)))
             gripper.current_action = np.zeros(shape)
         self.home = self._save()
         return env
+
+    def _bind(self) -> None:
+        """Look up the task's bodies, joints and geoms in the simulator just made."""
 
     @property
     def sim_width(self) -> int:
@@ -102,6 +107,17 @@ class RobosuiteTask(Task):
     @property
     def action_dim(self) -> int:
         return int(self.env.action_dim)
+
+    def _eef(self) -> tuple[np.ndarray, np.ndarray]:
+        """(position, world-from-gripper rotation) of the end-effector site."""
+        sim = self.env.sim
+        site = self.env.robots[0].eef_site_id["right"]
+        return sim.data.site_xpos[site].copy(), sim.data.site_xmat[site].reshape(3, 3).copy()
+
+    def _gripper_joints(self) -> np.ndarray:
+        """The first two gripper joint positions (the driver joints)."""
+        robot = self.env.robots[0]
+        return self.env.sim.data.qpos[robot._ref_gripper_joint_pos_indexes["right"]][:2].copy()
 
     def _grippers(self) -> list:
         return list(self.env.robots[0].gripper.values())
@@ -120,12 +136,21 @@ class RobosuiteTask(Task):
             size = len(gripper.current_action)
             gripper.current_action = s[offset:offset + size].copy()
             offset += size
+        self._set_scene_state(s[offset:])
         sim.forward()
 
     def _save(self) -> np.ndarray:
         sim = self.env.sim
         return np.concatenate([sim.get_state().flatten(), sim.data.qacc_warmstart,
-                               *[g.current_action for g in self._grippers()]]).astype(float)
+                               *[g.current_action for g in self._grippers()],
+                               self._scene_state()]).astype(float)
+
+    def _scene_state(self) -> np.ndarray:
+        """Task state the MuJoCo state does not hold (model-side poses, task counters)."""
+        return np.zeros(0)
+
+    def _set_scene_state(self, values: np.ndarray) -> None:
+        """Write back what ``_scene_state`` returned."""
 
     @abstractmethod
     def _place(self, config: np.ndarray) -> None:

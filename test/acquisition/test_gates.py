@@ -43,7 +43,7 @@ def test_the_expert_is_called_from_the_state_where_the_gate_first_fires(gridworl
         def prepare(self, ctx):
             self.calls = 0
 
-        def gate(self, ctx, observations, actions):
+        def gate(self, ctx, observations, actions, losses, episodes):
             self.calls += 1
             return np.array([self.calls >= 3]), np.array([float(self.calls)])
 
@@ -66,7 +66,7 @@ def test_no_crossing_in_any_pool_stops_with_a_reason(gridworld):
         def prepare(self, ctx):
             pass
 
-        def gate(self, ctx, observations, actions):
+        def gate(self, ctx, observations, actions, losses, episodes):
             return np.zeros(len(observations), bool), np.zeros(len(observations))
 
     method = Never(cfg)
@@ -97,12 +97,12 @@ def test_ensembledagger_fires_where_the_members_disagree(fitted, gridworld):
     method = _prepared(EnsembleDAgger, cfg, data, policy, gridworld)
     obs, _ = data.arrays()
     learner, _ = policy.act(obs)
-    fires, _ = method.gate(None, obs, learner)
+    fires, _ = method.gate(None, obs, learner, None, None)
     assert fires.mean() <= 0.05  # calibrated at the 0.99 quantile of D's own states
     # a learner action the ensemble gives no mass to is a discrepancy: the gate fires
     probs = method.ensemble.probs(obs)
     unlikely = probs.mean(axis=0).argmin(axis=1)
-    fires, _ = method.gate(None, obs, unlikely)
+    fires, _ = method.gate(None, obs, unlikely, None, None)
     assert fires.mean() > 0.9
 
 
@@ -112,10 +112,10 @@ def test_dropoutdagger_threshold_and_signal(fitted, gridworld):
     cfg, data, policy = fitted
     method = _prepared(DropoutDAgger, cfg, data, policy, gridworld)
     obs, acts = data.arrays()
-    fires, spread = method.gate(None, obs, acts)
+    fires, spread = method.gate(None, obs, acts, None, None)
     assert fires.mean() <= 0.05 and np.all(spread >= 0)
     noise = np.random.default_rng(0).random(obs.shape).astype(np.float32)  # far from any state
-    fires, spread_far = method.gate(None, noise, acts)
+    fires, spread_far = method.gate(None, noise, acts, None, None)
     assert spread_far.mean() > spread.mean()
 
 
@@ -134,7 +134,7 @@ def test_safedagger_labels_are_cross_fitted_and_the_classifier_fires_on_deviatio
     cfg, data, policy = fitted
     method = _prepared(SafeDAgger, cfg, data, policy, gridworld)
     obs, acts = data.arrays()
-    fires, unsafe = method.gate(None, obs, acts)
+    fires, unsafe = method.gate(None, obs, acts, None, None)
     assert np.all((unsafe >= 0) & (unsafe <= 1))
     assert np.array_equal(fires, unsafe > 0.5)
 
@@ -147,8 +147,8 @@ def test_thriftydagger_fires_on_risk_below_048(fitted, gridworld):
     obs, acts = data.arrays()
     assert method.critic.constant == 1.0  # only successful expert data so far
     method.critic.constant = 0.4  # a critic that expects failure everywhere
-    fires, _ = method.gate(None, obs, acts)
+    fires, _ = method.gate(None, obs, acts, None, None)
     assert fires.all()
     method.critic.constant = 0.9
-    fires, _ = method.gate(None, obs, acts)
+    fires, _ = method.gate(None, obs, acts, None, None)
     assert fires.mean() <= 0.2  # novelty alone, at the 0.99 quantile of held-out demonstrations

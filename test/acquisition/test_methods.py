@@ -24,8 +24,9 @@ def test_registry_names_every_method_and_the_diffdagger_slot():
             "a2-random", "a3-greedy", "a8-fallback", "a1-no-memory", "a11-k2", "a11-k5",
             "diffdagger"} <= names
     assert "diffdagger" not in methods_for("gridworld")
-    with pytest.raises(ValueError, match="diffusion"):
+    with pytest.raises(ValueError, match="diffdagger does not apply to gridworld"):
         run_in_process(load_config(overrides={**TINY, "method": "diffdagger"}), progress=False)
+    assert "diffdagger" in methods_for("lift") and "ensembledagger" not in methods_for("lift")
     with pytest.raises(ValueError, match="unknown method"):
         run_in_process(load_config(overrides={**TINY, "method": "nope"}), progress=False)
 
