@@ -31,8 +31,9 @@ def _common(parser: argparse.ArgumentParser) -> None:
                              "(repeatable; VALUE is read as YAML)")
 
 
-def _overrides(args: argparse.Namespace, names: Sequence[str]) -> dict[str, Any]:
-    out: dict[str, Any] = {"task": args.task}
+def _settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The --set KEY=VALUE overrides as a nested mapping."""
+    out: dict[str, Any] = {}
     for setting in getattr(args, "settings", []):
         key, sep, text = setting.partition("=")
         if not sep or not key:
@@ -44,6 +45,11 @@ def _overrides(args: argparse.Namespace, names: Sequence[str]) -> dict[str, Any]
             if not isinstance(node, dict):
                 raise ConfigError(f"--set {key}: {part} is not a section")
         node[leaf] = yaml.safe_load(text) if text else ""
+    return out
+
+
+def _overrides(args: argparse.Namespace, names: Sequence[str]) -> dict[str, Any]:
+    out: dict[str, Any] = {"task": args.task, **_settings(args)}
     for name in names:
         value = getattr(args, name, None)
         if value is not None:
@@ -83,6 +89,9 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--budget", type=csv(int), default=[20])
     bench.add_argument("--jobs", type=int, default=2)
     bench.add_argument("--out", type=Path, required=True)
+    bench.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
+                       help="override one config value in every run, e.g. heldout_limit=50 "
+                            "(repeatable; VALUE is read as YAML)")
 
     expert = sub.add_parser("expert-eval", help="success rate of the task's scripted expert")
     expert.add_argument("--task", required=True)
@@ -176,7 +185,7 @@ def _bench(args: argparse.Namespace) -> int:
     methods = {t: named(t) for t in args.task}
     jobs = [job for t in args.task
             for job in grid([t], args.obs, methods[t], args.seeds, args.budget)]
-    run_bench(jobs, args.out, workers=args.jobs)
+    run_bench(jobs, args.out, workers=args.jobs, overrides=_settings(args))
     print(args.out / "table.md")
     return 0
 

@@ -28,14 +28,14 @@ class Job:
         return f"{self.task}-{self.obs}-{self.method}-B{self.budget}-s{self.seed}"
 
 
-def _run(job: Job, runs_dir: str) -> tuple[str, float]:
+def _run(job: Job, runs_dir: str, settings: dict[str, Any] | None = None) -> tuple[str, float]:
     from diseil_ros.config import load_config
     from diseil_ros.runner.loop import run_in_process
     from diseil_ros.runner.summary import write_summary
 
     start = time.perf_counter()
-    overrides: dict[str, Any] = {"obs": job.obs, "method": job.method, "seed": job.seed,
-                                 "budget": job.budget}
+    overrides: dict[str, Any] = {**(settings or {}), "obs": job.obs, "method": job.method,
+                                 "seed": job.seed, "budget": job.budget}
     if os.environ.get("DISEIL_BENCH_TINY"):  # the harness's own tests: small and fast
         overrides.update(rollouts_per_round=12, d0_size=10, policy={"train_steps": 40})
     cfg = load_config(task=job.task, overrides=overrides)
@@ -49,7 +49,10 @@ def grid(tasks, obs, methods, seeds: int, budgets) -> list[Job]:
             for s in range(seeds)]
 
 
-def run_bench(jobs: list[Job], out: Path, workers: int = 2) -> dict[str, Any]:
+def run_bench(jobs: list[Job], out: Path, workers: int = 2,
+              overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Run what is not done yet (``overrides``: config values every run takes), then
+    aggregate everything in ``jobs``."""
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     todo = [j for j in jobs if not (runs_dir / j.name / "summary.json").exists()]
@@ -58,7 +61,7 @@ def run_bench(jobs: list[Job], out: Path, workers: int = 2) -> dict[str, Any]:
     t0 = time.perf_counter()
     if todo:
         with ProcessPoolExecutor(workers) as pool:
-            futures = [pool.submit(_run, j, str(runs_dir)) for j in todo]
+            futures = [pool.submit(_run, j, str(runs_dir), overrides) for j in todo]
             for done, future in enumerate(as_completed(futures), start=1):
                 name, seconds = future.result()
                 elapsed = time.perf_counter() - t0

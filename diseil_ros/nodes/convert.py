@@ -74,20 +74,38 @@ def unpack_observations(source) -> np.ndarray:
     return np.asarray(source.state, np.float32).reshape(n, source.state_dim)
 
 
+# actions ---------------------------------------------------------------------------------
+def pack_actions(actions: np.ndarray) -> tuple[int, array]:
+    """(action_dim, row-major float64 field): discrete (B,) actions have action_dim 1."""
+    acts = np.asarray(actions, float)
+    return (1 if acts.ndim == 1 else acts.shape[1]), f64_field(acts.ravel())
+
+
+def unpack_actions(flat, action_dim: int) -> np.ndarray:
+    """The inverse of ``pack_actions``: action_dim 1 is a discrete task's (B,) integers
+    (every continuous task here has 6 or 7 action dimensions), else (B, action_dim)."""
+    acts = np.asarray(flat, float)
+    if action_dim == 1:
+        return acts.astype(np.int64)
+    if action_dim == 0 or len(acts) % action_dim:
+        raise ValueError(f"{len(acts)} action values do not make rows of {action_dim}")
+    return acts.reshape(-1, action_dim)
+
+
 # demonstrations -------------------------------------------------------------------------
 def demonstration_msg(traj: ExpertTrajectory, round_index: int, from_anchor: bool,
                       start: np.ndarray) -> Demonstration:
-    msg = Demonstration(round_index=round_index, length=len(traj.actions), action_dim=1,
+    action_dim, actions = pack_actions(traj.actions)
+    msg = Demonstration(round_index=round_index, length=len(traj.actions), action_dim=action_dim,
                         expert_steps=traj.expert_steps, success=traj.success,
-                        from_anchor=from_anchor, start=f64(start).tolist())
+                        from_anchor=from_anchor, start=f64(start).tolist(), actions=actions)
     pack_observations(traj.observations, msg)
-    msg.actions = [float(a) for a in traj.actions]
     return msg
 
 
 def trajectory(msg: Demonstration) -> ExpertTrajectory:
     obs = unpack_observations(msg)
-    actions = np.asarray(msg.actions, dtype=float).astype(np.int64)
+    actions = unpack_actions(msg.actions, msg.action_dim)
     if len(obs) != len(actions):
         raise ValueError(f"a demonstration has {len(obs)} observations but {len(actions)} actions")
     return ExpertTrajectory(obs, actions, bool(msg.success))

@@ -186,8 +186,8 @@ class GraphRun:
 
         cfg = self.cfg
         task = make_task(cfg.task)
-        heldout = task.heldout_configs()
-        excluded = {tuple(c) for c in heldout}
+        excluded = {tuple(c) for c in task.heldout_configs()}  # all of them, whatever the limit
+        heldout = task.heldout_configs()[:cfg.heldout_limit]
         streams = SeedStreams(cfg.seed)
         info = RunInfo(run_id=self.run_id, task=cfg.task, obs=cfg.obs, method=cfg.method,
                        seed=cfg.seed, budget=cfg.budget, d0_size=cfg.d0_size,

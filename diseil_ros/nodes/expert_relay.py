@@ -25,6 +25,7 @@ class ExpertRelay(Node):
         super().__init__("expert_relay")
         cfg = declare_run_config(self, ["task"])
         self.task = make_task(cfg.task)
+        self.action_dim = 1 if self.task.action_kind == "discrete" else self.task.action_dim
         self.timeout = self.declare_parameter("service_timeout_s", 60.0).value
         self.io = Node("expert_relay_io")
         self.companions = [self.io]
@@ -39,13 +40,13 @@ class ExpertRelay(Node):
         if msg.controller != "expert":
             return
         try:
-            state = self.task.restore(rows(msg.privileged, msg.privileged_dim))
-            actions = self.task.expert_actions(state)
+            actions = self.task.expert_actions_at(rows(msg.privileged, msg.privileged_dim))
         except (InvalidConfiguration, ValueError) as err:
             self.get_logger().error(f"cannot act on step {msg.step}: {err}")
             return
         self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
-                                            episode_ids=list(msg.episode_ids), action_dim=1,
+                                            episode_ids=list(msg.episode_ids),
+                                            action_dim=self.action_dim,
                                             actions=f64_field(actions)))
 
     def _demonstrate(self, req: Demonstrate.Request, res: Demonstrate.Response):

@@ -16,7 +16,7 @@ from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64_field, trajectory, unpack_observations
 from diseil_ros.nodes.runtime import declare_run_config, spin
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
-from diseil_ros.policies import make_policy
+from diseil_ros.policies import make_task_policy
 from diseil_ros.runner.loop import Dataset, fit_policy
 from diseil_ros.srv import Fit, TrajectoryLoss
 from diseil_ros.tasks import make_task
@@ -25,10 +25,11 @@ from diseil_ros.tasks import make_task
 class PolicyNode(Node):
     def __init__(self) -> None:
         super().__init__("policy")
-        self.cfg = declare_run_config(self, ["task", "obs", "policy.", "flag.eta_quantile"])
+        self.cfg = declare_run_config(self, ["task", "obs", "policy.", "diffusion.",
+                                             "flag.eta_quantile"])
         task = make_task(self.cfg.task)
-        self.policy = make_policy(self.cfg.obs, task.observation_shape(self.cfg.obs),
-                                  task.n_actions, self.cfg.policy)
+        self.policy = make_task_policy(task, self.cfg.obs, self.cfg)
+        self.action_dim = 1 if task.action_kind == "discrete" else task.action_dim
         self.data = Dataset()
         self.lock = threading.Lock()
         self.action_pub = self.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
@@ -50,7 +51,7 @@ class PolicyNode(Node):
             actions, losses = self.policy.act(unpack_observations(msg))
         ids = list(msg.episode_ids)
         self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
-                                            episode_ids=ids, action_dim=1,
+                                            episode_ids=ids, action_dim=self.action_dim,
                                             actions=f64_field(actions)))
         key = (msg.rollout_id, msg.step)
         if key not in self._answered:  # a resent step is answered again but its loss counted once
@@ -82,7 +83,7 @@ class PolicyNode(Node):
         try:
             traj = trajectory(req.trajectory)
             with self.lock:
-                losses = self.policy.loss(traj.observations, traj.actions)
+                losses = self.policy.loss(traj.observations, self.policy.targets(traj.actions))
             res.ok, res.losses, res.mean_loss = True, losses.tolist(), float(np.mean(losses))
         except (ValueError, RuntimeError) as err:
             res.ok, res.message = False, str(err)

@@ -25,7 +25,8 @@ class PrescriberNode(Node):
     def __init__(self) -> None:
         super().__init__("prescriber")
         self.cfg = declare_run_config(self, ["task", "prescribe.", "reasoning."])
-        self.task = make_task(self.cfg.task)
+        self.task = make_task(self.cfg.task, cameras=self.cfg.prescribe.uses_models
+                              and self.cfg.reasoning.use_vlm)
         self.prescriber, self.stack = make_prescriber(self.cfg, self.task)
         self.use_store = store_checks_on(self.cfg)
         self.timeout = self.declare_parameter("service_timeout_s", 60.0).value

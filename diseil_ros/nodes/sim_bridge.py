@@ -15,7 +15,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
 from diseil_ros.msg import ActionBatch, EpisodeEvent, ObservationBatch
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import demonstration_msg, f64, f64_field, pack_observations, rows
+from diseil_ros.nodes.convert import (demonstration_msg, f64, f64_field, pack_observations, rows,
+                                     unpack_actions)
+from diseil_ros.runner.rollout import batch_actions
 from diseil_ros.nodes.runtime import declare_run_config, spin
 from diseil_ros.srv import ResetToConfig, RestoreAnchor, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
@@ -31,8 +33,9 @@ class SimBridge(Node):
     def __init__(self) -> None:
         super().__init__("sim_bridge")
         cfg = declare_run_config(self, ["task", "obs"])
-        self.task = make_task(cfg.task)
+        self.task = make_task(cfg.task, cameras=cfg.obs == "image")
         self.obs_kind = cfg.obs
+        self.action_dim = 1 if self.task.action_kind == "discrete" else self.task.action_dim
         self.step_timeout = self.declare_parameter("step_timeout_s", 30.0).value
         self.resend_after = self.declare_parameter("resend_after_s", 1.0).value
         self.min_subscribers = self.declare_parameter("min_observation_subscribers", 1).value
@@ -73,10 +76,13 @@ class SimBridge(Node):
                 raise TimeoutError(f"no {obs_msg.controller} answered step {obs_msg.step} of "
                                    f"rollout {obs_msg.rollout_id} within {self.step_timeout:.0f} s")
         answer = self._answer
-        if list(answer.episode_ids) != ids or answer.action_dim != 1:
+        if list(answer.episode_ids) != ids:
             raise ValueError(f"the {obs_msg.controller}'s actions name episodes "
                              f"{list(answer.episode_ids)}, expected {ids}")
-        return np.asarray(answer.actions, dtype=float).astype(np.int64)
+        if answer.action_dim != self.action_dim:
+            raise ValueError(f"the {obs_msg.controller} sent {answer.action_dim}-D actions; "
+                             f"{self.task.name} takes {self.action_dim}-D")
+        return unpack_actions(answer.actions, answer.action_dim)
 
     def _wait_for_listeners(self, controller: str) -> None:
         for _ in range(500):
@@ -133,13 +139,12 @@ class SimBridge(Node):
             msg.privileged_dim = privileged.shape[1]
             msg.privileged = f64_field(privileged.ravel())
             actions = self._exchange(msg, [ids[i] for i in live])
-            full = np.zeros(b, np.int64)
-            full[live] = actions
             if req.record_trajectory:
                 recorded_obs.append(obs[0])
-                recorded_actions.append(int(actions[0]))
+                recorded_actions.append(actions[0])
             lengths[live] += 1
-            state = self.task.step(state, full, ignore_horizon=expert)
+            state = self.task.step(state, batch_actions(self.task, b, live, actions),
+                                   ignore_horizon=expert)
             step += 1
         final = self.task.anchor(state)
         for i in range(b):

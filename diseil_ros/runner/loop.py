@@ -70,14 +70,19 @@ def fit_policy(policy: Policy, data: Dataset, seed: int, quantile: float) -> tup
     return calibrate_threshold(report.training_losses, quantile), report.seconds
 
 
+def needs_cameras(cfg: RunConfig) -> bool:
+    """A simulator task renders for image observations and for the VLM's frames."""
+    return cfg.obs == "image" or (cfg.prescribe.uses_models and cfg.reasoning.use_vlm)
+
+
 def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
     """Run Algorithm 1 and return the run summary."""
     wall0 = time.perf_counter()
-    task = make_task(cfg.task, cameras=cfg.obs == "image")
+    task = make_task(cfg.task, cameras=needs_cameras(cfg))
     if cfg.obs not in task.observation_kinds:
         raise ValueError(f"task {cfg.task} has no {cfg.obs!r} observations")
+    excluded = {tuple(c) for c in task.heldout_configs()}  # all of them, whatever the limit
     heldout = task.heldout_configs()[:cfg.heldout_limit]
-    excluded = {tuple(c) for c in heldout}
     streams = SeedStreams(cfg.seed)
     method = make_method(cfg)
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from diseil_ros.config import RunConfig
 from diseil_ros.policies import make_task_policy
-from diseil_ros.runner.loop import collect_demonstrations, fit_policy
+from diseil_ros.runner.loop import collect_demonstrations, fit_policy, needs_cameras
 from diseil_ros.runner.rollout import success_rate
 from diseil_ros.runner.seeds import SeedStreams
 from diseil_ros.tasks import make_task
@@ -35,9 +35,9 @@ def sweep_d0(cfg: RunConfig, sizes: tuple[int, ...] = DEFAULT_SIZES, seeds: int 
         raise ValueError(f"prefix sizes must be positive, got {sizes}")
     if seeds < 1:
         raise ValueError(f"the sweep needs at least one seed, got {seeds}")
-    task = make_task(cfg.task, cameras=cfg.obs == "image")
+    task = make_task(cfg.task, cameras=needs_cameras(cfg))
+    excluded = {tuple(c) for c in task.heldout_configs()}
     heldout = task.heldout_configs()[:cfg.heldout_limit]
-    excluded = {tuple(c) for c in heldout}
     sizes = tuple(sorted(set(sizes)))
     per_seed: list[list[float]] = []
     for offset in range(seeds):

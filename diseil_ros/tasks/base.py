@@ -117,6 +117,11 @@ class Task(ABC):
     def describe_state(self, anchor: np.ndarray) -> str:
         """One line of text naming what a privileged state holds (the prompts' evidence)."""
 
+    def expert_actions_at(self, anchors: np.ndarray) -> np.ndarray:
+        """The expert's actions at privileged states (B, P), read as they are: a
+        demonstration may run past the horizon, where ``restore`` would refuse them."""
+        return self.expert_actions(self.restore(anchors))
+
     def expert_labels(self, states: TaskState, kind: str) -> ExpertTrajectory:
         """The expert's action at each of a batch of single states (no rollout)."""
         return ExpertTrajectory(self.observe(states, kind), self.expert_actions(states), True)

@@ -232,6 +232,7 @@ class RobosuiteTask(Task):
         raise ValueError(f"unknown observation kind {kind!r}; use one of {self.observation_kinds}")
 
     def _probe_state_obs(self) -> np.ndarray:
+        self.env  # noqa: B018 - builds the simulator and its home state
         self._load(self.home)
         return self._state_obs()
 
@@ -276,6 +277,17 @@ class RobosuiteTask(Task):
         if success.any():
             raise InvalidConfiguration("an anchor's task is already solved")
         return RobotState(t=t, done=np.zeros(len(arr), bool), success=success, config=config, sim=sim)
+
+    def expert_actions_at(self, anchors: np.ndarray) -> np.ndarray:
+        arr = np.atleast_2d(np.asarray(anchors, float))
+        if arr.shape[1] != 1 + self.config_length + self.sim_width:
+            raise InvalidConfiguration(f"a {self.name} anchor has {1 + self.config_length + self.sim_width} "
+                                       f"values, got shape {np.shape(anchors)}")
+        out = []
+        for a in arr:
+            self._load(a[1 + self.config_length:])
+            out.append(self._expert())
+        return np.stack(out)
 
     def expert_actions(self, state: RobotState) -> np.ndarray:
         out = []

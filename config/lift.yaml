@@ -1,0 +1,34 @@
+# Lift (robosuite, UR5e, horizon 150): the diffusion policy's settings and the loop's.
+# ROS 2 parameter-file format, read by `diseil run` and by every node.
+/**:
+  ros__parameters:
+    task: lift
+    obs: state
+    method: diseil
+    budget: 10            # B (the paper's robot figures use B = 20; B = 10 fits this CPU)
+    seed: 0
+    d0_size: 8            # |D0| (paper: 8 Lift, 12 Wipe, 4 Door; see results/README.md)
+    rollouts_per_round: 10  # fresh resets screened per round
+    diffusion:
+      chunk: 8
+      diffusion_steps: 50
+      sampling_steps: 4
+      hidden: 256
+      train_steps: 2000
+      batch_size: 128
+      learning_rate: 0.001
+      threads: 1
+    flag:
+      eta_quantile: 0.99
+      run_length: 2
+    partition:
+      min_to_cluster: 4
+      k_cap: 6
+    memory:
+      weight: 0.5
+      recency: 0.8
+      bandwidth: 1.0
+    prescribe:
+      kappa: 3
+      j_max: 5
+      prescriber: representative
