@@ -14,7 +14,7 @@
       diffusion_steps: 50
       sampling_steps: 4
       hidden: 256
-      train_steps: 2000
+      train_steps: 5000    # 2000 left Lift at 0-27 % held-out success from 8 demonstrations, 5000 at 70-83 %
       batch_size: 128
       learning_rate: 0.001
       threads: 1

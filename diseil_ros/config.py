@@ -37,7 +37,7 @@ class DiffusionConfig(_Strict):
     diffusion_steps: int = Field(50, ge=2, le=1000, description="DDPM training steps T")
     sampling_steps: int = Field(4, ge=1, le=1000, description="DDIM steps at rollout")
     hidden: int = Field(256, ge=16, le=4096)
-    train_steps: int = Field(2000, ge=1, le=1_000_000)
+    train_steps: int = Field(5000, ge=1, le=1_000_000)
     batch_size: int = Field(128, ge=1, le=65_536)
     learning_rate: float = Field(1e-3, gt=0.0, le=1.0)
     weight_decay: float = Field(1e-6, ge=0.0, le=1.0)
@@ -47,6 +47,10 @@ class DiffusionConfig(_Strict):
     loss_seed: int = Field(0, ge=0, le=2**31 - 1,
                            description="fixes the loss's noise, so the loss is deterministic")
     threads: int = Field(1, ge=1, le=64)
+    ema_decay: float = Field(0.0, ge=0.0, lt=1.0,
+                             description="exponential moving average of the weights the policy "
+                                         "acts with (0: the last iterate; 0.995 measured no "
+                                         "better on Lift from 8 demonstrations)")
 
 
 class FlagConfig(_Strict):

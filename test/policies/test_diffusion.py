@@ -59,3 +59,15 @@ def test_shapes_are_checked_and_images_are_encoded():
     assert policy.act(images[:2])[0].shape == (2, 7)
     with pytest.raises(ValueError, match="action chunks"):
         policy.loss(images[:2], np.zeros((2, 7)))
+
+
+def test_rollout_noise_is_fresh_each_call_and_repeats_after_the_same_fit(fitted):
+    policy, obs, chunks, _ = fitted
+    again = DiffusionPolicy((3,), 2, SMALL)
+    again.fit(obs, chunks, seed=0)
+    policy.fit(obs, chunks, seed=0)  # restart the fixture's noise stream too
+    first, second = policy.sample(obs[:4]), policy.sample(obs[:4])
+    assert not np.array_equal(first, second)  # a new draw of the stochastic policy
+    np.testing.assert_array_equal(first, again.sample(obs[:4]))
+    np.testing.assert_array_equal(second, again.sample(obs[:4]))
+    np.testing.assert_array_equal(policy.sample(obs[:4], seed=7), policy.sample(obs[:4], seed=7))

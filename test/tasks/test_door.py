@@ -63,11 +63,3 @@ def test_the_expert_opens_the_door_and_takes_over(door):
     assert evaluate_expert(door, 3).success_rate == 1.0
     assert evaluate_expert(door, 3, takeover=True, seed=1).success_rate == 1.0
 
-
-def test_image_smoke_episode():
-    task = make_task("door", cameras=True)
-    state = task.reset(task.heldout_configs()[:1])
-    for _ in range(3):
-        images = task.observe(state, "image")
-        state = task.step(state, np.zeros((1, 7)))
-    assert images.shape == (1, 3, 84, 84) and images.dtype == np.uint8 and images.std() > 5

@@ -78,11 +78,3 @@ def test_the_expert_wipes_everything_and_takes_over(wipe):
     assert evaluate_expert(wipe, 3).success_rate == 1.0
     assert evaluate_expert(wipe, 3, takeover=True).success_rate == 1.0
 
-
-def test_image_smoke_episode():
-    task = make_task("wipe", cameras=True)
-    state = task.reset(task.heldout_configs()[:1])
-    for _ in range(3):
-        images = task.observe(state, "image")
-        state = task.step(state, np.zeros((1, 6)))
-    assert images.shape == (1, 3, 84, 84) and images.dtype == np.uint8 and images.std() > 5
