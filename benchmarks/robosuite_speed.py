@@ -1,7 +1,7 @@
 """Simulator speed per robot task on this machine: control steps per second without a
 camera and with one 84x84 camera rendered every step (the fast render settings of
-diseil_ros.tasks.robot), plus our batched tasks' own stepping rates (state swapping,
-expert in the loop, state or image observed every step).
+diseil_ros.tasks.robot), plus our batched Lift task's own stepping rate (state swapping,
+expert in the loop).
 
     .venv/bin/python benchmarks/robosuite_speed.py [--steps 300]
 """
@@ -34,17 +34,14 @@ def raw_rate(env_name: str, steps: int, camera: bool) -> float:
     return rate
 
 
-def task_rate(name: str, obs_kind: str, episodes: int = 10) -> dict[str, float]:
-    """Our batched task: the scripted expert from ``episodes`` held-out starts, observing
-    ``obs_kind`` at every step (the image renders one 84x84 camera per episode-step)."""
+def lift_task_rate(episodes: int = 10) -> dict[str, float]:
     from diseil_ros.tasks import make_task
 
-    task = make_task(name, cameras=obs_kind == "image")
+    task = make_task("lift")
     state = task.reset(task.heldout_configs()[:episodes])
     steps, start = 0, time.perf_counter()
     while not state.done.all():
         live = int((~state.done).sum())
-        task.observe(state, obs_kind)
         state = task.step(state, task.expert_actions(state))
         steps += live
     return {"episode_steps_per_s": steps / (time.perf_counter() - start),
@@ -59,20 +56,15 @@ def main() -> None:
     rows = [{"task": task, "no_camera_steps_per_s": raw_rate(name, args.steps, False),
              "camera_84_steps_per_s": raw_rate(name, args.steps, True)}
             for task, name in TASKS.items()]
-    for row in rows:
-        row["task_state"] = task_rate(row["task"], "state")
-        row["task_image"] = task_rate(row["task"], "image")
+    batched = lift_task_rate()
     out = Path(args.out)
-    out.with_suffix(".json").write_text(json.dumps({"raw": rows}, indent=2) + "\n")
-    lines = ["| task | env steps/s, no camera | env steps/s, one 84x84 camera | our task, state obs "
-             "(episode-steps/s) | our task, image obs |", "|---|---|---|---|---|"]
-    lines += [f"| {r['task']} | {r['no_camera_steps_per_s']:.0f} | {r['camera_84_steps_per_s']:.0f} "
-              f"| {r['task_state']['episode_steps_per_s']:.0f} "
-              f"| {r['task_image']['episode_steps_per_s']:.0f} |" for r in rows]
+    out.with_suffix(".json").write_text(json.dumps({"raw": rows, "lift_task": batched}, indent=2) + "\n")
+    lines = ["| task | steps/s, no camera | steps/s, one 84x84 camera |", "|---|---|---|"]
+    lines += [f"| {r['task']} | {r['no_camera_steps_per_s']:.0f} | {r['camera_84_steps_per_s']:.0f} |"
+              for r in rows]
     lines.append("")
-    lines.append("Our task: 10 held-out episodes in one batch under the scripted expert, each "
-                 "episode's state written into and read out of the one simulator at every step, "
-                 "observed every step.")
+    lines.append(f"Batched Lift task (10 episodes, scripted expert, state swapping): "
+                 f"{batched['episode_steps_per_s']:.0f} episode-steps/s, success {batched['success']:.2f}")
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
