@@ -89,6 +89,8 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--budget", type=csv(int), default=[20])
     bench.add_argument("--jobs", type=int, default=2)
     bench.add_argument("--out", type=Path, required=True)
+    bench.add_argument("--aggregate-only", action="store_true",
+                       help="run nothing; aggregate the runs of the grid that have finished")
     bench.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                        help="override one config value in every run, e.g. heldout_limit=50 "
                             "(repeatable; VALUE is read as YAML)")
@@ -185,7 +187,8 @@ def _bench(args: argparse.Namespace) -> int:
     methods = {t: named(t) for t in args.task}
     jobs = [job for t in args.task
             for job in grid([t], args.obs, methods[t], args.seeds, args.budget)]
-    run_bench(jobs, args.out, workers=args.jobs, overrides=_settings(args))
+    run_bench(jobs, args.out, workers=args.jobs, overrides=_settings(args),
+              aggregate_only=args.aggregate_only)
     print(args.out / "table.md")
     return 0
 

@@ -50,12 +50,18 @@ def grid(tasks, obs, methods, seeds: int, budgets) -> list[Job]:
 
 
 def run_bench(jobs: list[Job], out: Path, workers: int = 2,
-              overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+              overrides: dict[str, Any] | None = None, aggregate_only: bool = False
+              ) -> dict[str, Any]:
     """Run what is not done yet (``overrides``: config values every run takes), then
-    aggregate everything in ``jobs``."""
+    aggregate everything in ``jobs``; with ``aggregate_only``, run nothing and aggregate
+    the finished ones (a partial grid, e.g. while the rest runs elsewhere)."""
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     todo = [j for j in jobs if not (runs_dir / j.name / "summary.json").exists()]
+    if aggregate_only:
+        print(f"bench: aggregating {len(jobs) - len(todo)} finished runs; not run: "
+              f"{', '.join(j.name for j in todo) or 'none'}", file=sys.stderr, flush=True)
+        jobs, todo = [j for j in jobs if j not in todo], []
     print(f"bench: {len(jobs)} runs, {len(jobs) - len(todo)} already done, {len(todo)} to run "
           f"on {workers} processes", file=sys.stderr, flush=True)
     t0 = time.perf_counter()

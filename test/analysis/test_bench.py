@@ -46,3 +46,7 @@ def test_bench_runs_the_grid_and_resumes(tmp_path, monkeypatch):
     stamp = (tmp_path / "runs" / jobs[0].name / "summary.json").stat().st_mtime_ns
     run_bench(jobs, tmp_path, workers=2)  # everything is done: nothing reruns
     assert (tmp_path / "runs" / jobs[0].name / "summary.json").stat().st_mtime_ns == stamp
+    more = jobs + [Job("gridworld", "state", "a3-greedy", 0, 1)]
+    results = run_bench(more, tmp_path, aggregate_only=True)  # runs nothing new
+    assert not (tmp_path / "runs" / more[-1].name).exists()
+    assert set(results["gridworld/state/B1"]["methods"]) == {"diseil", "a2-random"}

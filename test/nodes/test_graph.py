@@ -119,10 +119,18 @@ def test_unknown_coordinator_parameter_is_an_error(tmp_path, domain):
     assert result.returncode == 1 and "budgett" in result.stderr
 
 
+def _sigint_default() -> None:
+    """Give the child the default SIGINT disposition. A test run started in the background
+    by a non-interactive shell inherits SIGINT ignored (POSIX), Python then keeps ignoring
+    it, and the Ctrl-C under test would never arrive."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start_long_run(out: Path, domain: int) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--budget", "20",
                              "--out", str(out)], env=ros_env(domain),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_sigint_default)
 
 
 def _completed_rounds_open(out: Path) -> None:
@@ -177,7 +185,8 @@ def test_attach_to_nodes_started_elsewhere(tmp_path, domain):
     lib = VENV_BIN.parent / "lib" / "diseil_ros"
     nodes = [subprocess.Popen([str(lib / name), "--ros-args", "--params-file", str(params)],
                               env=ros_env(domain), stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL) for name in CHILDREN]
+                              stderr=subprocess.DEVNULL, preexec_fn=_sigint_default)
+             for name in CHILDREN]
     try:
         out = tmp_path / "attached"
         result = run_cli(["run", "--attach", "--budget", "2", "--out", str(out)], domain)
