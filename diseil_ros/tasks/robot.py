@@ -38,7 +38,8 @@ def make_robosuite_env(env_name: str, horizon: int, cameras: bool):
     env = suite.make(env_name, robots="UR5e", has_renderer=False,
                      has_offscreen_renderer=False, use_camera_obs=False,
                      render_camera=CAMERA, hard_reset=False, control_freq=20, horizon=horizon,
-                     ignore_done=True, initialization_noise=None, reward_shaping=False)
+                     ignore_done=True, initialization_noise=None, reward_shaping=False,
+                     seed=0)
     env.reset()
     if cameras:
         from robosuite.utils.binding_utils import MjRenderContextOffscreen
@@ -205,6 +206,7 @@ class RobosuiteTask(Task):
         for config in arr:
             self._load(self.home)
             self._place(config)
+            env.sim.data.qacc_warmstart[:] = 0.0  # a start must not depend on what came before
             env.sim.forward()
             sims.append(self._save())
         b = len(arr)
