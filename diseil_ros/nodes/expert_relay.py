@@ -25,7 +25,6 @@ class ExpertRelay(Node):
         super().__init__("expert_relay")
         cfg = declare_run_config(self, ["task"])
         self.task = make_task(cfg.task)
-        self.action_dim = 1 if self.task.action_kind == "discrete" else self.task.action_dim
         self.timeout = self.declare_parameter("service_timeout_s", 60.0).value
         self.io = Node("expert_relay_io")
         self.companions = [self.io]
@@ -46,7 +45,7 @@ class ExpertRelay(Node):
             return
         self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
                                             episode_ids=list(msg.episode_ids),
-                                            action_dim=self.action_dim,
+                                            action_dim=self.task.action_width,
                                             actions=f64_field(actions)))
 
     def _demonstrate(self, req: Demonstrate.Request, res: Demonstrate.Response):

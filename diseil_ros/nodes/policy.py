@@ -29,7 +29,7 @@ class PolicyNode(Node):
                                              "flag.eta_quantile"])
         task = make_task(self.cfg.task)
         self.policy = make_task_policy(task, self.cfg.obs, self.cfg)
-        self.action_dim = 1 if task.action_kind == "discrete" else task.action_dim
+        self.action_width = task.action_width
         self.data = Dataset()
         self.lock = threading.Lock()
         self.action_pub = self.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
@@ -51,7 +51,7 @@ class PolicyNode(Node):
             actions, losses = self.policy.act(unpack_observations(msg))
         ids = list(msg.episode_ids)
         self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
-                                            episode_ids=ids, action_dim=self.action_dim,
+                                            episode_ids=ids, action_dim=self.action_width,
                                             actions=f64_field(actions)))
         key = (msg.rollout_id, msg.step)
         if key not in self._answered:  # a resent step is answered again but its loss counted once

@@ -35,7 +35,6 @@ class SimBridge(Node):
         cfg = declare_run_config(self, ["task", "obs"])
         self.task = make_task(cfg.task, cameras=cfg.obs == "image")
         self.obs_kind = cfg.obs
-        self.action_dim = 1 if self.task.action_kind == "discrete" else self.task.action_dim
         self.step_timeout = self.declare_parameter("step_timeout_s", 30.0).value
         self.resend_after = self.declare_parameter("resend_after_s", 1.0).value
         self.min_subscribers = self.declare_parameter("min_observation_subscribers", 1).value
@@ -79,9 +78,9 @@ class SimBridge(Node):
         if list(answer.episode_ids) != ids:
             raise ValueError(f"the {obs_msg.controller}'s actions name episodes "
                              f"{list(answer.episode_ids)}, expected {ids}")
-        if answer.action_dim != self.action_dim:
+        if answer.action_dim != self.task.action_width:
             raise ValueError(f"the {obs_msg.controller} sent {answer.action_dim}-D actions; "
-                             f"{self.task.name} takes {self.action_dim}-D")
+                             f"{self.task.name} takes {self.task.action_width}-D")
         return unpack_actions(answer.actions, answer.action_dim)
 
     def _wait_for_listeners(self, controller: str) -> None:

@@ -59,6 +59,11 @@ class Task(ABC):
         self.checker = SymbolicChecker(store)
 
     @property
+    def action_width(self) -> int:
+        """Values per action in a message row: 1 for a discrete action, else action_dim."""
+        return 1 if self.action_kind == "discrete" else self.action_dim
+
+    @property
     def config_length(self) -> int:
         return len(self.store.metadata.config_fields)
 

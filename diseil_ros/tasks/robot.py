@@ -261,12 +261,17 @@ class RobosuiteTask(Task):
     def configs_of(self, state: RobotState) -> np.ndarray:
         return state.config.copy()
 
-    def restore(self, anchors: np.ndarray) -> RobotState:
+    def _anchor_rows(self, anchors: np.ndarray) -> np.ndarray:
+        """(B, P) anchors as floats, or InvalidConfiguration naming the expected width."""
         arr = np.atleast_2d(np.asarray(anchors, float))
         width = 1 + self.config_length + self.sim_width
         if arr.shape[1] != width:
             raise InvalidConfiguration(f"a {self.name} anchor has {width} values (t, configuration, "
                                        f"simulator state), got shape {np.shape(anchors)}")
+        return arr
+
+    def restore(self, anchors: np.ndarray) -> RobotState:
+        arr = self._anchor_rows(anchors)
         config = self.validate(arr[:, 1:1 + self.config_length])
         t = arr[:, 0].astype(np.int64)
         if (t < 0).any() or (t >= self.horizon).any():
@@ -281,12 +286,8 @@ class RobosuiteTask(Task):
         return RobotState(t=t, done=np.zeros(len(arr), bool), success=success, config=config, sim=sim)
 
     def expert_actions_at(self, anchors: np.ndarray) -> np.ndarray:
-        arr = np.atleast_2d(np.asarray(anchors, float))
-        if arr.shape[1] != 1 + self.config_length + self.sim_width:
-            raise InvalidConfiguration(f"a {self.name} anchor has {1 + self.config_length + self.sim_width} "
-                                       f"values, got shape {np.shape(anchors)}")
         out = []
-        for a in arr:
+        for a in self._anchor_rows(anchors):
             self._load(a[1 + self.config_length:])
             out.append(self._expert())
         return np.stack(out)

@@ -58,6 +58,11 @@ def marker_layout(start_x: float, start_y: float, heading: float, curvature: flo
     return out
 
 
+def _centroid(remaining: np.ndarray, eef: np.ndarray) -> np.ndarray:
+    """The remaining dirt's centroid (x, y); the pad's own position once all is wiped."""
+    return remaining.mean(axis=0) if len(remaining) else eef[:2]
+
+
 class Wipe(RobosuiteTask):
     name = "wipe"
     env_name = "Wipe"
@@ -119,9 +124,9 @@ class Wipe(RobosuiteTask):
             nearest = int(np.argmin(np.linalg.norm(remaining - eef[:2], axis=1)))
             ahead = remaining[nearest:nearest + 1 + LOOKAHEAD]
             ahead = np.concatenate([ahead, np.repeat(ahead[-1:], 1 + LOOKAHEAD - len(ahead), 0)])
-            centroid = remaining.mean(axis=0)
         else:
-            ahead, centroid = np.repeat(eef[None, :2], 1 + LOOKAHEAD, 0), eef[:2]
+            ahead = np.repeat(eef[None, :2], 1 + LOOKAHEAD, 0)
+        centroid = _centroid(remaining, eef)
         return np.concatenate([eef, mat_to_quat(mat), (ahead - eef[:2]).ravel(), centroid - eef[:2],
                                [1.0 - len(remaining) / N_MARKERS]]).astype(np.float32)
 
@@ -130,7 +135,7 @@ class Wipe(RobosuiteTask):
         self._load(np.asarray(anchor, float)[1 + self.config_length:])
         remaining = self._remaining()
         eef, _ = self._eef()
-        centroid = remaining.mean(axis=0) if len(remaining) else eef[:2]
+        centroid = _centroid(remaining, eef)
         return np.array([centroid[0], centroid[1], 1.0 - len(remaining) / N_MARKERS,
                          float(np.linalg.norm(centroid - eef[:2])), float(len(remaining)),
                          t_star / max(1, episode_length)])
@@ -140,7 +145,7 @@ class Wipe(RobosuiteTask):
         self._load(a[1 + self.config_length:])
         remaining = self._remaining()
         eef, _ = self._eef()
-        centroid = remaining.mean(axis=0) if len(remaining) else eef[:2]
+        centroid = _centroid(remaining, eef)
         return (f"remaining={len(remaining)}/{N_MARKERS} dirt_centroid=({centroid[0]:.3f},"
                 f"{centroid[1]:.3f}) pad=({eef[0]:.3f},{eef[1]:.3f},{eef[2]:.3f}) "
                 f"pad_height={eef[2] - SURFACE_Z:.3f} t={int(a[0])}")
