@@ -18,7 +18,8 @@ import numpy as np
 from diseil_ros.acquisition.base import RoundContext
 from diseil_ros.acquisition.gated import GatedDAgger
 from diseil_ros.acquisition.uncertainty import BinaryClassifier, aux_seed
-from diseil_ros.policies import make_task_policy
+from diseil_ros.policies import DiscretePolicy, make_task_policy
+from diseil_ros.policies.stacked import fit_stacked
 
 THRESHOLD = 0.5
 TAU_CONTINUOUS = 0.25
@@ -41,13 +42,19 @@ class SafeDAgger(GatedDAgger):
         shape = task.observation_shape(ctx.obs_kind)
         folds = [list(range(0, len(data), 2)), list(range(1, len(data), 2))]
         labels = [np.zeros(len(a), np.int64) for a in data.actions]
-        for k, (train, held) in enumerate([(folds[0], folds[1]), (folds[1], folds[0])]):
-            if not train or not held:
-                continue
-            learner = make_task_policy(task, ctx.obs_kind, self.cfg)
-            learner.fit(np.concatenate([data.observations[i] for i in train]),
-                        np.concatenate([learner.targets(data.actions[i]) for i in train]),
-                        aux_seed(ctx.fit_seed, 1, k))
+        splits = [(k, train, held) for k, (train, held)
+                  in enumerate([(folds[0], folds[1]), (folds[1], folds[0])]) if train and held]
+        learners = [make_task_policy(task, ctx.obs_kind, self.cfg) for _ in splits]
+        fold_data = [(np.concatenate([data.observations[i] for i in train]),
+                      np.concatenate([learner.targets(data.actions[i]) for i in train]))
+                     for learner, (_, train, _) in zip(learners, splits)]
+        seeds = [aux_seed(ctx.fit_seed, 1, k) for k, _, _ in splits]
+        if all(isinstance(learner, DiscretePolicy) for learner in learners):
+            fit_stacked(learners, fold_data, seeds)
+        else:
+            for learner, (obs, targets), seed in zip(learners, fold_data, seeds):
+                learner.fit(obs, targets, seed)
+        for learner, (_, _, held) in zip(learners, splits):
             for i in held:
                 labels[i] = deviates(learner.predict(data.observations[i]), data.actions[i])
         self.classifier = BinaryClassifier(ctx.obs_kind, shape, self.cfg.policy)

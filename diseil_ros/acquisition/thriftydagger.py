@@ -46,7 +46,7 @@ class SafetyCritic:
         x = self.model._tensor(observations)
         a = torch.as_tensor(actions, dtype=torch.long)
         t = torch.as_tensor(y)
-        optimizer = torch.optim.AdamW(net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+        optimizer = self.model.optimizer(net.parameters())
         loss_fn = nn.BCEWithLogitsLoss()
         batch = min(cfg.batch_size, len(x))
         for _ in range(cfg.train_steps):

@@ -11,6 +11,7 @@ from torch import nn
 
 from diseil_ros.config import PolicyConfig
 from diseil_ros.policies import DiscretePolicy, make_policy
+from diseil_ros.policies.stacked import fit_stacked
 
 
 def aux_seed(fit_seed: int, stream: int, member: int = 0) -> int:
@@ -38,10 +39,11 @@ class Ensemble:
     def fit(self, observations: list[np.ndarray], actions: list[np.ndarray], fit_seed: int,
             stream: int) -> None:
         rng = np.random.default_rng(aux_seed(fit_seed, stream))
-        for k, member in enumerate(self.members):
-            picks = rng.integers(0, len(actions), len(actions))
-            member.fit(np.concatenate([observations[i] for i in picks]),
-                       np.concatenate([actions[i] for i in picks]), aux_seed(fit_seed, stream, k + 1))
+        resamples = [rng.integers(0, len(actions), len(actions)) for _ in self.members]
+        fit_stacked(self.members,
+                    [(np.concatenate([observations[i] for i in picks]),
+                      np.concatenate([actions[i] for i in picks])) for picks in resamples],
+                    [aux_seed(fit_seed, stream, k + 1) for k in range(len(self.members))])
 
     def probs(self, observations: np.ndarray) -> np.ndarray:
         return np.stack([np.exp(m.log_probs(observations)) for m in self.members])

@@ -55,28 +55,53 @@ class DiscretePolicy:
         import time
 
         start = time.perf_counter()
+        x, y = self.training_tensors(observations, actions)
+        net, generator = self.initialise(seed)
+        optimizer = self.optimizer(net.parameters())
+        criterion = nn.CrossEntropyLoss()
+        net.train()
+        n = len(x)
+        batch = self.batch_for(n)
+        for _ in range(self.config.train_steps):
+            idx = torch.randint(0, n, (batch,), generator=generator)
+            optimizer.zero_grad(set_to_none=True)
+            loss = criterion(net(x[idx]), y[idx])
+            loss.backward()
+            optimizer.step()
+        return self.finish(net, observations, actions, start)
+
+    def training_tensors(self, observations: np.ndarray, actions: np.ndarray
+                         ) -> tuple[torch.Tensor, torch.Tensor]:
         x = self._tensor(observations)
         y = torch.as_tensor(np.asarray(actions), dtype=torch.long)
         if len(x) != len(y) or len(x) == 0:
             raise ValueError(f"fit needs matching non-empty data, got {len(x)} obs, {len(y)} actions")
+        return x, y
+
+    def initialise(self, seed: int) -> tuple[nn.Module, torch.Generator]:
+        """A fresh network initialised from ``seed`` and the minibatch stream of that seed."""
         torch.manual_seed(seed)
         generator = torch.Generator().manual_seed(seed)
-        self.net = self.build()
-        optimizer = torch.optim.AdamW(self.net.parameters(), lr=self.config.learning_rate,
-                                      weight_decay=self.config.weight_decay)
-        criterion = nn.CrossEntropyLoss()
-        self.net.train()
-        n = len(x)
-        batch = min(self.config.batch_size, n)
-        for _ in range(self.config.train_steps):
-            idx = torch.randint(0, n, (batch,), generator=generator)
-            optimizer.zero_grad(set_to_none=True)
-            loss = criterion(self.net(x[idx]), y[idx])
-            loss.backward()
-            optimizer.step()
-        self.net.eval()
+        return self.build(), generator
+
+    def optimizer(self, parameters) -> torch.optim.Optimizer:
+        """AdamW in its fused CPU kernel: one pass over each parameter instead of a dozen
+        small elementwise operations, a quarter of a CNN training step."""
+        return torch.optim.AdamW(parameters, lr=self.config.learning_rate,
+                                 weight_decay=self.config.weight_decay, fused=True)
+
+    def batch_for(self, samples: int) -> int:
+        return min(self.config.batch_size, samples)
+
+    def finish(self, net: nn.Module, observations: np.ndarray, actions: np.ndarray,
+               start: float) -> FitReport:
+        """Install the trained ``net`` and report its per-sample loss on the training set."""
+        import time
+
+        net.eval()
+        self.net = net
         losses = self.loss(observations, actions)
-        return FitReport(losses, time.perf_counter() - start, n)
+        return FitReport(losses, time.perf_counter() - start, len(losses))
 
     def _require_fit(self) -> nn.Module:
         if self.net is None:
