@@ -22,7 +22,7 @@ from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.types import Failure
 from diseil_ros.reasoning.client import CallRecord
 from diseil_ros.reasoning.stack import ReasoningStack, reasoning_summary
-from diseil_ros.runner.rollout import rollout_configs, run_policy
+from diseil_ros.runner.rollout import rollout_configs, run_to_outcome
 from diseil_ros.tasks.base import InvalidConfiguration
 
 
@@ -48,16 +48,12 @@ class Diseil(AcquisitionMethod):
             if verdict is not None:
                 return verdict
             try:
-                if candidate.from_anchor:
-                    state = ctx.task.restore(candidate.anchor_state)
-                    episode = run_policy(ctx.task, ctx.policy, ctx.obs_kind, state,
-                                         candidate.config[None, :])[0]
-                else:
-                    episode = rollout_configs(ctx.task, ctx.policy, ctx.obs_kind,
-                                              candidate.config[None, :])[0]
+                state = (ctx.task.restore(candidate.anchor_state) if candidate.from_anchor
+                         else ctx.task.reset(candidate.config[None, :]))
+                solved = bool(run_to_outcome(ctx.task, ctx.policy, ctx.obs_kind, state)[0])
             except InvalidConfiguration as err:
                 return ("simulator", f"the simulator refused this configuration: {err}")
-            if episode.success:
+            if solved:
                 where = f"from t*={candidate.anchor_step}" if candidate.from_anchor else "from this start"
                 return ("solved", f"the current policy already solves this configuration {where}; "
                         "a demonstration there teaches nothing")

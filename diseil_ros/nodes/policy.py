@@ -1,7 +1,8 @@
 """policy: owns the model and the dataset D.
 
-Answers every ObservationBatch addressed to the policy with an ActionBatch and the
-per-step loss of the actions it took (StepLossBatch). Services: fit (add demonstrations,
+Answers every ObservationBatch addressed to the policy with an ActionBatch and, on the
+rollouts whose failures are watched, the per-step loss of the actions it took
+(StepLossBatch). Services: fit (add demonstrations,
 refit from scratch, recalibrate eta) and trajectory loss (goodness).
 """
 from __future__ import annotations
@@ -20,6 +21,11 @@ from diseil_ros.policies import make_task_policy
 from diseil_ros.runner.loop import Dataset, fit_policy
 from diseil_ros.srv import Fit, TrajectoryLoss
 from diseil_ros.tasks import make_task
+
+
+# Rollouts of which only the outcome is read: their steps get actions and no per-step loss,
+# as in the in-process loop (runner.rollout.run_to_outcome).
+OUTCOME_ONLY = frozenset({"heldout", "solvability"})
 
 
 class PolicyNode(Node):
@@ -48,11 +54,17 @@ class PolicyNode(Node):
             if self.policy.net is None:
                 self.get_logger().error("observations arrived before the first fit")
                 return
-            actions, losses = self.policy.act(unpack_observations(msg))
+            observations = unpack_observations(msg)
+            if msg.purpose in OUTCOME_ONLY:
+                actions, losses = self.policy.predict(observations), None
+            else:
+                actions, losses = self.policy.act(observations)
         ids = list(msg.episode_ids)
         self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
                                             episode_ids=ids, action_dim=self.action_width,
                                             actions=f64_field(actions)))
+        if losses is None:
+            return
         key = (msg.rollout_id, msg.step)
         if key not in self._answered:  # a resent step is answered again but its loss counted once
             self._answered.add(key)

@@ -69,11 +69,18 @@ def rollout_configs(task: Task, policy: "Policy", obs_kind: str, configs: np.nda
     return run_policy(task, policy, obs_kind, task.reset(configs), configs, first_id)
 
 
-def success_rate(task: Task, policy: "Policy", obs_kind: str, configs: np.ndarray) -> float:
-    """Held-out success: the policy's actions only (no per-step loss is computed)."""
-    state = task.reset(configs)
+def run_to_outcome(task: Task, policy: "Policy", obs_kind: str, state: TaskState) -> np.ndarray:
+    """Per-episode success (B,) of the policy from ``state``, its actions only: where only
+    the outcome is read (held-out evaluation, the solvability screen) no per-step loss is
+    computed, which on the diffusion policy is most of a step's network passes. The actions
+    are those ``run_policy`` takes from the same state."""
     while not state.done.all():
         live = np.flatnonzero(~state.done)
         act = policy.predict(task.observe(state, obs_kind)[live])
         state = task.step(state, batch_actions(task, state.batch, live, act))
-    return float(np.mean(state.success))
+    return np.asarray(state.success, bool)
+
+
+def success_rate(task: Task, policy: "Policy", obs_kind: str, configs: np.ndarray) -> float:
+    """Held-out success over ``configs``."""
+    return float(np.mean(run_to_outcome(task, policy, obs_kind, task.reset(configs))))
