@@ -1,0 +1,122 @@
+"""The floor under the node graph's lock-step: one rollout step's round trip through rclpy.
+
+Two processes, as in a rollout: this one publishes an ObservationBatch and waits for the
+ActionBatch an echo process answers with, the way sim_bridge and the policy node exchange a
+step (the same QoS, one SingleThreadedExecutor per node on its own thread, a threading
+event between the callback and the waiting thread). The echo does no work, so what is
+measured is rclpy and the DDS transport alone, for GridWorld's batch sizes: the 60 fresh
+rollouts and the 200 held-out episodes of a round (state: 162 floats an episode; image:
+27x27 RGB frames), under each transport.
+
+    .venv/bin/python benchmarks/dds_roundtrip.py [--steps 300] [--out results/dds_roundtrip]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+CASES = [("state", 60), ("state", 200), ("image", 60), ("image", 200)]
+
+
+def echo() -> None:
+    from diseil_ros.msg import ActionBatch, ObservationBatch
+    from diseil_ros.nodes.runtime import spin
+    from diseil_ros.nodes.sim_bridge import STREAM_QOS
+    from rclpy.node import Node
+
+    class Echo(Node):
+        def __init__(self) -> None:
+            super().__init__("echo")
+            self.pub = self.create_publisher(ActionBatch, "/bench/actions", STREAM_QOS)
+            self.create_subscription(ObservationBatch, "/bench/observations", self._answer, STREAM_QOS)
+
+        def _answer(self, msg: ObservationBatch) -> None:
+            self.pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
+                                         episode_ids=msg.episode_ids, action_dim=1,
+                                         actions=[0.0] * len(msg.episode_ids)))
+
+    spin(Echo)
+
+
+def observation(kind: str, batch: int, step: int):
+    from diseil_ros.msg import ObservationBatch
+    from diseil_ros.nodes.convert import pack_observations
+
+    rng = np.random.default_rng(step)
+    obs = (rng.random((batch, 162), dtype=np.float32) if kind == "state"
+           else rng.integers(0, 255, (batch, 3, 27, 27), dtype=np.uint8))
+    msg = ObservationBatch(rollout_id=0, step=step, controller="policy", purpose="screening",
+                           episode_ids=list(range(batch)))
+    pack_observations(obs, msg)
+    return msg
+
+
+def measure(steps: int) -> list[dict]:
+    from diseil_ros.msg import ActionBatch, ObservationBatch
+    from diseil_ros.nodes.runtime import spinning_node
+    from diseil_ros.nodes.sim_bridge import STREAM_QOS
+
+    rows = []
+    with spinning_node("bench_driver") as node:
+        answered = threading.Event()
+        node.create_subscription(ActionBatch, "/bench/actions", lambda _: answered.set(), STREAM_QOS)
+        pub = node.create_publisher(ObservationBatch, "/bench/observations", STREAM_QOS)
+        while pub.get_subscription_count() < 1:
+            time.sleep(0.01)
+        time.sleep(0.5)
+        for kind, batch in CASES:
+            messages = [observation(kind, batch, s) for s in range(steps)]
+            times = []
+            for msg in messages:
+                answered.clear()
+                start = time.perf_counter()
+                pub.publish(msg)
+                if not answered.wait(5.0):
+                    raise TimeoutError("the echo did not answer")
+                times.append(time.perf_counter() - start)
+            ms = np.asarray(times[10:]) * 1e3
+            rows.append({"obs": kind, "batch": batch, "median_ms": float(np.median(ms)),
+                         "mean_ms": float(ms.mean()), "p90_ms": float(np.quantile(ms, 0.9))})
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--steps", type=int, default=300)
+    parser.add_argument("--out", default="results/dds_roundtrip")
+    parser.add_argument("--echo", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.echo:
+        echo()
+        return
+    results = []
+    for transport in ["UDPv4", "SHM"]:
+        env = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+               "ROS_DOMAIN_ID": str(150 + os.getpid() % 50), "FASTDDS_BUILTIN_TRANSPORTS": transport}
+        os.environ.update(env)
+        child = subprocess.Popen([sys.executable, __file__, "--echo"], env=env)
+        try:
+            for row in measure(args.steps):
+                results.append({"transport": transport, **row})
+                print(json.dumps(results[-1]), flush=True)
+        finally:
+            child.terminate()
+            child.wait(10)
+    out = Path(args.out)
+    out.with_suffix(".json").write_text(json.dumps(results, indent=2) + "\n")
+    lines = ["| transport | obs | batch | median ms | mean ms | p90 ms |", "|---|---|---|---|---|---|"]
+    lines += [f"| {r['transport']} | {r['obs']} | {r['batch']} | {r['median_ms']:.2f} | "
+              f"{r['mean_ms']:.2f} | {r['p90_ms']:.2f} |" for r in results]
+    out.with_suffix(".md").write_text("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
