@@ -37,6 +37,7 @@ class DiscretePolicy:
     """A categorical policy over ``n_actions``; subclasses build the network."""
 
     kind = "discrete"
+    stackable = False  # whether fit_stacked trains several members in one vmapped loop
 
     def __init__(self, obs_shape: tuple[int, ...], n_actions: int, config: PolicyConfig) -> None:
         self.obs_shape = tuple(obs_shape)

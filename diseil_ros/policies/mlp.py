@@ -9,6 +9,7 @@ from diseil_ros.policies.base import DiscretePolicy
 
 
 class MLPPolicy(DiscretePolicy):
+    stackable = True
     def build(self) -> nn.Module:
         h = self.config.hidden
         return nn.Sequential(

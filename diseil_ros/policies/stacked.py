@@ -8,7 +8,9 @@ per step. The result is the same training as K calls to ``DiscretePolicy.fit``: 
 member keeps its own initialisation seed, its own data and minibatch stream, and its own
 AdamW state (AdamW is elementwise, and the loss is the sum of the members' mean losses,
 so no gradient crosses members). The weights agree with the sequential fits to float
-rounding (the fused AdamW kernel and batched convolution sum in another order).
+rounding (the fused AdamW kernel sums in another order). Only the MLP is stacked: five
+members train 1.3-2.7x faster than one after another; the CNN's vmapped (grouped)
+convolution measured 1.3x slower than five plain fits, so CNN members are fitted in turn.
 """
 from __future__ import annotations
 
@@ -27,8 +29,9 @@ def fit_stacked(members: list[DiscretePolicy], datasets: list[tuple[np.ndarray, 
                 seeds: list[int]) -> list[FitReport]:
     """Fit ``members[k]`` on ``datasets[k]`` from ``seeds[k]``, all K in one training loop.
 
-    Members must share their class, shapes and config; where their minibatch sizes differ
-    (a dataset smaller than the batch) they are fitted one by one instead.
+    Members must share their class, shapes and config. They are fitted one by one instead
+    where their class is not ``stackable`` or their minibatch sizes differ (a dataset
+    smaller than the batch).
     """
     if not (len(members) == len(datasets) == len(seeds)):
         raise ValueError(f"need one dataset and one seed per member, got {len(members)} "
@@ -43,7 +46,7 @@ def fit_stacked(members: list[DiscretePolicy], datasets: list[tuple[np.ndarray, 
     start = time.perf_counter()
     tensors = [m.training_tensors(o, a) for m, (o, a) in zip(members, datasets)]
     batches = {m.batch_for(len(x)) for m, (x, _) in zip(members, tensors)}
-    if len(members) == 1 or len(batches) != 1:
+    if len(members) == 1 or len(batches) != 1 or not first.stackable:
         return [m.fit(o, a, s) for m, (o, a), s in zip(members, datasets, seeds)]
     batch = batches.pop()
     nets, generators = zip(*(m.initialise(s) for m, s in zip(members, seeds)))

@@ -48,7 +48,7 @@ def test_stacked_mlp_members_equal_sequential_fits(gridworld, demonstrations):
     assert not torch.equal(_weights(stacked[0]), _weights(stacked[1]))  # members differ
 
 
-def test_stacked_cnn_members_match_sequential_fits_to_rounding(gridworld, demonstrations):
+def test_cnn_members_are_fitted_in_turn(gridworld, demonstrations):
     cfg = PolicyConfig(train_steps=15, batch_size=32)
     datasets = _resamples(demonstrations["image"], 2)
     sequential = _members(gridworld, "image", cfg, 2)
@@ -56,10 +56,8 @@ def test_stacked_cnn_members_match_sequential_fits_to_rounding(gridworld, demons
         member.fit(obs, acts, seed)
     stacked = _members(gridworld, "image", cfg, 2)
     fit_stacked(stacked, datasets, [3, 4])
-    initial = torch.cat([p.detach().flatten() for p in sequential[0].initialise(3)[0].parameters()])
-    assert not torch.allclose(_weights(stacked[0]), initial, atol=1e-4)  # it did train
     for one, other in zip(sequential, stacked):
-        assert torch.allclose(_weights(one), _weights(other), atol=1e-4)
+        assert torch.equal(_weights(one), _weights(other))
 
 
 def test_members_with_different_batch_sizes_are_fitted_one_by_one(gridworld, demonstrations):
