@@ -3,8 +3,10 @@ throughput, state and image observations.
 
 It collects ``--demos`` scripted-expert demonstrations from the first held-out starts,
 fits the diffusion policy from scratch (the per-refit cost, m = 1), then rolls the policy
-out on ``--episodes`` other held-out starts in one batch (DDIM sampling and the per-step
-loss batched over the live episodes) and reports episodes per minute and the success rate.
+out on ``--episodes`` other held-out starts in one batch twice: with the per-step loss
+(DDIM sampling and the loss batched over the live episodes, as a screening rollout) and
+with actions only (as the held-out evaluation and the solvability screen), and reports
+episodes per minute and the success rate of each.
 
     .venv/bin/python benchmarks/diffusion_speed.py [--demos 8] [--episodes 10] [--obs state image]
 """
@@ -19,6 +21,7 @@ import numpy as np
 
 from diseil_ros.config import DiffusionConfig
 from diseil_ros.policies.diffusion import DiffusionPolicy, action_chunks
+from diseil_ros.runner.rollout import batch_actions, run_to_outcome
 from diseil_ros.tasks import make_task
 
 
@@ -33,15 +36,14 @@ def collect(task, obs_kind: str, configs: np.ndarray, chunk: int):
 
 
 def rollout(task, policy: DiffusionPolicy, obs_kind: str, configs: np.ndarray):
+    """One batched rollout with the per-step loss, as the screening rollouts run it."""
     state = task.reset(configs)
     losses: list[float] = []
     while not state.done.all():
         live = np.flatnonzero(~state.done)
-        actions, loss = policy.act(task.observe(state, obs_kind)[live], seed=int(state.t.max()))
-        full = np.zeros((state.batch, task.action_dim))
-        full[live] = actions
+        actions, loss = policy.act(task.observe(state, obs_kind)[live])
         losses.extend(loss.tolist())
-        state = task.step(state, full)
+        state = task.step(state, batch_actions(task, state.batch, live, actions))
     return float(state.success.mean()), float(np.mean(losses))
 
 
@@ -53,14 +55,21 @@ def setting(obs_kind: str, demos: int, episodes: int, cfg: DiffusionConfig) -> d
     collect_s = time.perf_counter() - t0
     policy = DiffusionPolicy(task.observation_shape(obs_kind), task.action_dim, cfg)
     report = policy.fit(obs, chunks, seed=0)
+    starts = heldout[demos:demos + episodes]
     t1 = time.perf_counter()
-    success, mean_loss = rollout(task, policy, obs_kind, heldout[demos:demos + episodes])
+    success, mean_loss = rollout(task, policy, obs_kind, starts)
     rollout_s = time.perf_counter() - t1
+    t2 = time.perf_counter()
+    outcome_success = float(run_to_outcome(task, policy, obs_kind, task.reset(starts)).mean())
+    outcome_s = time.perf_counter() - t2
     return {"obs": obs_kind, "demos": demos, "samples": int(len(obs)), "expert_steps": steps,
             "collect_seconds": collect_s, "fit_seconds": report.seconds,
             "train_steps": cfg.train_steps, "rollout_episodes": episodes,
             "rollout_seconds": rollout_s, "episodes_per_minute": 60.0 * episodes / rollout_s,
             "rollout_success": success, "mean_rollout_loss": mean_loss,
+            "outcome_only_seconds": outcome_s,
+            "outcome_only_episodes_per_minute": 60.0 * episodes / outcome_s,
+            "outcome_only_success": outcome_success,
             "mean_training_loss": float(report.training_losses.mean())}
 
 
@@ -76,10 +85,12 @@ def main() -> None:
     out = Path(args.out)
     out.with_suffix(".json").write_text(json.dumps({"config": cfg.model_dump(), "rows": rows},
                                                    indent=2) + "\n")
-    lines = ["| obs | demos (samples) | fit s per refit | rollout episodes / min | rollout SR |",
-             "|---|---|---|---|---|"]
+    lines = ["| obs | demos (samples) | fit s per refit | episodes / min with per-step loss "
+             "| episodes / min, actions only | SR (loss run, actions-only run) |",
+             "|---|---|---|---|---|---|"]
     lines += [f"| {r['obs']} | {r['demos']} ({r['samples']}) | {r['fit_seconds']:.1f} | "
-              f"{r['episodes_per_minute']:.1f} | {r['rollout_success']:.2f} |" for r in rows]
+              f"{r['episodes_per_minute']:.1f} | {r['outcome_only_episodes_per_minute']:.1f} | "
+              f"{r['rollout_success']:.2f}, {r['outcome_only_success']:.2f} |" for r in rows]
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
