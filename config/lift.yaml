@@ -16,7 +16,9 @@
       hidden: 256
       train_steps: 5000    # 2000 left Lift at 0-27 % held-out success from 8 demonstrations, 5000 at 70-83 %
       batch_size: 128
-      learning_rate: 0.001
+      learning_rate: 0.001  # peak
+      lr_schedule: cosine   # 250 warm-up steps, then cosine decay to 0 (Diffusion Policy's schedule)
+      warmup_steps: 250
       threads: 1
     flag:
       eta_quantile: 0.99

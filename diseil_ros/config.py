@@ -39,7 +39,11 @@ class DiffusionConfig(_Strict):
     hidden: int = Field(256, ge=16, le=4096)
     train_steps: int = Field(5000, ge=1, le=1_000_000)
     batch_size: int = Field(128, ge=1, le=65_536)
-    learning_rate: float = Field(1e-3, gt=0.0, le=1.0)
+    learning_rate: float = Field(1e-3, gt=0.0, le=1.0, description="peak learning rate")
+    lr_schedule: Literal["cosine", "constant"] = Field(
+        "cosine", description="cosine: linear warm-up over warmup_steps, then cosine decay to 0 "
+                              "(Diffusion Policy's schedule); constant: the peak rate throughout")
+    warmup_steps: int = Field(250, ge=0, le=1_000_000)
     weight_decay: float = Field(1e-6, ge=0.0, le=1.0)
     loss_samples: int = Field(10, ge=1, le=1000,
                               description="diffusion steps (spread over T) averaged in the "

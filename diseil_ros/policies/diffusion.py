@@ -43,6 +43,24 @@ def cosine_alpha_bars(steps: int) -> torch.Tensor:
     return abar.clamp(1e-5, 0.9999).float()
 
 
+def learning_rate_factor(step: int, config: DiffusionConfig) -> float:
+    """The peak learning rate's multiplier at optimizer step ``step`` (0-based).
+
+    Cosine: linear warm-up to 1 over ``warmup_steps``, then half a cosine down to 0 at
+    ``train_steps`` (the schedule of Chi et al.'s Diffusion Policy). Annealing matters here:
+    with the constant peak rate the last iterate lands anywhere in a wide basin, and Door's
+    held-out success from the same 8 demonstrations ranged from 3 % to 60 % over four fit
+    seeds (40-85 % with the schedule); Lift's seed-0 draw went from 27 % to 67 %.
+    """
+    if config.lr_schedule == "constant":
+        return 1.0
+    if step < config.warmup_steps:
+        return (step + 1) / config.warmup_steps
+    decay = max(1, config.train_steps - config.warmup_steps)
+    progress = min(1.0, (step - config.warmup_steps) / decay)
+    return 0.5 * (1.0 + math.cos(math.pi * progress))
+
+
 def action_chunks(actions: np.ndarray, chunk: int) -> np.ndarray:
     """(T, A) -> (T, H, A): the next H actions from each step, padded with the last one."""
     acts = np.asarray(actions, np.float32)
@@ -136,6 +154,8 @@ class DiffusionPolicy:
         self.net = _NoiseNet(self.obs_shape, cfg.chunk, self.action_dim, cfg.hidden, self.dropout)
         optimizer = torch.optim.AdamW(self.net.parameters(), lr=cfg.learning_rate,
                                       weight_decay=cfg.weight_decay)
+        schedule = torch.optim.lr_scheduler.LambdaLR(
+            optimizer, lambda step: learning_rate_factor(step, cfg))
         batch = min(cfg.batch_size, len(x))
         ema = torch.optim.swa_utils.AveragedModel(
             self.net, multi_avg_fn=torch.optim.swa_utils.get_ema_multi_avg_fn(cfg.ema_decay))
@@ -150,6 +170,7 @@ class DiffusionPolicy:
             loss = ((self.net(noisy, t, x[idx]) - eps) ** 2).mean()
             loss.backward()
             optimizer.step()
+            schedule.step()
             if cfg.ema_decay > 0:
                 ema.update_parameters(self.net)
         if cfg.ema_decay > 0:  # act with the averaged weights, as Diffusion Policy does

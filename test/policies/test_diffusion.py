@@ -4,7 +4,8 @@ import pytest
 import torch
 
 from diseil_ros.config import DiffusionConfig
-from diseil_ros.policies.diffusion import DiffusionPolicy, action_chunks, cosine_alpha_bars
+from diseil_ros.policies.diffusion import (DiffusionPolicy, action_chunks, cosine_alpha_bars,
+                                          learning_rate_factor)
 
 SMALL = DiffusionConfig(chunk=4, diffusion_steps=20, sampling_steps=4, hidden=64,
                         train_steps=600, batch_size=64, learning_rate=3e-3)
@@ -14,6 +15,36 @@ def test_cosine_schedule_decreases_inside_the_unit_interval():
     abar = cosine_alpha_bars(50)
     assert abar.shape == (50,) and torch.all(abar[1:] < abar[:-1])
     assert 0.99 < abar[0] < 1.0 and 0.0 < abar[-1] < 0.01
+
+
+def test_learning_rate_warms_up_linearly_then_decays_by_half_a_cosine():
+    cfg = DiffusionConfig(train_steps=1100, warmup_steps=100)
+    assert learning_rate_factor(0, cfg) == pytest.approx(0.01)
+    assert learning_rate_factor(49, cfg) == pytest.approx(0.5)
+    assert learning_rate_factor(100, cfg) == pytest.approx(1.0)
+    assert learning_rate_factor(600, cfg) == pytest.approx(0.5)  # half-way through the decay
+    assert learning_rate_factor(850, cfg) == pytest.approx(0.5 * (1 + np.cos(np.pi * 0.75)))
+    assert learning_rate_factor(1100, cfg) == pytest.approx(0.0, abs=1e-12)
+    constant = DiffusionConfig(lr_schedule="constant")
+    assert {learning_rate_factor(k, constant) for k in (0, 100, 4999)} == {1.0}
+
+
+def test_the_schedule_reaches_the_optimizer(monkeypatch):
+    cfg = DiffusionConfig(chunk=2, diffusion_steps=10, hidden=16, train_steps=20, warmup_steps=5,
+                          batch_size=8)
+    policy = DiffusionPolicy((3,), 2, cfg)
+    rng = np.random.default_rng(1)
+    rates = []
+    original = torch.optim.AdamW.step
+
+    def record(self, *args, **kwargs):
+        rates.append(self.param_groups[0]["lr"])
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(torch.optim.AdamW, "step", record)
+    policy.fit(rng.normal(size=(16, 3)).astype(np.float32),
+               rng.uniform(-1, 1, (16, 2, 2)).astype(np.float32), seed=0)
+    assert rates == pytest.approx([cfg.learning_rate * learning_rate_factor(k, cfg) for k in range(20)])
 
 
 def test_chunks_pad_with_the_last_action():
