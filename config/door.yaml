@@ -7,14 +7,14 @@
     method: diseil
     budget: 10            # B (the paper's robot figures use B = 20; B = 10 fits this CPU)
     seed: 0
-    d0_size: 4            # |D0| (paper: 8 Lift, 12 Wipe, 4 Door; see results/README.md)
+    d0_size: 2            # |D0| from `diseil sweep-d0` (2: 53 %, 4: 30 %, 8: 37 %, one seed; paper: 4)
     rollouts_per_round: 10  # fresh resets screened per round
     diffusion:
       chunk: 8
       diffusion_steps: 50
       sampling_steps: 4
       hidden: 256
-      train_steps: 5000    # 2000 left Lift at 0-27 % held-out success from 8 demonstrations, 5000 at 70-83 %
+      train_steps: 5000    # 2000 left Lift at 0-27 % held-out success from 8 demonstrations
       batch_size: 128
       learning_rate: 0.001  # peak
       lr_schedule: cosine   # 250 warm-up steps, then cosine decay to 0 (Diffusion Policy's schedule)
