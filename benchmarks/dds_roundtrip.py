@@ -6,7 +6,9 @@ step (the same QoS, one SingleThreadedExecutor per node on its own thread, a thr
 event between the callback and the waiting thread). The echo does no work, so what is
 measured is rclpy and the DDS transport alone, for GridWorld's batch sizes: the 60 fresh
 rollouts and the 200 held-out episodes of a round (state: 162 floats an episode; image:
-27x27 RGB frames), under each transport.
+27x27 RGB frames), under each transport. It then counts the batched steps of a GridWorld
+state run at B = 20 in process: the exchanges that run makes through the graph, each at
+least one round trip.
 
     .venv/bin/python benchmarks/dds_roundtrip.py [--steps 300] [--out results/dds_roundtrip]
 """
@@ -88,6 +90,30 @@ def measure(steps: int) -> list[dict]:
     return rows
 
 
+def lockstep_count(seed: int, budget: int) -> tuple[int, float]:
+    """How many batched simulator steps a GridWorld state run takes in process, and its wall
+    time: each is one observation-to-action exchange when the run goes through the graph."""
+    from diseil_ros.config import load_config
+    from diseil_ros.runner.loop import run_in_process
+    from diseil_ros.tasks.gridworld import GridWorld
+
+    count = 0
+    step = GridWorld.step
+
+    def counted(self, *args, **kwargs):
+        nonlocal count
+        count += 1
+        return step(self, *args, **kwargs)
+
+    GridWorld.step = counted
+    try:
+        start = time.perf_counter()
+        run_in_process(load_config(overrides={"seed": seed, "budget": budget}), progress=False)
+        return count, time.perf_counter() - start
+    finally:
+        GridWorld.step = step
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--steps", type=int, default=300)
@@ -110,12 +136,24 @@ def main() -> None:
         finally:
             child.terminate()
             child.wait(10)
+    exchanges, in_process_s = lockstep_count(seed=0, budget=20)
+    state_ms = min(r["median_ms"] for r in results if r["obs"] == "state")
+    floor = {"exchanges": exchanges, "in_process_seconds": in_process_s,
+             "fastest_state_round_trip_ms": state_ms,
+             "exchange_floor_seconds": exchanges * state_ms / 1e3,
+             "allowance_seconds": 0.10 * in_process_s}
     out = Path(args.out)
-    out.with_suffix(".json").write_text(json.dumps(results, indent=2) + "\n")
+    out.with_suffix(".json").write_text(json.dumps({"round_trips": results, "floor": floor},
+                                                   indent=2) + "\n")
     lines = ["| transport | obs | batch | median ms | mean ms | p90 ms |", "|---|---|---|---|---|---|"]
     lines += [f"| {r['transport']} | {r['obs']} | {r['batch']} | {r['median_ms']:.2f} | "
               f"{r['mean_ms']:.2f} | {r['p90_ms']:.2f} |" for r in results]
+    lines += ["", f"A GridWorld state run (seed 0, B = 20) takes {exchanges} batched steps in process "
+              f"({in_process_s:.1f} s); at the fastest round trip above ({state_ms:.2f} ms) the graph's "
+              f"exchanges alone cost {floor['exchange_floor_seconds']:.2f} s, against a 1.10x "
+              f"allowance of {floor['allowance_seconds']:.2f} s for everything the graph adds."]
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines[-1:]))
 
 
 if __name__ == "__main__":
