@@ -21,7 +21,7 @@ import numpy as np
 
 from diseil_ros.config import DiffusionConfig
 from diseil_ros.policies.diffusion import DiffusionPolicy, action_chunks
-from diseil_ros.runner.rollout import batch_actions, run_to_outcome
+from diseil_ros.runner.rollout import rollout_configs, run_to_outcome
 from diseil_ros.tasks import make_task
 
 
@@ -35,18 +35,6 @@ def collect(task, obs_kind: str, configs: np.ndarray, chunk: int):
     return np.concatenate(observations), np.concatenate(chunks), steps
 
 
-def rollout(task, policy: DiffusionPolicy, obs_kind: str, configs: np.ndarray):
-    """One batched rollout with the per-step loss, as the screening rollouts run it."""
-    state = task.reset(configs)
-    losses: list[float] = []
-    while not state.done.all():
-        live = np.flatnonzero(~state.done)
-        actions, loss = policy.act(task.observe(state, obs_kind)[live])
-        losses.extend(loss.tolist())
-        state = task.step(state, batch_actions(task, state.batch, live, actions))
-    return float(state.success.mean()), float(np.mean(losses))
-
-
 def setting(obs_kind: str, demos: int, episodes: int, cfg: DiffusionConfig) -> dict:
     task = make_task("lift", cameras=obs_kind == "image")
     heldout = task.heldout_configs()
@@ -57,8 +45,10 @@ def setting(obs_kind: str, demos: int, episodes: int, cfg: DiffusionConfig) -> d
     report = policy.fit(obs, chunks, seed=0)
     starts = heldout[demos:demos + episodes]
     t1 = time.perf_counter()
-    success, mean_loss = rollout(task, policy, obs_kind, starts)
+    screened = rollout_configs(task, policy, obs_kind, starts)  # as a screening rollout
     rollout_s = time.perf_counter() - t1
+    success = float(np.mean([e.success for e in screened]))
+    mean_loss = float(np.mean(np.concatenate([e.losses for e in screened])))
     t2 = time.perf_counter()
     outcome_success = float(run_to_outcome(task, policy, obs_kind, task.reset(starts)).mean())
     outcome_s = time.perf_counter() - t2

@@ -18,7 +18,7 @@ import numpy as np
 from diseil_ros.acquisition.base import RoundContext
 from diseil_ros.acquisition.gated import GatedDAgger
 from diseil_ros.acquisition.uncertainty import BinaryClassifier, aux_seed
-from diseil_ros.policies import DiscretePolicy, make_task_policy
+from diseil_ros.policies import make_task_policy
 from diseil_ros.policies.stacked import fit_stacked
 
 THRESHOLD = 0.5
@@ -49,11 +49,7 @@ class SafeDAgger(GatedDAgger):
                       np.concatenate([learner.targets(data.actions[i]) for i in train]))
                      for learner, (_, train, _) in zip(learners, splits)]
         seeds = [aux_seed(ctx.fit_seed, 1, k) for k, _, _ in splits]
-        if all(isinstance(learner, DiscretePolicy) for learner in learners):
-            fit_stacked(learners, fold_data, seeds)
-        else:
-            for learner, (obs, targets), seed in zip(learners, fold_data, seeds):
-                learner.fit(obs, targets, seed)
+        fit_stacked(learners, fold_data, seeds)
         for learner, (_, _, held) in zip(learners, splits):
             for i in held:
                 labels[i] = deviates(learner.predict(data.observations[i]), data.actions[i])

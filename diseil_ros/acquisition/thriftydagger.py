@@ -39,17 +39,13 @@ class SafetyCritic:
             self.constant = float(y[0])
             return
         self.constant = None
-        cfg = self.model.config
-        torch.manual_seed(seed)
-        generator = torch.Generator().manual_seed(seed)
-        net = self.model.build()
-        x = self.model._tensor(observations)
-        a = torch.as_tensor(actions, dtype=torch.long)
+        net, generator = self.model.initialise(seed)
+        x, a = self.model.training_tensors(observations, actions)
         t = torch.as_tensor(y)
         optimizer = self.model.optimizer(net.parameters())
         loss_fn = nn.BCEWithLogitsLoss()
-        batch = min(cfg.batch_size, len(x))
-        for _ in range(cfg.train_steps):
+        batch = self.model.batch_for(len(x))
+        for _ in range(self.model.config.train_steps):
             idx = torch.randint(0, len(x), (batch,), generator=generator)
             optimizer.zero_grad(set_to_none=True)
             loss_fn(net(x[idx]).gather(1, a[idx, None]).squeeze(1), t[idx]).backward()

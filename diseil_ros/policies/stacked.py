@@ -22,16 +22,17 @@ import torch
 from torch import nn
 from torch.func import functional_call, stack_module_state, vmap
 
-from diseil_ros.policies.base import DiscretePolicy, FitReport
+from diseil_ros.policies.registry import Policy
 
 
-def fit_stacked(members: list[DiscretePolicy], datasets: list[tuple[np.ndarray, np.ndarray]],
-                seeds: list[int]) -> list[FitReport]:
-    """Fit ``members[k]`` on ``datasets[k]`` from ``seeds[k]``, all K in one training loop.
+def fit_stacked(members: list[Policy], datasets: list[tuple[np.ndarray, np.ndarray]],
+                seeds: list[int]) -> list:
+    """Fit ``members[k]`` on ``datasets[k]`` from ``seeds[k]``, all K in one training loop;
+    return their fit reports.
 
-    Members must share their class, shapes and config. They are fitted one by one instead
-    where their class is not ``stackable`` or their minibatch sizes differ (a dataset
-    smaller than the batch).
+    Stackable members (the MLP) must share their class, shapes and config. Members are
+    fitted one by one instead where their class is not ``stackable`` (the CNN, the
+    diffusion policy) or their minibatch sizes differ (a dataset smaller than the batch).
     """
     if not (len(members) == len(datasets) == len(seeds)):
         raise ValueError(f"need one dataset and one seed per member, got {len(members)} "
@@ -39,15 +40,21 @@ def fit_stacked(members: list[DiscretePolicy], datasets: list[tuple[np.ndarray, 
     if not members:
         return []
     first = members[0]
+
+    def one_by_one() -> list:
+        return [m.fit(o, a, s) for m, (o, a), s in zip(members, datasets, seeds)]
+
+    if len(members) == 1 or not first.stackable:
+        return one_by_one()
     for member in members[1:]:
         if (type(member), member.obs_shape, member.n_actions, member.config) != (
                 type(first), first.obs_shape, first.n_actions, first.config):
             raise ValueError("stacked members must share their class, shapes and config")
+    batches = {first.batch_for(len(actions)) for _, actions in datasets}
+    if len(batches) != 1:
+        return one_by_one()
     start = time.perf_counter()
     tensors = [m.training_tensors(o, a) for m, (o, a) in zip(members, datasets)]
-    batches = {m.batch_for(len(x)) for m, (x, _) in zip(members, tensors)}
-    if len(members) == 1 or len(batches) != 1 or not first.stackable:
-        return [m.fit(o, a, s) for m, (o, a), s in zip(members, datasets, seeds)]
     batch = batches.pop()
     nets, generators = zip(*(m.initialise(s) for m, s in zip(members, seeds)))
     params, buffers = stack_module_state(list(nets))
