@@ -123,6 +123,13 @@ class RobosuiteTask(Task):
     def _grippers(self) -> list:
         return list(self.env.robots[0].gripper.values())
 
+    def _controllers(self) -> list:
+        """robosuite's part controllers (arm, gripper). Each caches the robot's kinematics
+        (reference pose, Jacobians, mass matrix) and refreshes them only when flagged, so
+        after a state is written in, the first step would otherwise plan from the state the
+        controller last saw (the home state at the first step after ``suite.make``)."""
+        return list(self.env.robots[0].part_controllers.values())
+
     def _load(self, sim_state: np.ndarray) -> None:
         """Write one episode into the simulator: the MuJoCo state (time, qpos, qvel), the
         solver's warm start, and each gripper's rate-limited command (robosuite keeps it
@@ -139,6 +146,8 @@ class RobosuiteTask(Task):
             offset += size
         self._set_scene_state(s[offset:])
         sim.forward()
+        for controller in self._controllers():
+            controller.new_update = True  # its cached kinematics belong to another state
 
     def _save(self) -> np.ndarray:
         sim = self.env.sim
