@@ -44,6 +44,16 @@ class Acquisition:
     labelled_states: np.ndarray | None = None  # (Q, P) anchors: expert actions at single states
 
 
+SCREENING_POOLS = 5
+"""Pools of fresh resets a method screens in one round before it stops for lack of a
+failure (DISEIL) or a query (the gates): the same search effort for every method, so no
+method stops, and keeps its last refit, on less evidence than another."""
+
+
+def no_failure_reason(rollouts_per_pool: int) -> str:
+    return f"no failure in {SCREENING_POOLS} pools of {rollouts_per_pool} rollouts"
+
+
 class AcquisitionMethod(ABC):
     name: str
     stop_reason: str | None = None  # why acquire() returned None

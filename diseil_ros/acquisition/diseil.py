@@ -11,9 +11,10 @@ import time
 from typing import Any
 
 
-from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
-from diseil_ros.acquisition.perceive import (bridging_allowed, make_prescriber, perceive,
-                                             store_checks_on)
+from diseil_ros.acquisition.base import (Acquisition, AcquisitionMethod, RoundContext,
+                                          no_failure_reason)
+from diseil_ros.acquisition.perceive import (bridging_allowed, make_prescriber,
+                                             screen_for_failures, store_checks_on)
 from diseil_ros.config import RunConfig
 from diseil_ros.core.allocate import Allocation, allocate
 from diseil_ros.core.prescribe import (Candidate, Prescriber, Prescription, PrescriptionRequest,
@@ -22,7 +23,7 @@ from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.types import Failure
 from diseil_ros.reasoning.client import CallRecord
 from diseil_ros.reasoning.stack import ReasoningStack, reasoning_summary
-from diseil_ros.runner.rollout import rollout_configs, run_to_outcome
+from diseil_ros.runner.rollout import run_to_outcome
 from diseil_ros.tasks.base import InvalidConfiguration
 
 
@@ -62,15 +63,11 @@ class Diseil(AcquisitionMethod):
 
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
         timings: dict[str, float] = {}
-        t0 = time.perf_counter()
-        configs = ctx.sample_resets(self.cfg.rollouts_per_round)
-        episodes = rollout_configs(ctx.task, ctx.policy, ctx.obs_kind, configs)
-        timings["rollout_seconds"] = time.perf_counter() - t0
-
-        t1 = time.perf_counter()
-        failures = perceive(ctx.task, episodes, ctx.eta, self.cfg.flag.run_length)
+        failures = screen_for_failures(ctx, self.cfg, timings)
         if not failures:
+            self.stop_reason = no_failure_reason(self.cfg.rollouts_per_round)
             return None
+        t1 = time.perf_counter()
         alloc = allocate(failures, self.memory, ctx.round_index,
                          min_to_cluster=self.cfg.partition.min_to_cluster,
                          k_cap=self.cfg.partition.k_cap, fixed_k=self.cfg.partition.fixed_k,
@@ -86,7 +83,7 @@ class Diseil(AcquisitionMethod):
             self.stack.begin_round(ctx.round_index)
         prescription = prescribe(self.prescriber, request, self.verifier(ctx),
                                  self.cfg.prescribe.j_max)
-        timings["method_seconds"] = time.perf_counter() - t1
+        timings["method_seconds"] += time.perf_counter() - t1
 
         calls = list(self.stack.transcript) if self.stack is not None else []
         record = round_record(failures, alloc, context, prescription, calls)

@@ -14,13 +14,14 @@ from abc import abstractmethod
 
 import numpy as np
 
-from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
+from diseil_ros.acquisition.base import (SCREENING_POOLS, Acquisition, AcquisitionMethod,
+                                          RoundContext)
 from diseil_ros.config import RunConfig
 from diseil_ros.runner.rollout import batch_actions
 
 
 class GatedDAgger(AcquisitionMethod):
-    max_pools = 5
+    max_pools = SCREENING_POOLS
 
     def __init__(self, cfg: RunConfig) -> None:
         self.cfg = cfg

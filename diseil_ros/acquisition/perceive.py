@@ -2,16 +2,18 @@
 and the failure_monitor / prescriber nodes, and free of torch and scikit-learn."""
 from __future__ import annotations
 
+import time
 from typing import TYPE_CHECKING
 
 from diseil_ros.config import RunConfig
 from diseil_ros.core.flagging import flag_step
 from diseil_ros.core.prescribe import Prescriber, RepresentativePrescriber
 from diseil_ros.core.types import Failure
-from diseil_ros.runner.rollout import Episode
+from diseil_ros.runner.rollout import Episode, rollout_configs
 from diseil_ros.tasks.base import Task
 
 if TYPE_CHECKING:
+    from diseil_ros.acquisition.base import RoundContext
     from diseil_ros.reasoning.stack import ReasoningStack
 
 
@@ -30,6 +32,28 @@ def perceive(task: Task, episodes: list[Episode], eta: float, run_length: int) -
             final_state=ep.final_state,
         ))
     return failures
+
+
+def screen_for_failures(ctx: "RoundContext", cfg: RunConfig,
+                        timings: dict[str, float]) -> list[Failure]:
+    """Roll the policy out from pools of fresh resets until one holds a failure, at most
+    ``SCREENING_POOLS`` pools; the failures of that pool, or [] when none failed. Adds the
+    rollouts' and the flagging's seconds to ``timings``."""
+    from diseil_ros.acquisition.base import SCREENING_POOLS
+
+    timings.setdefault("rollout_seconds", 0.0)
+    timings.setdefault("method_seconds", 0.0)
+    for _ in range(SCREENING_POOLS):
+        t0 = time.perf_counter()
+        episodes = rollout_configs(ctx.task, ctx.policy, ctx.obs_kind,
+                                   ctx.sample_resets(cfg.rollouts_per_round))
+        t1 = time.perf_counter()
+        failures = perceive(ctx.task, episodes, ctx.eta, cfg.flag.run_length)
+        timings["rollout_seconds"] += t1 - t0
+        timings["method_seconds"] += time.perf_counter() - t1
+        if failures:
+            return failures
+    return []
 
 
 def bridging_allowed(cfg: RunConfig, task: Task) -> bool:

@@ -1,6 +1,6 @@
 """Controls that replay one recorded failure per round (Appendix F): the shared skeleton.
 
-Each round screens the same fresh-reset pool DISEIL does, flags the failures (so every
+Each round screens the same fresh-reset pools DISEIL does, flags the failures (so every
 control hands the expert the same kind of start, the anchored state at t*), and lets a
 subclass choose one failure; there is no prescription loop and no constraint check.
 """
@@ -11,11 +11,11 @@ from abc import abstractmethod
 
 import numpy as np
 
-from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
-from diseil_ros.acquisition.perceive import perceive
+from diseil_ros.acquisition.base import (Acquisition, AcquisitionMethod, RoundContext,
+                                          no_failure_reason)
+from diseil_ros.acquisition.perceive import screen_for_failures
 from diseil_ros.config import RunConfig
 from diseil_ros.core.types import Failure
-from diseil_ros.runner.rollout import rollout_configs
 
 
 class FailureReplay(AcquisitionMethod):
@@ -27,13 +27,12 @@ class FailureReplay(AcquisitionMethod):
         """The failure this round corrects."""
 
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
-        t0 = time.perf_counter()
-        configs = ctx.sample_resets(self.cfg.rollouts_per_round)
-        episodes = rollout_configs(ctx.task, ctx.policy, ctx.obs_kind, configs)
-        t1 = time.perf_counter()
-        failures = perceive(ctx.task, episodes, ctx.eta, self.cfg.flag.run_length)
+        timings: dict[str, float] = {}
+        failures = screen_for_failures(ctx, self.cfg, timings)
         if not failures:
+            self.stop_reason = no_failure_reason(self.cfg.rollouts_per_round)
             return None
+        t1 = time.perf_counter()
         chosen = self.choose(failures, ctx)
         record = {
             "n_failures": len(failures), "n_crossed": int(sum(f.crossed for f in failures)),
@@ -44,4 +43,4 @@ class FailureReplay(AcquisitionMethod):
         }
         return Acquisition(np.asarray(chosen.start_config, float), True,
                            np.asarray(chosen.anchor_state, float), record,
-                           {"rollout_seconds": t1 - t0, "method_seconds": time.perf_counter() - t1})
+                           {**timings, "method_seconds": timings["method_seconds"] + time.perf_counter() - t1})

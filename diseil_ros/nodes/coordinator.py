@@ -24,8 +24,10 @@ from typing import Any
 import numpy as np
 import yaml
 
+from diseil_ros.acquisition.base import SCREENING_POOLS, no_failure_reason
 from diseil_ros.config import RunConfig, to_ros_parameters
 from diseil_ros.nodes import topics
+from diseil_ros.nodes.topics import screening_rollout_id
 from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config,
                                       ros_environment, spinning_node)
 from diseil_ros.nodes.shm import clean_orphaned_segments
@@ -221,22 +223,30 @@ class GraphRun:
         round_index = 0
         while used < cfg.budget:
             round_index += 1
-            t_round = time.perf_counter()
-            configs = task.sample_configs(streams.resets, cfg.rollouts_per_round, exclude=excluded)
-            screen = self.rollout(4 * round_index + 1, "screening", configs)
-            rollout_seconds = time.perf_counter() - t_round
-            t_method = time.perf_counter()
-            failures = self.call("failures", GetFailures.Request(
-                rollout_id=4 * round_index + 1, round_index=round_index, eta=eta,
-                run_length=cfg.flag.run_length, episode_ids=list(screen.episode_ids),
-                timeout_s=min(30.0, self.timeout / 2))).failures
+            rollout_seconds = flag_seconds = 0.0
+            for pool in range(SCREENING_POOLS):  # as the in-process methods search
+                t_pool = time.perf_counter()
+                configs = task.sample_configs(streams.resets, cfg.rollouts_per_round,
+                                              exclude=excluded)
+                rollout_id = screening_rollout_id(round_index, pool)
+                screen = self.rollout(rollout_id, "screening", configs)
+                t_flag = time.perf_counter()
+                rollout_seconds += t_flag - t_pool
+                failures = self.call("failures", GetFailures.Request(
+                    rollout_id=rollout_id, round_index=round_index, eta=eta,
+                    run_length=cfg.flag.run_length, episode_ids=list(screen.episode_ids),
+                    timeout_s=min(30.0, self.timeout / 2))).failures
+                flag_seconds += time.perf_counter() - t_flag
+                if failures:
+                    break
+            t_method = time.perf_counter() - flag_seconds
             if not failures:
                 with RoundBag(self.out, round_index) as bag:
                     bag.write("/diseil/run_info", self.serialize(info))
                     bag.write("/diseil/round_report", self.serialize(RoundReport(
                         round_index=round_index, demonstrations_used=used, budget=cfg.budget,
                         eta=eta, stopped=True,
-                        stop_reason=f"round {round_index}: no failure in {cfg.rollouts_per_round} rollouts",
+                        stop_reason=f"round {round_index}: {no_failure_reason(cfg.rollouts_per_round)}",
                         rollout_seconds=rollout_seconds,
                         run_elapsed_seconds=time.perf_counter() - self.started)))
                 break

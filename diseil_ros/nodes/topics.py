@@ -28,3 +28,10 @@ SERVICES = {
 # Rollout ids: the coordinator numbers its own; nodes that start rollouts use their own ranges.
 PRESCRIBER_ROLLOUTS = 0x8000_0000
 EXPERT_ROLLOUTS = 0x4000_0000
+SCREENING_POOL_ROLLOUTS = 0x2000_0000
+
+
+def screening_rollout_id(round_index: int, pool: int) -> int:
+    """A round's first screening pool is rollout 4r + 1 (4r + 2 is its held-out evaluation);
+    further pools, screened when the first holds no failure, number from their own range."""
+    return 4 * round_index + 1 if pool == 0 else SCREENING_POOL_ROLLOUTS + 8 * round_index + pool
