@@ -27,7 +27,6 @@ import yaml
 from diseil_ros.acquisition.base import SCREENING_POOLS, no_failure_reason
 from diseil_ros.config import RunConfig, to_ros_parameters
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.topics import screening_rollout_id
 from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config,
                                       ros_environment, spinning_node)
 from diseil_ros.nodes.shm import clean_orphaned_segments
@@ -228,7 +227,7 @@ class GraphRun:
                 t_pool = time.perf_counter()
                 configs = task.sample_configs(streams.resets, cfg.rollouts_per_round,
                                               exclude=excluded)
-                rollout_id = screening_rollout_id(round_index, pool)
+                rollout_id = topics.screening_rollout_id(round_index, pool)
                 screen = self.rollout(rollout_id, "screening", configs)
                 t_flag = time.perf_counter()
                 rollout_seconds += t_flag - t_pool
