@@ -48,7 +48,8 @@ class SafetyCritic:
         for _ in range(self.model.config.train_steps):
             idx = torch.randint(0, len(x), (batch,), generator=generator)
             optimizer.zero_grad(set_to_none=True)
-            loss_fn(net(x[idx]).gather(1, a[idx, None]).squeeze(1), t[idx]).backward()
+            xb, ab, tb = (v.index_select(0, idx) for v in (x, a, t))
+            loss_fn(net(xb).gather(1, ab[:, None]).squeeze(1), tb).backward()
             optimizer.step()
         net.eval()
         self.model.net = net

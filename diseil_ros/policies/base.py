@@ -66,7 +66,7 @@ class DiscretePolicy:
         for _ in range(self.config.train_steps):
             idx = torch.randint(0, n, (batch,), generator=generator)
             optimizer.zero_grad(set_to_none=True)
-            loss = criterion(net(x[idx]), y[idx])
+            loss = criterion(net(x.index_select(0, idx)), y.index_select(0, idx))
             loss.backward()
             optimizer.step()
         return self.finish(net, observations, actions, start)

@@ -70,8 +70,8 @@ def fit_stacked(members: list[Policy], datasets: list[tuple[np.ndarray, np.ndarr
     k = len(members)
     for _ in range(config.train_steps):
         picks = [torch.randint(0, len(x), (batch,), generator=g) for (x, _), g in zip(tensors, generators)]
-        xb = torch.stack([x[i] for (x, _), i in zip(tensors, picks)])
-        yb = torch.stack([y[i] for (_, y), i in zip(tensors, picks)])
+        xb = torch.stack([x.index_select(0, i) for (x, _), i in zip(tensors, picks)])
+        yb = torch.stack([y.index_select(0, i) for (_, y), i in zip(tensors, picks)])
         optimizer.zero_grad(set_to_none=True)
         out = forward(params, buffers, xb)
         per_member = nn.functional.cross_entropy(out.reshape(k * batch, -1), yb.reshape(-1),
