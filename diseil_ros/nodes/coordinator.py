@@ -27,8 +27,8 @@ import yaml
 from diseil_ros.acquisition.base import SCREENING_POOLS, no_failure_reason
 from diseil_ros.config import RunConfig, to_ros_parameters
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config,
-                                      ros_environment, spinning_node)
+from diseil_ros.nodes.runtime import (PARENT_ENV, PeerDied, ServiceTimeout, call,
+                                      declare_run_config, ros_environment, spinning_node)
 from diseil_ros.nodes.shm import clean_orphaned_segments
 from diseil_ros.paths import default_run_dir
 
@@ -56,7 +56,8 @@ class Children:
             self.procs[name] = subprocess.Popen(
                 [sys.executable, "-m", f"diseil_ros.nodes.{name}", "--ros-args",
                  "--params-file", str(params_file)],
-                stdout=log, stderr=subprocess.STDOUT, env=os.environ.copy())
+                stdout=log, stderr=subprocess.STDOUT,
+                env={**os.environ, PARENT_ENV: str(os.getpid())})
             log.close()
         self.log_dir = log_dir
 

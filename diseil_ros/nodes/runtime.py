@@ -12,6 +12,9 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 
 from diseil_ros.config import ConfigError, RunConfig, flatten, unflatten, validate_config
 
+# Set by the coordinator for the nodes it starts: the pid they must not outlive.
+PARENT_ENV = "DISEIL_COORDINATOR_PID"
+
 
 def ros_environment() -> None:
     """Keep DDS traffic on this machine and off shared memory unless told otherwise.
@@ -82,6 +85,10 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
 
     ros_environment()
     rclpy.init(args=args)
+    parent_gone = threading.Event()
+    if os.environ.get(PARENT_ENV):
+        threading.Thread(target=_shutdown_without_parent,
+                         args=(int(os.environ[PARENT_ENV]), parent_gone), daemon=True).start()
     nodes: list[Any] = []
     executors: list[Any] = []
     threads: list[threading.Thread] = []
@@ -100,6 +107,7 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        parent_gone.set()
         for executor in executors:
             executor.shutdown()
         for thread in threads:
@@ -107,6 +115,22 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
         for n in nodes:
             n.destroy_node()
         rclpy.try_shutdown()
+
+
+def _shutdown_without_parent(parent: int, stop: threading.Event, period: float = 0.5) -> None:
+    """Shut rclpy down once the coordinator that started this node is gone.
+
+    A coordinator stops its nodes itself on completion, error or Ctrl-C; only when it is
+    killed outright (SIGKILL, a test's timeout, the OOM killer) would they be left spinning
+    with nobody to call them. The kernel then hands the orphan to another parent, so
+    ``getppid`` changes.
+    """
+    import rclpy
+
+    while not stop.wait(period):
+        if os.getppid() != parent:
+            rclpy.try_shutdown()
+            return
 
 
 def _spin_quietly(executor) -> None:

@@ -164,6 +164,18 @@ def test_a_killed_node_stops_the_run_with_a_clear_message(tmp_path, domain):
     _completed_rounds_open(out)
 
 
+def test_nodes_exit_when_their_coordinator_is_killed(tmp_path, domain):
+    """SIGKILL leaves the coordinator no chance to stop its nodes; they notice and exit."""
+    out = tmp_path / "orphaned"
+    proc = _start_long_run(out, domain)
+    wait_for(lambda: (out / "round_001").exists(), 120, "round 1")
+    assert len(our_node_processes(domain)) == 6
+    proc.kill()
+    proc.communicate(timeout=30)
+    wait_for(lambda: not our_node_processes(domain), 15, "the orphaned nodes to exit")
+    _completed_rounds_open(out)
+
+
 def test_a_budget_below_zero_is_refused_before_any_node_starts(tmp_path, domain):
     exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
     out = tmp_path / "never"
