@@ -109,6 +109,7 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--target", type=float, default=0.5)
     sweep.add_argument("--sizes", type=lambda s: tuple(int(v) for v in s.split(",")), default=None,
                        help="comma-separated prefix sizes")
+    sweep.add_argument("--jobs", type=int, default=1, help="seeds swept at once, one process each")
     sweep.add_argument("--out", type=Path, default=None, help="also write the sweep as JSON")
     return parser
 
@@ -138,7 +139,8 @@ def _sweep(args: argparse.Namespace) -> int:
     from diseil_ros.runner.sweep import DEFAULT_SIZES, sweep_d0
 
     cfg = load_config(args.config, task=args.task, overrides=_overrides(args, ["obs", "seed"]))
-    result = sweep_d0(cfg, args.sizes or DEFAULT_SIZES, seeds=args.seeds, target=args.target)
+    result = sweep_d0(cfg, args.sizes or DEFAULT_SIZES, seeds=args.seeds, target=args.target,
+                      jobs=args.jobs)
     for size, rate in zip(result.sizes, result.success_rates):
         print(f"|D0|={size:4d}  held-out SR {rate:.3f}")
     if args.out:

@@ -30,26 +30,40 @@ class SweepResult:
 
 
 def sweep_d0(cfg: RunConfig, sizes: tuple[int, ...] = DEFAULT_SIZES, seeds: int = 3,
-             target: float = 0.5) -> SweepResult:
+             target: float = 0.5, jobs: int = 1) -> SweepResult:
+    """Sweep ``seeds`` D0 pools (run seeds cfg.seed, cfg.seed + 1, ...), ``jobs`` of them at
+    once in separate processes; a pool's row does not depend on which process fits it."""
     if not sizes or min(sizes) < 1:
         raise ValueError(f"prefix sizes must be positive, got {sizes}")
     if seeds < 1:
         raise ValueError(f"the sweep needs at least one seed, got {seeds}")
-    task = make_task(cfg.task, cameras=needs_cameras(cfg))
-    excluded = {tuple(c) for c in task.heldout_configs()}
-    heldout = task.heldout_configs()[:cfg.heldout_limit]
+    if jobs < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs}")
     sizes = tuple(sorted(set(sizes)))
-    per_seed: list[list[float]] = []
-    for offset in range(seeds):
-        streams = SeedStreams(cfg.seed + offset)
-        pool = task.sample_configs(streams.d0, sizes[-1], exclude=excluded)
-        row = []
-        for size in sizes:
-            data = collect_demonstrations(task, cfg.obs, pool[:size])
-            policy = make_task_policy(task, cfg.obs, cfg)
-            fit_policy(policy, data, streams.policy_seed(0), cfg.flag.eta_quantile)
-            row.append(success_rate(task, policy, cfg.obs, heldout))
-        per_seed.append(row)
+    offsets = range(seeds)
+    if jobs == 1 or seeds == 1:
+        per_seed = [sweep_row(cfg, sizes, offset) for offset in offsets]
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(min(jobs, seeds)) as pool:
+            per_seed = list(pool.map(sweep_row, [cfg] * seeds, [sizes] * seeds, offsets))
     means = np.mean(per_seed, axis=0)
     chosen = sizes[int(np.argmin(np.abs(means - target)))]
     return SweepResult(list(sizes), [float(m) for m in means], per_seed, chosen, target)
+
+
+def sweep_row(cfg: RunConfig, sizes: tuple[int, ...], offset: int) -> list[float]:
+    """Held-out success of behaviour cloning on each prefix of run seed cfg.seed + offset's pool."""
+    task = make_task(cfg.task, cameras=needs_cameras(cfg))
+    excluded = {tuple(c) for c in task.heldout_configs()}
+    heldout = task.heldout_configs()[:cfg.heldout_limit]
+    streams = SeedStreams(cfg.seed + offset)
+    pool = task.sample_configs(streams.d0, sizes[-1], exclude=excluded)
+    row = []
+    for size in sizes:
+        data = collect_demonstrations(task, cfg.obs, pool[:size])
+        policy = make_task_policy(task, cfg.obs, cfg)
+        fit_policy(policy, data, streams.policy_seed(0), cfg.flag.eta_quantile)
+        row.append(success_rate(task, policy, cfg.obs, heldout))
+    return row

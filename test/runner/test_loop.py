@@ -58,3 +58,12 @@ def test_sweep_picks_the_prefix_closest_to_half():
     assert result.success_rates[0] < result.success_rates[1]
     best = min(zip(result.sizes, result.success_rates), key=lambda p: abs(p[1] - 0.5))[0]
     assert result.chosen == best
+
+
+def test_sweep_rows_are_the_same_in_parallel_processes():
+    cfg = load_config(overrides={"policy": {"train_steps": 60}})
+    one_by_one = sweep_d0(cfg, sizes=(2, 6), seeds=2)
+    parallel = sweep_d0(cfg, sizes=(2, 6), seeds=2, jobs=2)
+    assert parallel.per_seed == one_by_one.per_seed and parallel.chosen == one_by_one.chosen
+    with pytest.raises(ValueError, match="jobs"):
+        sweep_d0(cfg, sizes=(2,), seeds=1, jobs=0)
