@@ -7,7 +7,7 @@
     method: diseil
     budget: 10            # B (the paper's robot figures use B = 20; B = 10 fits this CPU)
     seed: 0
-    d0_size: 2            # |D0| from `diseil sweep-d0` (2: 53 %, 4: 30 %, 8: 37 %, one seed; paper: 4)
+    d0_size: 2            # |D0| from `diseil sweep-d0` (2: 58 %, 4: 64 %, 8: 69 %, 3 seeds; paper: 4)
     rollouts_per_round: 10  # fresh resets screened per round
     diffusion:
       chunk: 8

@@ -7,7 +7,7 @@
     method: diseil
     budget: 10            # B (the paper's robot figures use B = 20; B = 10 fits this CPU)
     seed: 0
-    d0_size: 2            # |D0| from `diseil sweep-d0` (2: 37 %, 4: 70 % held-out success; paper: 8 for 67 %)
+    d0_size: 2            # |D0| from `diseil sweep-d0` (2: 31 %, 4: 70 %, 3 seeds; paper: 8 for 67 %)
     rollouts_per_round: 10  # fresh resets screened per round
     diffusion:
       chunk: 8
