@@ -239,7 +239,7 @@ class GraphRun:
                 flag_seconds += time.perf_counter() - t_flag
                 if failures:
                     break
-            t_method = time.perf_counter() - flag_seconds
+            t_method = time.perf_counter()
             if not failures:
                 with RoundBag(self.out, round_index) as bag:
                     bag.write("/diseil/run_info", self.serialize(info))
@@ -255,7 +255,7 @@ class GraphRun:
             prescribed = self.call("prescribe", Prescribe.Request(
                 round_index=round_index, mode_set=modes, failures=failures))
             prescription = prescribed.prescription
-            method_seconds = time.perf_counter() - t_method
+            method_seconds = flag_seconds + time.perf_counter() - t_method
 
             t_expert = time.perf_counter()
             demo = self.demonstrate(round_index, np.asarray(prescription.config),
