@@ -9,8 +9,10 @@ member keeps its own initialisation seed, its own data and minibatch stream, and
 AdamW state (AdamW is elementwise, and the loss is the sum of the members' mean losses,
 so no gradient crosses members). The weights agree with the sequential fits to float
 rounding (the fused AdamW kernel sums in another order). Only the MLP is stacked: five
-members train 1.3-2.7x faster than one after another; the CNN's vmapped (grouped)
-convolution measured 1.3x slower than five plain fits, so CNN members are fitted in turn.
+members train 1.3-2.7x faster than one after another. The CNN's step is bound by its
+dense layer's matrix products rather than by overhead: five vmapped members of the patch
+formulation (``policies/cnn.py``) measured no faster than five plain fits (3.5 s against
+3.4 s), so CNN members are fitted in turn.
 """
 from __future__ import annotations
 
