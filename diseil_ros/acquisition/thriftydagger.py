@@ -41,16 +41,9 @@ class SafetyCritic:
         self.constant = None
         net, generator = self.model.initialise(seed)
         x, a = self.model.training_tensors(observations, actions)
-        t = torch.as_tensor(y)
-        optimizer = self.model.optimizer(net.parameters())
         loss_fn = nn.BCEWithLogitsLoss()
-        batch = self.model.batch_for(len(x))
-        for _ in range(self.model.config.train_steps):
-            idx = torch.randint(0, len(x), (batch,), generator=generator)
-            optimizer.zero_grad(set_to_none=True)
-            xb, ab, tb = (v.index_select(0, idx) for v in (x, a, t))
-            loss_fn(net(xb).gather(1, ab[:, None]).squeeze(1), tb).backward()
-            optimizer.step()
+        self.model.train_minibatches(net, generator, (x, a, torch.as_tensor(y)),
+                         lambda xb, ab, tb: loss_fn(net(xb).gather(1, ab[:, None]).squeeze(1), tb))
         net.eval()
         self.model.net = net
 

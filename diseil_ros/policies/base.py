@@ -9,6 +9,7 @@ Training is from scratch on every ``fit`` (m = 1), seeded, and deterministic on 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import torch
@@ -58,18 +59,23 @@ class DiscretePolicy:
         start = time.perf_counter()
         x, y = self.training_tensors(observations, actions)
         net, generator = self.initialise(seed)
-        optimizer = self.optimizer(net.parameters())
         criterion = nn.CrossEntropyLoss()
+        self.train_minibatches(net, generator, (x, y), lambda xb, yb: criterion(net(xb), yb))
+        return self.finish(net, observations, actions, start)
+
+    def train_minibatches(self, net: nn.Module, generator: torch.Generator, tensors: tuple[torch.Tensor, ...],
+              loss_of: Callable[..., torch.Tensor]) -> None:
+        """``train_steps`` optimizer steps, each on a minibatch drawn with replacement from
+        the rows of ``tensors`` and scored by ``loss_of(*minibatch)``."""
+        optimizer = self.optimizer(net.parameters())
         net.train()
-        n = len(x)
+        n = len(tensors[0])
         batch = self.batch_for(n)
         for _ in range(self.config.train_steps):
             idx = torch.randint(0, n, (batch,), generator=generator)
             optimizer.zero_grad(set_to_none=True)
-            loss = criterion(net(x.index_select(0, idx)), y.index_select(0, idx))
-            loss.backward()
+            loss_of(*(t.index_select(0, idx) for t in tensors)).backward()
             optimizer.step()
-        return self.finish(net, observations, actions, start)
 
     def training_tensors(self, observations: np.ndarray, actions: np.ndarray
                          ) -> tuple[torch.Tensor, torch.Tensor]:
