@@ -3,6 +3,7 @@ and service calls that time out and notice dead peers."""
 from __future__ import annotations
 
 import os
+import signal
 import threading
 import time
 from contextlib import contextmanager
@@ -14,6 +15,9 @@ from diseil_ros.config import ConfigError, RunConfig, flatten, unflatten, valida
 
 # Set by the coordinator for the nodes it starts: the pid they must not outlive.
 PARENT_ENV = "DISEIL_COORDINATOR_PID"
+
+# Seconds a node's teardown (executors, nodes, context) may take before the process ends.
+TEARDOWN_LIMIT_S = 10
 
 
 def ros_environment() -> None:
@@ -108,13 +112,35 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
         pass
     finally:
         parent_gone.set()
-        for executor in executors:
-            executor.shutdown()
-        for thread in threads:
-            thread.join(timeout=5)
-        for n in nodes:
-            n.destroy_node()
-        rclpy.try_shutdown()
+        with bounded_teardown():
+            for executor in executors:
+                executor.shutdown()
+            for thread in threads:
+                thread.join(timeout=5)
+            for n in nodes:
+                n.destroy_node()
+            rclpy.try_shutdown()
+
+
+@contextmanager
+def bounded_teardown(seconds: int = TEARDOWN_LIMIT_S):
+    """End the process if the block has not finished within ``seconds``.
+
+    Node.destroy_node was seen to spin forever inside rclpy's C++ teardown while holding the
+    GIL (once, in a failure_monitor stopped by SIGINT after a run), so no Python thread or
+    signal handler could step in; a stopped node must stop all the same. SIGALRM with its default action ends
+    the process from the kernel side. Main thread only (elsewhere the block runs unguarded).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def _shutdown_without_parent(parent: int, stop: threading.Event, period: float = 0.5) -> None:
