@@ -34,6 +34,17 @@ from diseil_ros.paths import default_run_dir
 
 CHILDREN = ["sim_bridge", "policy", "failure_monitor", "clusterer", "prescriber", "expert_relay"]
 
+# What each step of the run needs, in the order the run reaches them: the expert's D0
+# demonstrations, then the first fit and held-out evaluation, then the rounds. The run starts
+# on the first set, so the nodes that import torch or scikit-learn come up meanwhile.
+D0_NEEDS = (["rollout", "demonstrate"],
+            [(topics.EXPERT_OBSERVATIONS, "subscribers", 1), (topics.ACTIONS, "publishers", 1),
+             (topics.ACTIONS, "subscribers", 1)])
+FIT_NEEDS = (["fit"], [(topics.OBSERVATIONS, "subscribers", 1), (topics.ACTIONS, "publishers", 2)])
+ROUND_NEEDS = (["loss", "failures", "partition", "prescribe"],
+               [(topics.OBSERVATIONS, "subscribers", 2), (topics.STEP_LOSS, "subscribers", 1),
+                (topics.EPISODE_EVENTS, "subscribers", 1)])
+
 
 class RunFailed(RuntimeError):
     pass
@@ -89,7 +100,7 @@ class GraphRun:
     """One run of Algorithm 1 through the graph, driven from a coordinator node."""
 
     def __init__(self, node, cfg: RunConfig, out: Path, run_id: str,
-                 children: Children | None, timeout: float) -> None:
+                 children: Children | None, timeout: float, startup_timeout: float) -> None:
         from diseil_ros.srv import (Demonstrate, Fit, GetFailures, Partition, Prescribe, Rollout,
                                     TrajectoryLoss)
 
@@ -105,6 +116,8 @@ class GraphRun:
             "demonstrate": node.create_client(Demonstrate, topics.DEMONSTRATE),
         }
         self.started = time.perf_counter()
+        self.startup_timeout = startup_timeout
+        self.startup_deadline = time.monotonic() + startup_timeout
 
     # plumbing ---------------------------------------------------------------------------
     def alive(self) -> str | None:
@@ -126,24 +139,24 @@ class GraphRun:
         calls = 2 * self.cfg.prescribe.kappa + self.cfg.prescribe.j_max
         return max(self.timeout, self.timeout + calls * r.timeout_s * (r.max_retries + 1))
 
-    def wait_for_graph(self, timeout: float) -> None:
-        """Every service answers and every stream has its publishers and subscribers."""
-        deadline = time.monotonic() + timeout
-        for client in self.clients.values():
+    def wait_for_graph(self, services: list[str], streams: list[tuple[str, str, int]]) -> None:
+        """The named services answer and each stream has its publishers and subscribers,
+        within the start-up timeout counted from the run's start."""
+        for name in services:
+            client = self.clients[name]
             while not client.service_is_ready():
                 if (message := self.alive()):
                     raise PeerDied(message)
-                if time.monotonic() > deadline:
-                    raise RunFailed(f"service {client.srv_name} did not come up within {timeout:.0f} s")
+                if time.monotonic() > self.startup_deadline:
+                    raise RunFailed(f"service {client.srv_name} did not come up within "
+                                    f"{self.startup_timeout:.0f} s")
                 time.sleep(0.02)
-        needs = [(topics.OBSERVATIONS, "subscribers", 2), (topics.EXPERT_OBSERVATIONS, "subscribers", 1),
-                 (topics.ACTIONS, "publishers", 2),
-                 (topics.ACTIONS, "subscribers", 1), (topics.STEP_LOSS, "subscribers", 1),
-                 (topics.EPISODE_EVENTS, "subscribers", 1)]
-        for topic, side, count in needs:
+        for topic, side, count in streams:
             counter = self.node.count_subscribers if side == "subscribers" else self.node.count_publishers
             while counter(topic) < count:
-                if time.monotonic() > deadline:
+                if (message := self.alive()):
+                    raise PeerDied(message)
+                if time.monotonic() > self.startup_deadline:
                     raise RunFailed(f"{topic} has {counter(topic)} {side}, expected {count}")
                 time.sleep(0.02)
 
@@ -199,9 +212,12 @@ class GraphRun:
         info.package_names, info.package_versions = list(versions), list(versions.values())
 
         # round 0: D0, the first fit, the initial held-out evaluation
+        self.wait_for_graph(*D0_NEEDS)
         t0 = time.perf_counter()
         d0 = [self.demonstrate(0, c, None) for c in task.sample_configs(streams.d0, cfg.d0_size,
                                                                           exclude=excluded)]
+        expert_seconds = time.perf_counter() - t0
+        self.wait_for_graph(*FIT_NEEDS)
         t_shared = time.perf_counter()
         fit = self.call("fit", Fit.Request(seed=streams.policy_seed(0), reset_dataset=True,
                                            demonstrations=d0))
@@ -215,9 +231,10 @@ class GraphRun:
             bag.write("/diseil/evaluation", self.serialize(evaluation))
             bag.write("/diseil/round_report", self.serialize(RoundReport(
                 round_index=0, budget=cfg.budget, eta_after=eta, success_rate=evaluation.success_rate,
-                expert_seconds=t_shared - t0, fit_seconds=fit.fit_seconds, shared_seconds=shared,
+                expert_seconds=expert_seconds, fit_seconds=fit.fit_seconds, shared_seconds=shared,
                 run_elapsed_seconds=time.perf_counter() - self.started)))
         self.node.get_logger().info(f"round 0: held-out SR {evaluation.success_rate:.3f}")
+        self.wait_for_graph(*ROUND_NEEDS)
 
         used = 0
         round_index = 0
@@ -347,8 +364,7 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
     try:
         with spinning_node("coordinator", args) as node:
             write_manifest(out, cfg, run_id, attach, children)
-            run = GraphRun(node, cfg, out, run_id, children, timeout)
-            run.wait_for_graph(startup_timeout)
+            run = GraphRun(node, cfg, out, run_id, children, timeout, startup_timeout)
             summary = run.run()
             write_summary(summary, out)
             return summary

@@ -219,3 +219,47 @@ def test_attach_to_nodes_started_elsewhere(tmp_path, domain):
         for node in nodes:
             node.wait(timeout=30)
     assert not our_node_processes(domain)
+
+
+def test_round_zero_starts_before_every_node_is_up_and_a_missing_one_is_named(tmp_path, domain):
+    """D0 and the first fit need only sim_bridge, policy and expert_relay, so the run starts
+    on those; a node that never comes up (here the clusterer) stops the run after round 0
+    with its service named, within the start-up timeout."""
+    import yaml
+
+    from diseil_ros.config import load_config, to_ros_parameters
+    from diseil_ros.nodes.coordinator import CHILDREN
+
+    params = tmp_path / "params.yaml"
+    params.write_text(yaml.safe_dump(to_ros_parameters(load_config())))
+    lib = VENV_BIN.parent / "lib" / "diseil_ros"
+    started = [name for name in CHILDREN if name != "clusterer"]
+    logs = {name: tmp_path / f"{name}.log" for name in started}
+    nodes = {name: subprocess.Popen([str(lib / name), "--ros-args", "--params-file", str(params)],
+                                    env=ros_env(domain), stdout=logs[name].open("wb"),
+                                    stderr=subprocess.STDOUT, preexec_fn=_sigint_default)
+             for name in started}
+    try:
+        out = tmp_path / "partial"
+        result = subprocess.run([str(lib / "coordinator"), "--ros-args", "-p", "attach:=true",
+                                 "-p", "budget:=2", "-p", "startup_timeout_s:=20.0",
+                                 "-p", f"out:={out}"],
+                                env=ros_env(domain), capture_output=True, text=True, timeout=90)
+        assert result.returncode == 1, result.stderr[-3000:]
+        assert "/diseil/partition did not come up within 20 s" in result.stderr
+        assert "Traceback" not in result.stderr
+        assert read_bag(out / "round_000")["/diseil/evaluation"]
+        assert not (out / "round_001").exists()
+    finally:
+        for node in nodes.values():
+            node.send_signal(signal.SIGINT)
+        hung = []
+        for name, node in nodes.items():
+            try:
+                node.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                node.kill()
+                node.wait()
+                hung.append(f"{name}: {logs[name].read_text(errors='replace')[-1500:]}")
+    assert not hung, "nodes that did not exit on SIGINT:\n" + "\n".join(hung)
+    assert not our_node_processes(domain)
