@@ -6,9 +6,11 @@ step (the same QoS, one SingleThreadedExecutor per node on its own thread, a thr
 event between the callback and the waiting thread). The echo does no work, so what is
 measured is rclpy and the DDS transport alone, for GridWorld's batch sizes: the 60 fresh
 rollouts and the 200 held-out episodes of a round (state: 162 floats an episode; image:
-27x27 RGB frames), under each transport. It then counts the batched steps of a GridWorld
-state run at B = 20 in process: the exchanges that run makes through the graph, each at
-least one round trip.
+27x27 RGB frames), under each variant: UDP on loopback (what the nodes use), Fast DDS shared
+memory, synchronous publication, and UDP with a second subscriber that only reads the
+observations (as failure_monitor does). It checks whether rclpy's EventsExecutor runs at
+all here, and counts the batched steps of a GridWorld state run at B = 20 in process: the
+exchanges that run makes through the graph, each at least one round trip.
 
     .venv/bin/python benchmarks/dds_roundtrip.py [--steps 300] [--out results/dds_roundtrip]
 """
@@ -26,6 +28,12 @@ from pathlib import Path
 import numpy as np
 
 CASES = [("state", 60), ("state", 200), ("image", 60), ("image", 200)]
+# (name, environment, readers of the observations: the echo, plus a passive one when 2)
+VARIANTS = [("UDPv4", {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}, 1),
+            ("SHM", {"FASTDDS_BUILTIN_TRANSPORTS": "SHM"}, 1),
+            ("UDPv4, synchronous publication", {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4",
+                                                "RMW_FASTRTPS_PUBLICATION_MODE": "SYNCHRONOUS"}, 1),
+            ("UDPv4, a second reader", {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}, 2)]
 
 
 def echo() -> None:
@@ -48,6 +56,51 @@ def echo() -> None:
     spin(Echo)
 
 
+def passive() -> None:
+    """A second reader of the observations that does nothing with them."""
+    from diseil_ros.msg import ObservationBatch
+    from diseil_ros.nodes.runtime import spin
+    from diseil_ros.nodes.sim_bridge import STREAM_QOS
+    from rclpy.node import Node
+
+    class Passive(Node):
+        def __init__(self) -> None:
+            super().__init__("passive")
+            self.create_subscription(ObservationBatch, "/bench/observations", lambda _: None,
+                                     STREAM_QOS)
+
+    spin(Passive)
+
+
+EVENTS_PROBE = """
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+rclpy.init()
+node = Node("probe")
+def fired():
+    print("fired", flush=True)
+    rclpy.shutdown()
+node.create_timer(0.05, fired)
+executor = EventsExecutor()
+executor.add_node(node)
+try:
+    executor.spin()
+except Exception:
+    pass
+"""
+
+
+def events_executor_probe(env: dict[str, str], seconds: float = 10.0) -> str:
+    """Whether a node with one 20 Hz timer, spun by rclpy's EventsExecutor, ever fires."""
+    try:
+        result = subprocess.run([sys.executable, "-c", EVENTS_PROBE], env=env, timeout=seconds,
+                                capture_output=True, text=True)
+    except subprocess.TimeoutExpired:
+        return f"a timer-only node never fired within {seconds:.0f} s"
+    return "fires" if "fired" in result.stdout else f"exited {result.returncode} without firing"
+
+
 def observation(kind: str, batch: int, step: int):
     from diseil_ros.msg import ObservationBatch
     from diseil_ros.nodes.convert import pack_observations
@@ -61,7 +114,7 @@ def observation(kind: str, batch: int, step: int):
     return msg
 
 
-def measure(steps: int) -> list[dict]:
+def measure(steps: int, readers: int = 1) -> list[dict]:
     from diseil_ros.msg import ActionBatch, ObservationBatch
     from diseil_ros.nodes.runtime import spinning_node
     from diseil_ros.nodes.sim_bridge import STREAM_QOS
@@ -71,7 +124,7 @@ def measure(steps: int) -> list[dict]:
         answered = threading.Event()
         node.create_subscription(ActionBatch, "/bench/actions", lambda _: answered.set(), STREAM_QOS)
         pub = node.create_publisher(ObservationBatch, "/bench/observations", STREAM_QOS)
-        while pub.get_subscription_count() < 1:
+        while pub.get_subscription_count() < readers:
             time.sleep(0.01)
         time.sleep(0.5)
         for kind, batch in CASES:
@@ -119,23 +172,30 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--out", default="results/dds_roundtrip")
     parser.add_argument("--echo", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--passive", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.echo:
-        echo()
+    if args.echo or args.passive:
+        echo() if args.echo else passive()
         return
     results = []
-    for transport in ["UDPv4", "SHM"]:
-        env = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-               "ROS_DOMAIN_ID": str(150 + os.getpid() % 50), "FASTDDS_BUILTIN_TRANSPORTS": transport}
+    base = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+            "ROS_DOMAIN_ID": str(150 + os.getpid() % 50)}
+    for variant, extra, readers in VARIANTS:
+        env = {**base, **extra}
+        os.environ.clear()
         os.environ.update(env)
-        child = subprocess.Popen([sys.executable, __file__, "--echo"], env=env)
+        children = [subprocess.Popen([sys.executable, __file__, "--echo"], env=env)]
+        if readers > 1:
+            children.append(subprocess.Popen([sys.executable, __file__, "--passive"], env=env))
         try:
-            for row in measure(args.steps):
-                results.append({"transport": transport, **row})
+            for row in measure(args.steps, readers):
+                results.append({"variant": variant, **row})
                 print(json.dumps(results[-1]), flush=True)
         finally:
-            child.terminate()
-            child.wait(10)
+            for child in children:
+                child.terminate()
+                child.wait(10)
+    events = events_executor_probe({**base, "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"})
     exchanges, in_process_s = lockstep_count(seed=0, budget=20)
     state_ms = min(r["median_ms"] for r in results if r["obs"] == "state")
     floor = {"exchanges": exchanges, "in_process_seconds": in_process_s,
@@ -143,12 +203,13 @@ def main() -> None:
              "exchange_floor_seconds": exchanges * state_ms / 1e3,
              "allowance_seconds": 0.10 * in_process_s}
     out = Path(args.out)
-    out.with_suffix(".json").write_text(json.dumps({"round_trips": results, "floor": floor},
-                                                   indent=2) + "\n")
-    lines = ["| transport | obs | batch | median ms | mean ms | p90 ms |", "|---|---|---|---|---|---|"]
-    lines += [f"| {r['transport']} | {r['obs']} | {r['batch']} | {r['median_ms']:.2f} | "
+    out.with_suffix(".json").write_text(json.dumps(
+        {"round_trips": results, "events_executor": events, "floor": floor}, indent=2) + "\n")
+    lines = ["| variant | obs | batch | median ms | mean ms | p90 ms |", "|---|---|---|---|---|---|"]
+    lines += [f"| {r['variant']} | {r['obs']} | {r['batch']} | {r['median_ms']:.2f} | "
               f"{r['mean_ms']:.2f} | {r['p90_ms']:.2f} |" for r in results]
-    lines += ["", f"A GridWorld state run (seed 0, B = 20) takes {exchanges} batched steps in process "
+    lines += ["", f"rclpy's EventsExecutor: {events}.",
+              "", f"A GridWorld state run (seed 0, B = 20) takes {exchanges} batched steps in process "
               f"({in_process_s:.1f} s); at the fastest round trip above ({state_ms:.2f} ms) the graph's "
               f"exchanges alone cost {floor['exchange_floor_seconds']:.2f} s, against a 1.10x "
               f"allowance of {floor['allowance_seconds']:.2f} s for everything the graph adds."]
