@@ -7,7 +7,7 @@
     method: diseil
     budget: 10            # B (the paper's robot figures use B = 20; B = 10 fits this CPU)
     seed: 0
-    d0_size: 8            # |D0| from `diseil sweep-d0` (4: 27 %, 8: 73 %, 12: 77 %, one seed; paper: 12)
+    d0_size: 4            # |D0| from `diseil sweep-d0` (4: 30 %, 8: 77 %, 12: 80 %, 3 seeds; paper: 12)
     rollouts_per_round: 10  # fresh resets screened per round
     diffusion:
       chunk: 8
