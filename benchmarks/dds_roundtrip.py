@@ -168,6 +168,8 @@ def lockstep_count(seed: int, budget: int) -> tuple[int, float]:
 
 
 def main() -> None:
+    from diseil_ros.nodes.shm import clean_orphaned_segments
+
     parser = argparse.ArgumentParser()
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--out", default="results/dds_roundtrip")
@@ -195,6 +197,7 @@ def main() -> None:
             for child in children:
                 child.terminate()
                 child.wait(10)
+            clean_orphaned_segments()  # what the terminated children left under shared memory
     events = events_executor_probe({**base, "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"})
     exchanges, in_process_s = lockstep_count(seed=0, budget=20)
     state_ms = min(r["median_ms"] for r in results if r["obs"] == "state")
@@ -215,6 +218,7 @@ def main() -> None:
               f"allowance of {floor['allowance_seconds']:.2f} s for everything the graph adds."]
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines[-1:]))
+    clean_orphaned_segments(after_own_shutdown=True)  # this process's, from the SHM variant
 
 
 if __name__ == "__main__":
