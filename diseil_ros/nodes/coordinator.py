@@ -19,7 +19,7 @@ import sys
 import time
 import uuid
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import yaml
@@ -144,21 +144,21 @@ class GraphRun:
         within the start-up timeout counted from the run's start."""
         for name in services:
             client = self.clients[name]
-            while not client.service_is_ready():
-                if (message := self.alive()):
-                    raise PeerDied(message)
-                if time.monotonic() > self.startup_deadline:
-                    raise RunFailed(f"service {client.srv_name} did not come up within "
-                                    f"{self.startup_timeout:.0f} s")
-                time.sleep(0.02)
+            self._wait_until(client.service_is_ready, lambda: (
+                f"service {client.srv_name} did not come up within {self.startup_timeout:.0f} s"))
         for topic, side, count in streams:
             counter = self.node.count_subscribers if side == "subscribers" else self.node.count_publishers
-            while counter(topic) < count:
-                if (message := self.alive()):
-                    raise PeerDied(message)
-                if time.monotonic() > self.startup_deadline:
-                    raise RunFailed(f"{topic} has {counter(topic)} {side}, expected {count}")
-                time.sleep(0.02)
+            self._wait_until(lambda: counter(topic) >= count,
+                             lambda: f"{topic} has {counter(topic)} {side}, expected {count}")
+
+    def _wait_until(self, ready: Callable[[], bool], failure: Callable[[], str]) -> None:
+        """Poll ``ready`` until it holds; a dead child or the start-up deadline ends the wait."""
+        while not ready():
+            if (message := self.alive()):
+                raise PeerDied(message)
+            if time.monotonic() > self.startup_deadline:
+                raise RunFailed(failure())
+            time.sleep(0.02)
 
     def serialize(self, msg) -> bytes:
         from rclpy.serialization import serialize_message
