@@ -42,8 +42,9 @@ class SafetyCritic:
         net, generator = self.model.initialise(seed)
         x, a = self.model.training_tensors(observations, actions)
         loss_fn = nn.BCEWithLogitsLoss()
-        self.model.train_minibatches(net, generator, (x, a, torch.as_tensor(y)),
-                         lambda xb, ab, tb: loss_fn(net(xb).gather(1, ab[:, None]).squeeze(1), tb))
+        self.model.train_minibatches(
+            net, generator, (x, a, torch.as_tensor(y)),
+            lambda xb, ab, tb: loss_fn(net(xb).gather(1, ab[:, None]).squeeze(1), tb))
         net.eval()
         self.model.net = net
 

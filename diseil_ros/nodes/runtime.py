@@ -128,8 +128,9 @@ def bounded_teardown(seconds: int = TEARDOWN_LIMIT_S):
 
     Node.destroy_node was seen to spin forever inside rclpy's C++ teardown while holding the
     GIL (once, in a failure_monitor stopped by SIGINT after a run), so no Python thread or
-    signal handler could step in; a stopped node must stop all the same. SIGALRM with its default action ends
-    the process from the kernel side. Main thread only (elsewhere the block runs unguarded).
+    signal handler could step in; a stopped node must stop all the same. SIGALRM with its
+    default action ends the process from the kernel side. Main thread only (elsewhere the
+    block runs unguarded).
     """
     if threading.current_thread() is not threading.main_thread():
         yield

@@ -63,8 +63,9 @@ class DiscretePolicy:
         self.train_minibatches(net, generator, (x, y), lambda xb, yb: criterion(net(xb), yb))
         return self.finish(net, observations, actions, start)
 
-    def train_minibatches(self, net: nn.Module, generator: torch.Generator, tensors: tuple[torch.Tensor, ...],
-              loss_of: Callable[..., torch.Tensor]) -> None:
+    def train_minibatches(self, net: nn.Module, generator: torch.Generator,
+                          tensors: tuple[torch.Tensor, ...],
+                          loss_of: Callable[..., torch.Tensor]) -> None:
         """``train_steps`` optimizer steps, each on a minibatch drawn with replacement from
         the rows of ``tensors`` and scored by ``loss_of(*minibatch)``."""
         optimizer = self.optimizer(net.parameters())
