@@ -3,6 +3,7 @@ import json
 import signal
 import subprocess
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -185,71 +186,24 @@ def test_a_budget_below_zero_is_refused_before_any_node_starts(tmp_path, domain)
     assert not out.exists() and not our_node_processes(domain)
 
 
-def test_attach_to_nodes_started_elsewhere(tmp_path, domain):
-    """Nodes started by hand (another terminal, another host) and a coordinator that attaches."""
+@contextmanager
+def nodes_started_by_hand(tmp_path: Path, domain: int, names: list[str]):
+    """The named nodes as a user starts them in another terminal, on the default config;
+    stopped with Ctrl-C on exit, and a node that does not exit then fails the test with its log."""
     import yaml
 
     from diseil_ros.config import load_config, to_ros_parameters
-    from diseil_ros.nodes.coordinator import CHILDREN
 
     params = tmp_path / "params.yaml"
     params.write_text(yaml.safe_dump(to_ros_parameters(load_config())))
     lib = VENV_BIN.parent / "lib" / "diseil_ros"
-    nodes = [subprocess.Popen([str(lib / name), "--ros-args", "--params-file", str(params)],
-                              env=ros_env(domain), stdout=subprocess.DEVNULL,
-                              stderr=subprocess.DEVNULL, preexec_fn=_sigint_default)
-             for name in CHILDREN]
-    try:
-        out = tmp_path / "attached"
-        result = run_cli(["run", "--attach", "--budget", "2", "--out", str(out)], domain)
-        assert result.returncode == 0, result.stderr[-3000:]
-        manifest = json.loads((out / "manifest.json").read_text())
-        assert manifest["attach"] is True and manifest["nodes"] == {}
-        assert json.loads((out / "summary.json").read_text())["demonstrations_used"] == 2
-        assert all(node.poll() is None for node in nodes), "attached nodes must keep running"
-        # a second run on the same nodes starts from a fresh dataset and memory
-        again = run_cli(["run", "--attach", "--budget", "2", "--out", str(tmp_path / "again")], domain)
-        assert again.returncode == 0, again.stderr[-3000:]
-        first = json.loads((out / "summary.json").read_text())
-        second = json.loads((tmp_path / "again" / "summary.json").read_text())
-        assert first["success_curve"] == second["success_curve"]
-    finally:
-        for node in nodes:
-            node.send_signal(signal.SIGINT)
-        for node in nodes:
-            node.wait(timeout=30)
-    assert not our_node_processes(domain)
-
-
-def test_round_zero_starts_before_every_node_is_up_and_a_missing_one_is_named(tmp_path, domain):
-    """D0 and the first fit need only sim_bridge, policy and expert_relay, so the run starts
-    on those; a node that never comes up (here the clusterer) stops the run after round 0
-    with its service named, within the start-up timeout."""
-    import yaml
-
-    from diseil_ros.config import load_config, to_ros_parameters
-    from diseil_ros.nodes.coordinator import CHILDREN
-
-    params = tmp_path / "params.yaml"
-    params.write_text(yaml.safe_dump(to_ros_parameters(load_config())))
-    lib = VENV_BIN.parent / "lib" / "diseil_ros"
-    started = [name for name in CHILDREN if name != "clusterer"]
-    logs = {name: tmp_path / f"{name}.log" for name in started}
+    logs = {name: tmp_path / f"{name}.log" for name in names}
     nodes = {name: subprocess.Popen([str(lib / name), "--ros-args", "--params-file", str(params)],
                                     env=ros_env(domain), stdout=logs[name].open("wb"),
                                     stderr=subprocess.STDOUT, preexec_fn=_sigint_default)
-             for name in started}
+             for name in names}
     try:
-        out = tmp_path / "partial"
-        result = subprocess.run([str(lib / "coordinator"), "--ros-args", "-p", "attach:=true",
-                                 "-p", "budget:=2", "-p", "startup_timeout_s:=20.0",
-                                 "-p", f"out:={out}"],
-                                env=ros_env(domain), capture_output=True, text=True, timeout=90)
-        assert result.returncode == 1, result.stderr[-3000:]
-        assert "/diseil/partition did not come up within 20 s" in result.stderr
-        assert "Traceback" not in result.stderr
-        assert read_bag(out / "round_000")["/diseil/evaluation"]
-        assert not (out / "round_001").exists()
+        yield nodes
     finally:
         for node in nodes.values():
             node.send_signal(signal.SIGINT)
@@ -262,4 +216,46 @@ def test_round_zero_starts_before_every_node_is_up_and_a_missing_one_is_named(tm
                 node.wait()
                 hung.append(f"{name}: {logs[name].read_text(errors='replace')[-1500:]}")
     assert not hung, "nodes that did not exit on SIGINT:\n" + "\n".join(hung)
+
+
+def test_attach_to_nodes_started_elsewhere(tmp_path, domain):
+    """Nodes started by hand (another terminal, another host) and a coordinator that attaches."""
+    from diseil_ros.nodes.coordinator import CHILDREN
+
+    with nodes_started_by_hand(tmp_path, domain, CHILDREN) as nodes:
+        out = tmp_path / "attached"
+        result = run_cli(["run", "--attach", "--budget", "2", "--out", str(out)], domain)
+        assert result.returncode == 0, result.stderr[-3000:]
+        manifest = json.loads((out / "manifest.json").read_text())
+        assert manifest["attach"] is True and manifest["nodes"] == {}
+        assert json.loads((out / "summary.json").read_text())["demonstrations_used"] == 2
+        assert all(node.poll() is None for node in nodes.values()), "attached nodes must keep running"
+        # a second run on the same nodes starts from a fresh dataset and memory
+        again = run_cli(["run", "--attach", "--budget", "2", "--out", str(tmp_path / "again")], domain)
+        assert again.returncode == 0, again.stderr[-3000:]
+        first = json.loads((out / "summary.json").read_text())
+        second = json.loads((tmp_path / "again" / "summary.json").read_text())
+        assert first["success_curve"] == second["success_curve"]
+    assert not our_node_processes(domain)
+
+
+def test_round_zero_starts_before_every_node_is_up_and_a_missing_one_is_named(tmp_path, domain):
+    """D0 and the first fit need only sim_bridge, policy and expert_relay, so the run starts
+    on those; a node that never comes up (here the clusterer) stops the run after round 0
+    with its service named, within the start-up timeout."""
+    from diseil_ros.nodes.coordinator import CHILDREN
+
+    started = [name for name in CHILDREN if name != "clusterer"]
+    with nodes_started_by_hand(tmp_path, domain, started):
+        out = tmp_path / "partial"
+        coordinator = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
+        result = subprocess.run([str(coordinator), "--ros-args", "-p", "attach:=true",
+                                 "-p", "budget:=2", "-p", "startup_timeout_s:=20.0",
+                                 "-p", f"out:={out}"],
+                                env=ros_env(domain), capture_output=True, text=True, timeout=90)
+        assert result.returncode == 1, result.stderr[-3000:]
+        assert "/diseil/partition did not come up within 20 s" in result.stderr
+        assert "Traceback" not in result.stderr
+        assert read_bag(out / "round_000")["/diseil/evaluation"]
+        assert not (out / "round_001").exists()
     assert not our_node_processes(domain)
