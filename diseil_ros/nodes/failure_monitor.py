@@ -18,7 +18,7 @@ from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.msg import EpisodeEvent, FailureRecord, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure_msg, rows
-from diseil_ros.nodes.runtime import declare_run_config, spin
+from diseil_ros.nodes.runtime import declare_run_config, shutting_down, spin
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
 from diseil_ros.runner.rollout import Episode
 from diseil_ros.srv import GetFailures
@@ -103,6 +103,9 @@ class FailureMonitor(Node):
                     episodes = [self._episode(i, traces[i]) for i in wanted]
                     self.traces.pop(req.rollout_id, None)
                     break
+            if shutting_down(self.context):
+                res.ok, res.message = False, "failure_monitor is shutting down"
+                return res
             if time.monotonic() > deadline:
                 res.ok = False
                 res.message = (f"rollout {req.rollout_id}: episodes {missing[:10]} incomplete "

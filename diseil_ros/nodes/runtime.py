@@ -130,13 +130,15 @@ def bounded_teardown(seconds: int = TEARDOWN_LIMIT_S):
     GIL (once, in a failure_monitor stopped by SIGINT after a run), so no Python thread or
     signal handler could step in; a stopped node must stop all the same. SIGALRM with its
     default action ends the process from the kernel side. Main thread only (elsewhere the
-    block runs unguarded).
+    block runs unguarded). An alarm already set (by an orphaned node's watcher) is never
+    pushed later.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     previous = signal.signal(signal.SIGALRM, signal.SIG_DFL)
-    signal.alarm(seconds)
+    pending = signal.alarm(0)
+    signal.alarm(min(pending, seconds) if pending else seconds)
     try:
         yield
     finally:
@@ -150,14 +152,26 @@ def _shutdown_without_parent(parent: int, stop: threading.Event, period: float =
     A coordinator stops its nodes itself on completion, error or Ctrl-C; only when it is
     killed outright (SIGKILL, a test's timeout, the OOM killer) would they be left spinning
     with nobody to call them. The kernel then hands the orphan to another parent, so
-    ``getppid`` changes.
+    ``getppid`` changes. The alarm comes first because neither step after it is bounded:
+    a service callback that never returns keeps the executor from ever seeing the
+    shutdown, and rclpy's C++ teardown has been seen to spin holding the GIL.
     """
     import rclpy
 
     while not stop.wait(period):
         if os.getppid() != parent:
+            signal.alarm(TEARDOWN_LIMIT_S)
             rclpy.try_shutdown()
             return
+
+
+def shutting_down(context=None) -> bool:
+    """True once ``context`` (default: the process's) is shut down, by Ctrl-C or by an
+    orphaned node's watcher: a callback that waits in a loop gives up instead of holding
+    the executor, which would then never see the shutdown."""
+    import rclpy
+
+    return not rclpy.ok(context=context)
 
 
 def _spin_quietly(executor) -> None:
@@ -218,13 +232,13 @@ def call(client, request, timeout: float, alive: Callable[[], str | None] | None
     while not client.service_is_ready():
         if time.monotonic() > deadline:
             raise ServiceTimeout(f"service {client.srv_name} is not available")
-        _check(alive)
+        _check(client, alive)
         time.sleep(0.01)
     done = threading.Event()
     future = client.call_async(request)
     future.add_done_callback(lambda _: done.set())
     while not done.wait(0.05):
-        _check(alive)
+        _check(client, alive)
         if time.monotonic() > deadline:
             client.remove_pending_request(future)
             raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout:.0f} s")
@@ -234,7 +248,9 @@ def call(client, request, timeout: float, alive: Callable[[], str | None] | None
     return result
 
 
-def _check(alive: Callable[[], str | None] | None) -> None:
+def _check(client, alive: Callable[[], str | None] | None) -> None:
+    if shutting_down(client.context):
+        raise PeerDied(f"shutting down while waiting for {client.srv_name}")
     if alive is not None:
         message = alive()
         if message:

@@ -18,7 +18,7 @@ from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (demonstration_msg, f64, f64_field, pack_observations, rows,
                                      unpack_actions)
 from diseil_ros.runner.rollout import batch_actions
-from diseil_ros.nodes.runtime import declare_run_config, spin
+from diseil_ros.nodes.runtime import declare_run_config, shutting_down, spin
 from diseil_ros.srv import ResetToConfig, RestoreAnchor, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
 from diseil_ros.tasks.base import ExpertTrajectory
@@ -71,6 +71,9 @@ class SimBridge(Node):
             if self._answered.wait(self.resend_after):
                 break
             waited += self.resend_after
+            if shutting_down(self.context):
+                raise TimeoutError(f"shutting down at step {obs_msg.step} of rollout "
+                                   f"{obs_msg.rollout_id}")
             if waited >= self.step_timeout:
                 raise TimeoutError(f"no {obs_msg.controller} answered step {obs_msg.step} of "
                                    f"rollout {obs_msg.rollout_id} within {self.step_timeout:.0f} s")

@@ -1,8 +1,14 @@
-"""The teardown guard every node's spin() runs its cleanup under."""
+"""The teardown guard every node's spin() runs its cleanup under, and the watcher that
+ends a node whose coordinator is gone."""
+import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
+
+from diseil_ros.nodes.runtime import PARENT_ENV, TEARDOWN_LIMIT_S
+from .conftest import ros_env
 
 SCRIPT = """
 import time
@@ -31,3 +37,60 @@ def test_a_teardown_that_never_returns_ends_the_process():
 def test_a_teardown_that_finishes_cancels_the_alarm():
     result, _ = _run("pass")
     assert result.returncode == 0 and "exited normally" in result.stdout
+
+
+STUCK_NODE = """
+import sys, time
+from rclpy.node import Node
+from diseil_ros.nodes.runtime import spin
+
+class StuckNode(Node):
+    def __init__(self):
+        super().__init__("stuck_node")
+        self.create_timer(0.05, self._never_return)
+
+    def _never_return(self):
+        open(sys.argv[1], "w").close()
+        while True:
+            time.sleep(0.01)
+
+spin(StuckNode)
+"""
+
+# Starts the stuck node as its coordinator would, waits until it is stuck, then exits
+# without stopping it: the node is orphaned mid-callback.
+COORDINATOR_THAT_VANISHES = """
+import os, subprocess, sys, time
+env = dict(os.environ, {parent_env}=str(os.getpid()))
+node = subprocess.Popen([sys.executable, "-c", {script!r}, sys.argv[1]], env=env,
+                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+while not os.path.exists(sys.argv[1]):
+    time.sleep(0.05)
+print(node.pid)
+"""
+
+
+def _gone(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ", 1)[1].startswith("Z")
+    except OSError:
+        return True
+
+
+def test_an_orphaned_node_stuck_in_a_callback_still_exits(tmp_path, domain):
+    """The executor never regains control from the callback, so only the watcher's alarm
+    can end the process once its coordinator is gone."""
+    script = COORDINATOR_THAT_VANISHES.format(parent_env=PARENT_ENV, script=STUCK_NODE)
+    started = subprocess.run([sys.executable, "-c", script, str(tmp_path / "stuck")],
+                             env=ros_env(domain), capture_output=True, text=True, timeout=60)
+    assert started.returncode == 0, started.stderr
+    pid = int(started.stdout)
+    orphaned = time.monotonic()
+    try:
+        while not _gone(pid) and time.monotonic() - orphaned < TEARDOWN_LIMIT_S + 5:
+            time.sleep(0.1)
+        assert _gone(pid), "the orphaned node outlived its coordinator"
+        assert time.monotonic() - orphaned >= TEARDOWN_LIMIT_S - 1  # stuck, not just slow
+    finally:
+        if not _gone(pid):
+            os.kill(pid, signal.SIGKILL)
