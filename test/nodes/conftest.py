@@ -59,9 +59,11 @@ def run_cli(args: list[str], domain: int, timeout: float = 240) -> subprocess.Co
                           capture_output=True, text=True, timeout=timeout)
 
 
-def wait_for(predicate, timeout: float, what: str) -> None:
+def wait_for(predicate, timeout: float, what: str, detail=None) -> None:
+    """Poll ``predicate``; on timeout fail, with ``detail()`` (what is still wrong) if given."""
     deadline = time.monotonic() + timeout
     while not predicate():
         if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
+            extra = f": {detail()}" if detail else ""
+            raise AssertionError(f"timed out waiting for {what}{extra}")
         time.sleep(0.1)

@@ -173,7 +173,8 @@ def test_nodes_exit_when_their_coordinator_is_killed(tmp_path, domain):
     assert len(our_node_processes(domain)) == 6
     proc.kill()
     proc.communicate(timeout=30)
-    wait_for(lambda: not our_node_processes(domain), 15, "the orphaned nodes to exit")
+    wait_for(lambda: not our_node_processes(domain), 15, "the orphaned nodes to exit",
+             detail=lambda: our_node_processes(domain))
     _completed_rounds_open(out)
 
 
