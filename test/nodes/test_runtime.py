@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from diseil_ros.nodes.runtime import PARENT_ENV, TEARDOWN_LIMIT_S
+from diseil_ros.nodes.shm import clean_orphaned_segments
 from .conftest import ros_env
 
 SCRIPT = """
@@ -94,3 +95,4 @@ def test_an_orphaned_node_stuck_in_a_callback_still_exits(tmp_path, domain):
     finally:
         if not _gone(pid):
             os.kill(pid, signal.SIGKILL)
+        clean_orphaned_segments()  # a process the kernel ends leaves its Fast DDS files
