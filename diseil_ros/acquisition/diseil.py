@@ -18,7 +18,7 @@ from diseil_ros.acquisition.perceive import (bridging_allowed, make_prescriber,
 from diseil_ros.config import RunConfig
 from diseil_ros.core.allocate import Allocation, allocate
 from diseil_ros.core.prescribe import (Candidate, Prescriber, Prescription, PrescriptionRequest,
-                                       prescribe)
+                                       Verifier, prescribe, verify_candidate)
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.types import Failure
 from diseil_ros.reasoning.client import CallRecord
@@ -36,30 +36,17 @@ class Diseil(AcquisitionMethod):
         self.prescriber: Prescriber | None = None
         self.stack: ReasoningStack | None = None
 
-    def verifier(self, ctx: RoundContext):
-        """eq:verify: V_K (the store's checks) and the solvability screen.
+    def verifier(self, ctx: RoundContext) -> Verifier:
+        """eq:verify with the round's policy rolled out in this process."""
+        store_check = ctx.task.checker.check if store_checks_on(self.cfg) else None
 
-        Under A6 (the store removed) V_K is skipped; the simulator still refuses a
-        configuration it cannot build, and that refusal is the rejection.
-        """
-        use_store = store_checks_on(self.cfg)
+        def solves(candidate: Candidate) -> bool:
+            state = (ctx.task.restore(candidate.anchor_state) if candidate.from_anchor
+                     else ctx.task.reset(candidate.config[None, :]))
+            return bool(run_to_outcome(ctx.task, ctx.policy, ctx.obs_kind, state)[0])
 
-        def verify(candidate: Candidate) -> tuple[str, str] | None:
-            verdict = ctx.task.checker.check(candidate.config) if use_store else None
-            if verdict is not None:
-                return verdict
-            try:
-                state = (ctx.task.restore(candidate.anchor_state) if candidate.from_anchor
-                         else ctx.task.reset(candidate.config[None, :]))
-                solved = bool(run_to_outcome(ctx.task, ctx.policy, ctx.obs_kind, state)[0])
-            except InvalidConfiguration as err:
-                return ("simulator", f"the simulator refused this configuration: {err}")
-            if solved:
-                where = f"from t*={candidate.anchor_step}" if candidate.from_anchor else "from this start"
-                return ("solved", f"the current policy already solves this configuration {where}; "
-                        "a demonstration there teaches nothing")
-            return None
-        return verify
+        return lambda candidate: verify_candidate(candidate, store_check, solves,
+                                                  InvalidConfiguration)
 
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
         timings: dict[str, float] = {}

@@ -95,6 +95,33 @@ class Prescriber(Protocol):
 Verifier = Callable[[Candidate], "tuple[str, str] | None"]
 """Returns None to accept, or (check name, reason) to reject."""
 
+StoreCheck = Callable[[np.ndarray], "tuple[str, str] | None"]
+
+
+def verify_candidate(candidate: Candidate, store_check: StoreCheck | None,
+                     solves: Callable[[Candidate], bool],
+                     refused: type[Exception]) -> tuple[str, str] | None:
+    """eq:verify for one candidate: V_K, then the solvability screen.
+
+    ``store_check`` is the constraint store's V_K (None under A6, the store removed);
+    ``solves`` rolls the current policy out from the candidate (its start, or its anchor
+    for SELECT from t*). A configuration the simulator cannot build raises ``refused``,
+    and that refusal is the rejection, so A6 still never hands the expert an impossible
+    start.
+    """
+    verdict = store_check(candidate.config) if store_check is not None else None
+    if verdict is not None:
+        return verdict
+    try:
+        solved = solves(candidate)
+    except refused as err:
+        return ("simulator", f"the simulator refused this configuration: {err}")
+    if solved:
+        where = f"from t*={candidate.anchor_step}" if candidate.from_anchor else "from this start"
+        return ("solved", f"the current policy already solves this configuration {where}; "
+                "a demonstration there teaches nothing")
+    return None
+
 
 def decode(proposal: Proposal, request: PrescriptionRequest) -> Candidate:
     """Turn a proposal into a concrete configuration; raise ValueError(check, reason)."""

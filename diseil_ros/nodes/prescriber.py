@@ -12,7 +12,7 @@ import itertools
 from rclpy.node import Node
 
 from diseil_ros.acquisition.perceive import bridging_allowed, make_prescriber, store_checks_on
-from diseil_ros.core.prescribe import Candidate, PrescriptionRequest, prescribe
+from diseil_ros.core.prescribe import Candidate, PrescriptionRequest, prescribe, verify_candidate
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (allocation, f64, failure, prescription_msg,
                                       reasoning_call_msg)
@@ -50,19 +50,9 @@ class PrescriberNode(Node):
         return bool(res.successes[0])
 
     def _verify(self, candidate: Candidate) -> tuple[str, str] | None:
-        """V_K, then the solvability screen; under A6 only the simulator's own refusal."""
-        verdict = self.task.checker.check(candidate.config) if self.use_store else None
-        if verdict is not None:
-            return verdict
-        try:
-            solved = self._solves(candidate)
-        except ValueError as err:
-            return ("simulator", f"the simulator refused this configuration: {err}")
-        if solved:
-            where = f"from t*={candidate.anchor_step}" if candidate.from_anchor else "from this start"
-            return ("solved", f"the current policy already solves this configuration {where}; "
-                    "a demonstration there teaches nothing")
-        return None
+        """eq:verify with the solvability screen streamed through sim_bridge and policy."""
+        return verify_candidate(candidate, self.task.checker.check if self.use_store else None,
+                                self._solves, ValueError)
 
     def _prescribe(self, req: Prescribe.Request, res: Prescribe.Response):
         try:

@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
-from diseil_ros.core.prescribe import (Kind, Proposal, ProposalError, PrescriptionRequest,
-                                       RepresentativePrescriber, prescribe)
+from diseil_ros.core.prescribe import (Candidate, Kind, Proposal, ProposalError,
+                                       PrescriptionRequest, RepresentativePrescriber, prescribe,
+                                       verify_candidate)
 
 from .helpers import failure, mode, partition
 
@@ -135,3 +136,36 @@ def test_a_rejected_then_revised_proposal():
 def test_j_max_must_be_positive():
     with pytest.raises(ValueError, match="J_max"):
         prescribe(RepresentativePrescriber(), make_request(), accept_all, j_max=0)
+
+
+class Refused(Exception):
+    pass
+
+
+def _candidate(from_anchor: bool) -> Candidate:
+    return Candidate(Kind.SELECT, (12,), np.zeros(10), from_anchor, np.ones(3), anchor_step=2)
+
+
+def test_verify_candidate_store_first_then_the_screen():
+    rolled: list[bool] = []
+
+    def solves(candidate):
+        rolled.append(candidate.from_anchor)
+        return candidate.from_anchor
+
+    def refuses(candidate):
+        raise Refused("cube inside the table")
+
+    def out_of_range(config):
+        return ("workspace", "x outside [0, 4]")
+
+    assert verify_candidate(_candidate(True), out_of_range, solves, Refused) == \
+        ("workspace", "x outside [0, 4]")
+    assert rolled == []  # a V_K rejection costs no rollout
+    assert verify_candidate(_candidate(False), None, solves, Refused) is None
+    check, reason = verify_candidate(_candidate(True), accept_all, solves, Refused)
+    assert check == "solved" and "from t*=2" in reason
+    check, reason = verify_candidate(_candidate(False), None, refuses, Refused)
+    assert check == "simulator" and "cube inside the table" in reason
+    with pytest.raises(ValueError):  # only the simulator's refusal is a rejection
+        verify_candidate(_candidate(False), None, lambda c: int("x"), Refused)
