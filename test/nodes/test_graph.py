@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from diseil_ros.config import load_config
+from diseil_ros.nodes.runtime import TEARDOWN_LIMIT_S
 from diseil_ros.recording.replay import read_bag, round_bags
 from diseil_ros.runner.loop import run_in_process
 
@@ -173,8 +174,9 @@ def test_nodes_exit_when_their_coordinator_is_killed(tmp_path, domain):
     assert len(our_node_processes(domain)) == 6
     proc.kill()
     proc.communicate(timeout=30)
-    wait_for(lambda: not our_node_processes(domain), 15, "the orphaned nodes to exit",
-             detail=lambda: our_node_processes(domain))
+    # the watcher notices within 0.5 s; its alarm ends a node that is stuck by then
+    wait_for(lambda: not our_node_processes(domain), TEARDOWN_LIMIT_S + 5,
+             "the orphaned nodes to exit", detail=lambda: our_node_processes(domain))
     _completed_rounds_open(out)
 
 
