@@ -31,6 +31,23 @@ def smollm2_path() -> Path:
     return path
 
 
+# Run as ``python -c`` before the server: asks the kernel to SIGTERM this process when the
+# thread that started it ends (PR_SET_PDEATHSIG, kept across exec), then becomes the
+# server. A killed test run or benchmark never calls ``stop``; this way it leaves no
+# server holding a port and two cores. A launcher instead of ``preexec_fn``, which is not
+# safe in a process with threads (the test session has rclpy's).
+_END_WITH_PARENT = """
+import ctypes, os, signal, sys
+try:
+    ctypes.CDLL(None).prctl(1, signal.SIGTERM)
+except (OSError, AttributeError):
+    pass
+if os.getppid() != int(sys.argv[1]):
+    sys.exit("the process that started the model server is gone")
+os.execv(sys.executable, [sys.executable, *sys.argv[2:]])
+"""
+
+
 def free_port() -> int:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
@@ -38,7 +55,10 @@ def free_port() -> int:
 
 
 class LocalModelServer:
-    """``with LocalModelServer() as base_url: ...`` starts the server and stops it after."""
+    """``with LocalModelServer() as base_url: ...`` starts the server and stops it after.
+
+    The server lives no longer than the thread that starts it (start it from the thread
+    that will also stop it)."""
 
     def __init__(self, port: int | None = None, threads: int = 2, context: int = 8192,
                  startup_timeout: float = 120.0, log: Path | None = None) -> None:
@@ -53,7 +73,8 @@ class LocalModelServer:
         return f"http://127.0.0.1:{self.port}/v1"
 
     def start(self) -> str:
-        command = [sys.executable, "-m", "llama_cpp.server", "--model", str(smollm2_path()),
+        command = [sys.executable, "-c", _END_WITH_PARENT, str(os.getpid()),
+                   "-m", "llama_cpp.server", "--model", str(smollm2_path()),
                    "--model_alias", MODEL_ALIAS, "--host", "127.0.0.1", "--port", str(self.port),
                    "--n_ctx", str(self.context), "--n_threads", str(self.threads)]
         sink = open(self.log, "wb") if self.log else subprocess.DEVNULL
