@@ -24,7 +24,6 @@ from diseil_ros.runner.rollout import Episode
 from diseil_ros.srv import GetFailures
 from diseil_ros.tasks import make_task
 
-WATCHED = "screening"
 
 
 @dataclass
@@ -64,7 +63,7 @@ class FailureMonitor(Node):
         self.traces.pop(rollout_id, None)
 
     def _on_obs(self, msg: ObservationBatch) -> None:
-        if msg.purpose != WATCHED or msg.controller != "policy":
+        if msg.purpose != topics.WATCHED or msg.controller != "policy":
             with self.lock:
                 self._ignore(msg.rollout_id)
             return
@@ -82,7 +81,7 @@ class FailureMonitor(Node):
 
     def _on_event(self, msg: EpisodeEvent) -> None:
         with self.lock:
-            if msg.purpose != WATCHED:
+            if msg.purpose != topics.WATCHED:
                 self._ignore(msg.rollout_id)
                 return
             self.ignored.discard(msg.rollout_id)

@@ -15,7 +15,7 @@ from rclpy.node import Node
 from diseil_ros.msg import ActionBatch, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64_field, trajectory, unpack_observations
-from diseil_ros.nodes.runtime import declare_run_config, spin
+from diseil_ros.nodes.runtime import declare_run_config, spin, wait_for_subscribers
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
 from diseil_ros.policies import make_task_policy
 from diseil_ros.runner.loop import Dataset, fit_policy
@@ -26,6 +26,10 @@ from diseil_ros.tasks import make_task
 # Rollouts of which only the outcome is read: their steps get actions and no per-step loss,
 # as in the in-process loop (runner.rollout.run_to_outcome).
 OUTCOME_ONLY = frozenset({"heldout", "solvability"})
+
+# How long a screening step's losses wait for the failure monitor to be matched to this
+# node's loss publisher (published before that, they would never reach it).
+LOSS_READER_TIMEOUT_S = 30.0
 
 
 class PolicyNode(Node):
@@ -68,6 +72,10 @@ class PolicyNode(Node):
         key = (msg.rollout_id, msg.step)
         if key not in self._answered:  # a resent step is answered again but its loss counted once
             self._answered.add(key)
+            if msg.purpose == topics.WATCHED and not wait_for_subscribers(
+                    self.loss_pub, 1, LOSS_READER_TIMEOUT_S, self.context):
+                self.get_logger().error(f"no failure monitor matched to {topics.STEP_LOSS}; "
+                                        f"the losses of rollout {msg.rollout_id} are lost")
             self.loss_pub.publish(StepLossBatch(rollout_id=msg.rollout_id, step=msg.step,
                                                 episode_ids=ids, losses=f64_field(losses)))
 

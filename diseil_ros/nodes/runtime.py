@@ -214,6 +214,19 @@ def spinning_node(name: str, args: list[str] | None = None, domain_id: int | Non
         rclpy.try_shutdown(context=context)
 
 
+def wait_for_subscribers(publisher, count: int, seconds: float, context=None) -> bool:
+    """Wait until ``publisher`` is matched with ``count`` readers; False on timeout or
+    shutdown. The count is DDS's own match count for this publisher: a message published
+    before a reader is matched never reaches it, and another node seeing that reader in
+    the graph says nothing about this publisher."""
+    deadline = time.monotonic() + seconds
+    while publisher.get_subscription_count() < count:
+        if time.monotonic() > deadline or shutting_down(context):
+            return False
+        time.sleep(0.01)
+    return True
+
+
 class ServiceTimeout(RuntimeError):
     pass
 

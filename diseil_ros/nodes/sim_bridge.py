@@ -18,7 +18,8 @@ from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (demonstration_msg, f64, f64_field, pack_observations, rows,
                                      unpack_actions)
 from diseil_ros.runner.rollout import batch_actions
-from diseil_ros.nodes.runtime import declare_run_config, shutting_down, spin
+from diseil_ros.nodes.runtime import (declare_run_config, shutting_down, spin,
+                                      wait_for_subscribers)
 from diseil_ros.srv import ResetToConfig, RestoreAnchor, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
 from diseil_ros.tasks.base import ExpertTrajectory
@@ -86,11 +87,24 @@ class SimBridge(Node):
                              f"{self.task.name} takes {self.task.action_width}-D")
         return unpack_actions(answer.actions, answer.action_dim)
 
-    def _wait_for_listeners(self, controller: str) -> None:
-        for _ in range(500):
-            if self.obs_pubs[controller].get_subscription_count() >= self.min_subscribers:
-                return
-            threading.Event().wait(0.01)
+    def _wait_for_listeners(self, controller: str, purpose: str) -> None:
+        """Hold the rollout until its readers are matched with this node's publishers.
+
+        The controller is waited for a few seconds only, since a step it missed is resent.
+        A screening rollout, whose every event and step the failure monitor must read
+        once, waits up to the step timeout and is refused if the monitor is not there.
+        """
+        obs = self.obs_pubs[controller]
+        if purpose != topics.WATCHED or controller != "policy":
+            wait_for_subscribers(obs, self.min_subscribers, 5.0, self.context)
+            return
+        # the policy and the failure monitor read the observations; the monitor the events
+        if not (wait_for_subscribers(obs, self.min_subscribers + 1, self.step_timeout,
+                                     self.context)
+                and wait_for_subscribers(self.event_pub, 1, self.step_timeout, self.context)):
+            raise TimeoutError(
+                f"no failure monitor matched to {obs.topic_name} and {topics.EPISODE_EVENTS} "
+                f"within {self.step_timeout:.0f} s; the screening rollout would be lost")
 
     # services -------------------------------------------------------------------------
     def _rollout(self, req: Rollout.Request, res: Rollout.Response) -> Rollout.Response:
@@ -120,12 +134,12 @@ class SimBridge(Node):
         if req.record_trajectory and b != 1:
             raise ValueError("record_trajectory runs a batch of one")
         ids = [req.first_episode_id + i for i in range(b)]
+        self._wait_for_listeners(req.controller, req.purpose)
         for i in range(b):
             self.event_pub.publish(EpisodeEvent(rollout_id=req.rollout_id, episode_id=ids[i],
                                                 event=EpisodeEvent.START, purpose=req.purpose,
                                                 config=f64(configs[i]).tolist(),
                                                 from_anchor=from_anchor))
-        self._wait_for_listeners(req.controller)
         expert = req.controller == "expert"
         limit = self.task.horizon * 4
         lengths = np.zeros(b, np.int64)

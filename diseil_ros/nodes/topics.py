@@ -5,6 +5,9 @@ ACTIONS = "/diseil/actions"
 STEP_LOSS = "/diseil/step_loss"
 EPISODE_EVENTS = "/diseil/episode_events"
 
+# The rollout purpose whose streams the failure monitor reads (a round's screening pools).
+WATCHED = "screening"
+
 ROLLOUT = "/diseil/rollout"
 RESET_TO_CONFIG = "/diseil/reset_to_config"
 RESTORE_ANCHOR = "/diseil/restore_anchor"

@@ -3,6 +3,7 @@ import json
 import signal
 import subprocess
 import sys
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -129,10 +130,24 @@ def _sigint_default() -> None:
 
 
 def _start_long_run(out: Path, domain: int) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--budget", "20",
-                             "--out", str(out)], env=ros_env(domain),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_sigint_default)
+    """A B = 20 run whose output goes to ``<out>.log`` (never a pipe nobody reads)."""
+    with open(out.with_suffix(".log"), "w") as log:
+        return subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--budget",
+                                 "20", "--out", str(out)], env=ros_env(domain), stdout=log,
+                                stderr=subprocess.STDOUT, preexec_fn=_sigint_default)
+
+
+def _run_log(out: Path) -> str:
+    return out.with_suffix(".log").read_text()
+
+
+def _wait_for_round_1(proc: subprocess.Popen, out: Path) -> None:
+    def what_happened() -> str:
+        nodes = sorted((out / "logs").glob("*.log")) if (out / "logs").is_dir() else []
+        tails = "".join(f"\n--- {p.name}\n{p.read_text()[-1500:]}" for p in nodes)
+        return f"coordinator exit code {proc.poll()}\n{_run_log(out)[-3000:]}{tails}"
+
+    wait_for(lambda: (out / "round_001").exists(), 120, "round 1", detail=what_happened)
 
 
 def _completed_rounds_open(out: Path) -> None:
@@ -143,9 +158,10 @@ def _completed_rounds_open(out: Path) -> None:
 def test_ctrl_c_mid_round_stops_every_node(tmp_path, domain):
     out = tmp_path / "interrupted"
     proc = _start_long_run(out, domain)
-    wait_for(lambda: (out / "round_001").exists(), 120, "round 1")
+    _wait_for_round_1(proc, out)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    proc.wait(timeout=60)
+    err = _run_log(out)
     assert proc.returncode == 130, err[-2000:]
     assert "interrupted" in err
     assert not our_node_processes(domain) and not our_shm_files(domain)
@@ -155,12 +171,13 @@ def test_ctrl_c_mid_round_stops_every_node(tmp_path, domain):
 def test_a_killed_node_stops_the_run_with_a_clear_message(tmp_path, domain):
     out = tmp_path / "killed"
     proc = _start_long_run(out, domain)
-    wait_for(lambda: (out / "round_001").exists(), 120, "round 1")
+    _wait_for_round_1(proc, out)
     manifest = json.loads((out / "manifest.json").read_text())
     import os
 
     os.kill(manifest["nodes"]["policy"], signal.SIGKILL)
-    _, err = proc.communicate(timeout=120)
+    proc.wait(timeout=120)
+    err = _run_log(out)
     assert proc.returncode == 2 and "node policy" in err and "exited with code -9" in err
     assert not our_node_processes(domain) and not our_shm_files(domain)
     _completed_rounds_open(out)
@@ -170,10 +187,10 @@ def test_nodes_exit_when_their_coordinator_is_killed(tmp_path, domain):
     """SIGKILL leaves the coordinator no chance to stop its nodes; they notice and exit."""
     out = tmp_path / "orphaned"
     proc = _start_long_run(out, domain)
-    wait_for(lambda: (out / "round_001").exists(), 120, "round 1")
+    _wait_for_round_1(proc, out)
     assert len(our_node_processes(domain)) == 6
     proc.kill()
-    proc.communicate(timeout=30)
+    proc.wait(timeout=30)
     # the watcher notices within 0.5 s; its alarm ends a node that is stuck by then
     wait_for(lambda: not our_node_processes(domain), TEARDOWN_LIMIT_S + 5,
              "the orphaned nodes to exit", detail=lambda: our_node_processes(domain))
@@ -262,3 +279,37 @@ def test_round_zero_starts_before_every_node_is_up_and_a_missing_one_is_named(tm
         assert read_bag(out / "round_000")["/diseil/evaluation"]
         assert not (out / "round_001").exists()
     assert not our_node_processes(domain)
+
+
+def test_a_screening_rollout_waits_until_the_failure_monitor_is_matched(tmp_path, domain):
+    """DDS drops what a publisher sends before it has matched a reader, and each pair of
+    nodes matches on its own schedule: a failure monitor that comes up late (a loaded
+    machine, a node started by hand) must still read the whole screening rollout."""
+    from diseil_ros.nodes import topics
+    from diseil_ros.nodes.runtime import call, spinning_node
+    from diseil_ros.srv import Demonstrate, Fit, GetFailures, Rollout
+
+    from .test_services import GOOD, _client
+
+    with nodes_started_by_hand(tmp_path, domain, ["sim_bridge", "policy", "expert_relay"]), \
+            spinning_node("probe", domain_id=domain) as probe:
+        demo = call(_client(probe, Demonstrate, topics.DEMONSTRATE),
+                    Demonstrate.Request(config=[float(v) for v in GOOD]), 60)
+        assert demo.ok, demo.message
+        assert call(_client(probe, Fit, topics.FIT),
+                    Fit.Request(seed=1, reset_dataset=True, demonstrations=[demo.demonstration]),
+                    60).ok
+        rollout = _client(probe, Rollout, topics.ROLLOUT).call_async(
+            Rollout.Request(rollout_id=7, purpose=topics.WATCHED, controller="policy",
+                            config_length=len(GOOD), configs=[float(v) for v in GOOD] * 3))
+        time.sleep(3)
+        assert not rollout.done(), "the screening rollout ran with nobody watching it"
+        (tmp_path / "late").mkdir()
+        with nodes_started_by_hand(tmp_path / "late", domain, ["failure_monitor"]):
+            wait_for(rollout.done, 60, "the screening rollout")
+            assert rollout.result().ok, rollout.result().message
+            failures = call(_client(probe, GetFailures, topics.GET_FAILURES),
+                            GetFailures.Request(rollout_id=7, eta=0.1, run_length=2,
+                                                episode_ids=list(rollout.result().episode_ids),
+                                                timeout_s=10.0), 60)
+            assert failures.ok, failures.message
