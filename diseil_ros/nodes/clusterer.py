@@ -9,7 +9,7 @@ from diseil_ros.core.allocate import allocate
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure, mode_set_msg
-from diseil_ros.nodes.runtime import declare_run_config, spin
+from diseil_ros.nodes.runtime import declare_run_config, serve, spin
 from diseil_ros.srv import Partition
 
 
@@ -21,7 +21,7 @@ class Clusterer(Node):
         self.run_id: str | None = None
         self.memory = self._new_memory()
         self.lock = threading.Lock()
-        self.create_service(Partition, topics.PARTITION, self._partition)
+        serve(self, Partition, topics.PARTITION, self._partition)
 
     def _new_memory(self) -> ClusterMemory:
         m = self.cfg.memory

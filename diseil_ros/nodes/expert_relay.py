@@ -14,7 +14,8 @@ from rclpy.node import Node
 from diseil_ros.msg import ActionBatch, ObservationBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64, f64_field, rows
-from diseil_ros.nodes.runtime import PeerDied, ServiceTimeout, call, declare_run_config, spin
+from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config, serve,
+                                      spin)
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
 from diseil_ros.srv import Demonstrate, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
@@ -32,7 +33,7 @@ class ExpertRelay(Node):
         self.io.create_subscription(ObservationBatch, topics.EXPERT_OBSERVATIONS,
                                     self._on_observations, STREAM_QOS)
         self.rollout = self.io.create_client(Rollout, topics.ROLLOUT)
-        self.create_service(Demonstrate, topics.DEMONSTRATE, self._demonstrate)
+        serve(self, Demonstrate, topics.DEMONSTRATE, self._demonstrate)
         self._ids = itertools.count(topics.EXPERT_ROLLOUTS)
 
     def _on_observations(self, msg: ObservationBatch) -> None:

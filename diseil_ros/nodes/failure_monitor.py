@@ -18,7 +18,7 @@ from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.msg import EpisodeEvent, FailureRecord, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure_msg, rows
-from diseil_ros.nodes.runtime import declare_run_config, shutting_down, spin
+from diseil_ros.nodes.runtime import declare_run_config, serve, shutting_down, spin
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
 from diseil_ros.runner.rollout import Episode
 from diseil_ros.srv import GetFailures
@@ -55,7 +55,7 @@ class FailureMonitor(Node):
         self.io.create_subscription(StepLossBatch, topics.STEP_LOSS, self._on_loss, STREAM_QOS)
         self.io.create_subscription(EpisodeEvent, topics.EPISODE_EVENTS, self._on_event, STREAM_QOS)
         self.failure_pub = self.create_publisher(FailureRecord, "/diseil/failures", 100)
-        self.create_service(GetFailures, topics.GET_FAILURES, self._get)
+        serve(self, GetFailures, topics.GET_FAILURES, self._get)
 
     def _ignore(self, rollout_id: int) -> None:
         """Losses can arrive before the rollout's purpose is known; drop them once it is."""

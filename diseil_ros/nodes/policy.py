@@ -15,7 +15,7 @@ from rclpy.node import Node
 from diseil_ros.msg import ActionBatch, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64_field, trajectory, unpack_observations
-from diseil_ros.nodes.runtime import declare_run_config, spin, wait_for_subscribers
+from diseil_ros.nodes.runtime import declare_run_config, serve, spin, wait_for_subscribers
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
 from diseil_ros.policies import make_task_policy
 from diseil_ros.runner.loop import Dataset, fit_policy
@@ -46,8 +46,8 @@ class PolicyNode(Node):
         self.loss_pub = self.create_publisher(StepLossBatch, topics.STEP_LOSS, STREAM_QOS)
         self.create_subscription(ObservationBatch, topics.OBSERVATIONS, self._on_observations,
                                  STREAM_QOS)
-        self.create_service(Fit, topics.FIT, self._fit)
-        self.create_service(TrajectoryLoss, topics.TRAJECTORY_LOSS, self._loss)
+        serve(self, Fit, topics.FIT, self._fit)
+        serve(self, TrajectoryLoss, topics.TRAJECTORY_LOSS, self._loss)
         self._answered: set[tuple[int, int]] = set()
         self.get_logger().info(f"policy ready: {type(self.policy).__name__} on {self.cfg.obs}")
 

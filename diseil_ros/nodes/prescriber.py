@@ -16,7 +16,8 @@ from diseil_ros.core.prescribe import Candidate, PrescriptionRequest, prescribe,
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (allocation, f64, failure, prescription_msg,
                                       reasoning_call_msg)
-from diseil_ros.nodes.runtime import PeerDied, ServiceTimeout, call, declare_run_config, spin
+from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config, serve,
+                                      spin)
 from diseil_ros.srv import CheckConstraint, Prescribe, Rollout
 from diseil_ros.tasks import make_task
 
@@ -33,8 +34,8 @@ class PrescriberNode(Node):
         self.io = Node("prescriber_io")
         self.companions = [self.io]
         self.rollout = self.io.create_client(Rollout, topics.ROLLOUT)
-        self.create_service(Prescribe, topics.PRESCRIBE, self._prescribe)
-        self.create_service(CheckConstraint, topics.CHECK_CONSTRAINT, self._check)
+        serve(self, Prescribe, topics.PRESCRIBE, self._prescribe)
+        serve(self, CheckConstraint, topics.CHECK_CONSTRAINT, self._check)
         self._ids = itertools.count(topics.PRESCRIBER_ROLLOUTS)
 
     def _solves(self, candidate: Candidate) -> bool:

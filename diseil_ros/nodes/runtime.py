@@ -6,6 +6,7 @@ import os
 import signal
 import threading
 import time
+import weakref
 from contextlib import contextmanager
 from typing import Any, Callable, Iterable
 
@@ -235,11 +236,39 @@ class PeerDied(RuntimeError):
     pass
 
 
+PROBE_REPLY = "empty request: taken as a connection probe, nothing done"
+
+# Seconds a first-contact probe waits for its answer before it is sent again.
+PROBE_RESEND_S = 0.5
+
+_answered_clients: "weakref.WeakSet[Any]" = weakref.WeakSet()
+
+
+def serve(node, srv_type, name: str, handler: Callable[[Any, Any], Any]):
+    """``node.create_service`` for every service of ours: the default (all-empty) request
+    is the probe that ``call`` sends first; it is answered at once and changes nothing.
+    No real request of ours is all-empty."""
+    empty = srv_type.Request()
+
+    def callback(request, response):
+        if request == empty:
+            if hasattr(response, "message"):
+                response.ok, response.message = False, PROBE_REPLY
+            return response
+        return handler(request, response)
+
+    return node.create_service(srv_type, name, callback)
+
+
 def call(client, request, timeout: float, alive: Callable[[], str | None] | None = None):
     """Call a service and wait for the reply in this thread (an executor spins elsewhere).
 
-    ``alive`` returns a message when a peer this call depends on has died; the wait then
-    stops at once with PeerDied instead of running into the timeout.
+    A client's first call is preceded by probes, repeated until one is answered: Fast DDS
+    can show a service as ready to the client before the server has matched the client's
+    reply reader, and a reply sent then is dropped ("failed to send response (timeout)"),
+    which would leave a request that is not safe to repeat unanswered for good. ``alive``
+    returns a message when a peer this call depends on has died; the wait then stops at
+    once with PeerDied instead of running into the timeout.
     """
     deadline = time.monotonic() + timeout
     while not client.service_is_ready():
@@ -247,6 +276,21 @@ def call(client, request, timeout: float, alive: Callable[[], str | None] | None
             raise ServiceTimeout(f"service {client.srv_name} is not available")
         _check(client, alive)
         time.sleep(0.01)
+    while client not in _answered_clients:
+        if _answer(client, client.srv_type.Request(), min(deadline, time.monotonic()
+                                                            + PROBE_RESEND_S), alive) is not None:
+            _answered_clients.add(client)
+        elif time.monotonic() > deadline:
+            raise ServiceTimeout(f"service {client.srv_name} answered no probe within "
+                                 f"{timeout:.0f} s")
+    result = _answer(client, request, deadline, alive)
+    if result is None:
+        raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout:.0f} s")
+    return result
+
+
+def _answer(client, request, deadline: float, alive: Callable[[], str | None] | None):
+    """Send one request; its reply, or None if none came by ``deadline``."""
     done = threading.Event()
     future = client.call_async(request)
     future.add_done_callback(lambda _: done.set())
@@ -254,11 +298,8 @@ def call(client, request, timeout: float, alive: Callable[[], str | None] | None
         _check(client, alive)
         if time.monotonic() > deadline:
             client.remove_pending_request(future)
-            raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout:.0f} s")
-    result = future.result()
-    if result is None:
-        raise ServiceTimeout(f"service {client.srv_name} returned no result")
-    return result
+            return None
+    return future.result()
 
 
 def _check(client, alive: Callable[[], str | None] | None) -> None:

@@ -18,7 +18,7 @@ from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (demonstration_msg, f64, f64_field, pack_observations, rows,
                                      unpack_actions)
 from diseil_ros.runner.rollout import batch_actions
-from diseil_ros.nodes.runtime import (declare_run_config, shutting_down, spin,
+from diseil_ros.nodes.runtime import (declare_run_config, serve, shutting_down, spin,
                                       wait_for_subscribers)
 from diseil_ros.srv import ResetToConfig, RestoreAnchor, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
@@ -47,9 +47,9 @@ class SimBridge(Node):
         }
         self.event_pub = self.create_publisher(EpisodeEvent, topics.EPISODE_EVENTS, STREAM_QOS)
         self.io.create_subscription(ActionBatch, topics.ACTIONS, self._on_actions, STREAM_QOS)
-        self.create_service(Rollout, topics.ROLLOUT, self._rollout)
-        self.create_service(ResetToConfig, topics.RESET_TO_CONFIG, self._reset)
-        self.create_service(RestoreAnchor, topics.RESTORE_ANCHOR, self._restore)
+        serve(self, Rollout, topics.ROLLOUT, self._rollout)
+        serve(self, ResetToConfig, topics.RESET_TO_CONFIG, self._reset)
+        serve(self, RestoreAnchor, topics.RESTORE_ANCHOR, self._restore)
         self._pending: tuple[int, int] | None = None
         self._answer: ActionBatch | None = None
         self._answered = threading.Event()

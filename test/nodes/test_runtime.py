@@ -96,3 +96,31 @@ def test_an_orphaned_node_stuck_in_a_callback_still_exits(tmp_path, domain):
         if not _gone(pid):
             os.kill(pid, signal.SIGKILL)
         clean_orphaned_segments()  # a process the kernel ends leaves its Fast DDS files
+
+
+def test_a_first_call_is_sent_once_its_probe_is_answered(domain):
+    """The first probe's reply never arrives (here: late, as when Fast DDS drops it); call
+    probes again and sends the real request once, when a probe has been answered."""
+    from diseil_ros.nodes.runtime import PROBE_RESEND_S, call, spinning_node
+    from diseil_ros.srv import ResetToConfig
+
+    seen = {"probes": 0, "real": 0}
+
+    def handler(request, response):
+        if request == ResetToConfig.Request():
+            seen["probes"] += 1
+            if seen["probes"] == 1:
+                time.sleep(2 * PROBE_RESEND_S)
+            response.message = "probe"
+            return response
+        seen["real"] += 1
+        response.ok = True
+        return response
+
+    with spinning_node("server", domain_id=domain) as server, \
+            spinning_node("client", domain_id=domain) as client_node:
+        server.create_service(ResetToConfig, "/probe_test", handler)
+        client = client_node.create_client(ResetToConfig, "/probe_test")
+        assert call(client, ResetToConfig.Request(config=[1.0]), 30).ok
+        assert call(client, ResetToConfig.Request(config=[2.0]), 30).ok  # no probe now
+    assert seen["probes"] >= 2 and seen["real"] == 2

@@ -156,3 +156,25 @@ def test_expert_relay_rejects_an_invalid_start(graph):
     assert not res.ok and "already on the goal" in res.message
     assert _demo(node).success
     assert children.dead() is None
+
+
+def test_every_service_answers_the_probe_without_running_its_handler(graph):
+    """``call`` opens every client with an all-empty request; each service must answer it
+    at once and do nothing (the clusterer would otherwise start a new cluster memory)."""
+    from diseil_ros import srv
+    from diseil_ros.nodes.runtime import PROBE_REPLY
+
+    node, children = graph
+    types = {topics.ROLLOUT: srv.Rollout, topics.RESET_TO_CONFIG: srv.ResetToConfig,
+             topics.RESTORE_ANCHOR: srv.RestoreAnchor, topics.FIT: srv.Fit,
+             topics.TRAJECTORY_LOSS: srv.TrajectoryLoss, topics.GET_FAILURES: srv.GetFailures,
+             topics.PARTITION: srv.Partition, topics.PRESCRIBE: srv.Prescribe,
+             topics.CHECK_CONSTRAINT: srv.CheckConstraint, topics.DEMONSTRATE: srv.Demonstrate}
+    assert set(types) == {name for names in topics.SERVICES.values() for name in names}
+    for name, srv_type in types.items():
+        reply = call(_client(node, srv_type, name), srv_type.Request(), 30)
+        if hasattr(reply, "message"):
+            assert not reply.ok and reply.message == PROBE_REPLY, name
+        else:
+            assert reply == srv_type.Response(), name
+    assert children.dead() is None
