@@ -277,8 +277,8 @@ def call(client, request, timeout: float, alive: Callable[[], str | None] | None
         _check(client, alive)
         time.sleep(0.01)
     while client not in _answered_clients:
-        if _answer(client, client.srv_type.Request(), min(deadline, time.monotonic()
-                                                            + PROBE_RESEND_S), alive) is not None:
+        resend_at = min(deadline, time.monotonic() + PROBE_RESEND_S)
+        if _answer(client, client.srv_type.Request(), resend_at, alive) is not None:
             _answered_clients.add(client)
         elif time.monotonic() > deadline:
             raise ServiceTimeout(f"service {client.srv_name} answered no probe within "
