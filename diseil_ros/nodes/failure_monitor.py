@@ -25,7 +25,6 @@ from diseil_ros.srv import GetFailures
 from diseil_ros.tasks import make_task
 
 
-
 @dataclass
 class EpisodeTrace:
     config: np.ndarray | None = None
