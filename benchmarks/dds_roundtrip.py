@@ -2,13 +2,14 @@
 
 Two processes, as in a rollout: this one publishes an ObservationBatch and waits for the
 ActionBatch an echo process answers with, the way sim_bridge and the policy node exchange a
-step (the same QoS, one SingleThreadedExecutor per node on its own thread, a threading
-event between the callback and the waiting thread). The echo does no work, so what is
-measured is rclpy and the DDS transport alone, for GridWorld's batch sizes: the 60 fresh
-rollouts and the 200 held-out episodes of a round (state: 162 floats an episode; image:
-27x27 RGB frames), under each variant: UDP on loopback (what the nodes use), Fast DDS shared
-memory, synchronous publication, and UDP with a second subscriber that only reads the
-observations (as failure_monitor does). It checks whether rclpy's EventsExecutor runs at
+step (the same QoS). The echo does no work, so what is measured is rclpy and the DDS transport
+alone, for GridWorld's batch sizes: the 60 fresh rollouts and the 200 held-out episodes of
+a round (state: 162 floats an episode; image: 27x27 RGB frames), under each variant: UDP on
+loopback, Fast DDS shared memory, synchronous publication, UDP with a second subscriber
+that only reads the observations (as failure_monitor does on screening rollouts), each
+with both ends read by one SingleThreadedExecutor per node on its own thread and a
+threading event between the callback and the waiting thread; and UDP with both ends taking
+the messages from their own wait set (nodes.direct.DirectReader, what the nodes use). It checks whether rclpy's EventsExecutor runs at
 all here, and counts the batched steps of a GridWorld state run at B = 20 in process: the
 exchanges that run makes through the graph, each at least one round trip.
 
@@ -28,16 +29,21 @@ from pathlib import Path
 import numpy as np
 
 CASES = [("state", 60), ("state", 200), ("image", 60), ("image", 200)]
-# (name, environment, readers of the observations: the echo, plus a passive one when 2)
-VARIANTS = [("UDPv4", {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}, 1),
-            ("SHM", {"FASTDDS_BUILTIN_TRANSPORTS": "SHM"}, 1),
-            ("UDPv4, synchronous publication", {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4",
-                                                "RMW_FASTRTPS_PUBLICATION_MODE": "SYNCHRONOUS"}, 1),
-            ("UDPv4, a second reader", {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}, 2)]
+UDP = {"FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+# (name, environment, readers of the observations: the echo, plus a passive one when 2,
+#  whether both ends read from their own wait set instead of through an executor)
+VARIANTS = [("UDPv4", UDP, 1, False),
+            ("SHM", {"FASTDDS_BUILTIN_TRANSPORTS": "SHM"}, 1, False),
+            ("UDPv4, synchronous publication", {**UDP, "RMW_FASTRTPS_PUBLICATION_MODE": "SYNCHRONOUS"},
+             1, False),
+            ("UDPv4, a second reader", UDP, 2, False),
+            ("UDPv4, direct wait sets", UDP, 1, True),
+            ("UDPv4, direct wait sets, a second reader", UDP, 2, True)]
 
 
-def echo() -> None:
+def echo(direct: bool) -> None:
     from diseil_ros.msg import ActionBatch, ObservationBatch
+    from diseil_ros.nodes.direct import DirectReader
     from diseil_ros.nodes.runtime import spin
     from diseil_ros.nodes.sim_bridge import STREAM_QOS
     from rclpy.node import Node
@@ -46,7 +52,13 @@ def echo() -> None:
         def __init__(self) -> None:
             super().__init__("echo")
             self.pub = self.create_publisher(ActionBatch, "/bench/actions", STREAM_QOS)
-            self.create_subscription(ObservationBatch, "/bench/observations", self._answer, STREAM_QOS)
+            if direct:
+                reader = DirectReader(self.context, "echo_observations")
+                reader.subscribe(ObservationBatch, "/bench/observations", STREAM_QOS, self._answer)
+                self.readers = [reader]
+            else:
+                self.create_subscription(ObservationBatch, "/bench/observations", self._answer,
+                                         STREAM_QOS)
 
         def _answer(self, msg: ObservationBatch) -> None:
             self.pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
@@ -56,9 +68,10 @@ def echo() -> None:
     spin(Echo)
 
 
-def passive() -> None:
+def passive(direct: bool) -> None:
     """A second reader of the observations that does nothing with them."""
     from diseil_ros.msg import ObservationBatch
+    from diseil_ros.nodes.direct import DirectReader
     from diseil_ros.nodes.runtime import spin
     from diseil_ros.nodes.sim_bridge import STREAM_QOS
     from rclpy.node import Node
@@ -66,8 +79,14 @@ def passive() -> None:
     class Passive(Node):
         def __init__(self) -> None:
             super().__init__("passive")
-            self.create_subscription(ObservationBatch, "/bench/observations", lambda _: None,
-                                     STREAM_QOS)
+            if direct:
+                reader = DirectReader(self.context, "passive_observations")
+                reader.subscribe(ObservationBatch, "/bench/observations", STREAM_QOS,
+                                 lambda _: None)
+                self.readers = [reader]
+            else:
+                self.create_subscription(ObservationBatch, "/bench/observations", lambda _: None,
+                                         STREAM_QOS)
 
     spin(Passive)
 
@@ -114,15 +133,21 @@ def observation(kind: str, batch: int, step: int):
     return msg
 
 
-def measure(steps: int, readers: int = 1) -> list[dict]:
+def measure(steps: int, readers: int = 1, direct: bool = False) -> list[dict]:
     from diseil_ros.msg import ActionBatch, ObservationBatch
+    from diseil_ros.nodes.direct import DirectReader
     from diseil_ros.nodes.runtime import spinning_node
     from diseil_ros.nodes.sim_bridge import STREAM_QOS
 
     rows = []
     with spinning_node("bench_driver") as node:
         answered = threading.Event()
-        node.create_subscription(ActionBatch, "/bench/actions", lambda _: answered.set(), STREAM_QOS)
+        if direct:
+            reader = DirectReader(node.context, "bench_driver_actions")
+            reader.subscribe(ActionBatch, "/bench/actions", STREAM_QOS)
+        else:
+            node.create_subscription(ActionBatch, "/bench/actions", lambda _: answered.set(),
+                                     STREAM_QOS)
         pub = node.create_publisher(ObservationBatch, "/bench/observations", STREAM_QOS)
         while pub.get_subscription_count() < readers:
             time.sleep(0.01)
@@ -134,12 +159,14 @@ def measure(steps: int, readers: int = 1) -> list[dict]:
                 answered.clear()
                 start = time.perf_counter()
                 pub.publish(msg)
-                if not answered.wait(5.0):
+                if not (reader.take(5.0) is not None if direct else answered.wait(5.0)):
                     raise TimeoutError("the echo did not answer")
                 times.append(time.perf_counter() - start)
             ms = np.asarray(times[10:]) * 1e3
             rows.append({"obs": kind, "batch": batch, "median_ms": float(np.median(ms)),
                          "mean_ms": float(ms.mean()), "p90_ms": float(np.quantile(ms, 0.9))})
+        if direct:
+            reader.destroy()
     return rows
 
 
@@ -175,28 +202,35 @@ def main() -> None:
     parser.add_argument("--out", default="results/dds_roundtrip")
     parser.add_argument("--echo", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--passive", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--direct", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.echo or args.passive:
-        echo() if args.echo else passive()
+        echo(args.direct) if args.echo else passive(args.direct)
         return
     results = []
     base = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
             "ROS_DOMAIN_ID": str(150 + os.getpid() % 50)}
-    for variant, extra, readers in VARIANTS:
+    for variant, extra, readers, direct in VARIANTS:
         env = {**base, **extra}
         os.environ.clear()
         os.environ.update(env)
-        children = [subprocess.Popen([sys.executable, __file__, "--echo"], env=env)]
+        flags = ["--direct"] if direct else []
+        children = [subprocess.Popen([sys.executable, __file__, "--echo", *flags], env=env)]
         if readers > 1:
-            children.append(subprocess.Popen([sys.executable, __file__, "--passive"], env=env))
+            children.append(subprocess.Popen([sys.executable, __file__, "--passive", *flags],
+                                             env=env))
         try:
-            for row in measure(args.steps, readers):
+            for row in measure(args.steps, readers, direct):
                 results.append({"variant": variant, **row})
                 print(json.dumps(results[-1]), flush=True)
         finally:
             for child in children:
                 child.terminate()
-                child.wait(10)
+                try:
+                    child.wait(10)
+                except subprocess.TimeoutExpired:  # seen once: SIGTERM left in an rcl_wait
+                    child.kill()
+                    child.wait()
             clean_orphaned_segments()  # what the terminated children left under shared memory
     events = events_executor_probe({**base, "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"})
     exchanges, in_process_s = lockstep_count(seed=0, budget=20)

@@ -42,7 +42,8 @@ D0_NEEDS = (["rollout", "demonstrate"],
              (topics.ACTIONS, "subscribers", 1)])
 FIT_NEEDS = (["fit"], [(topics.OBSERVATIONS, "subscribers", 1), (topics.ACTIONS, "publishers", 2)])
 ROUND_NEEDS = (["loss", "failures", "partition", "prescribe"],
-               [(topics.OBSERVATIONS, "subscribers", 2), (topics.STEP_LOSS, "subscribers", 1),
+               [(topics.SCREENING_OBSERVATIONS, "subscribers", 2),
+                (topics.STEP_LOSS, "subscribers", 1),
                 (topics.EPISODE_EVENTS, "subscribers", 1)])
 
 

@@ -14,6 +14,7 @@ from rclpy.node import Node
 from diseil_ros.msg import ActionBatch, ObservationBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64, f64_field, rows
+from diseil_ros.nodes.direct import DirectReader
 from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config, serve,
                                       spin)
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
@@ -30,8 +31,10 @@ class ExpertRelay(Node):
         self.io = Node("expert_relay_io")
         self.companions = [self.io]
         self.action_pub = self.io.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
-        self.io.create_subscription(ObservationBatch, topics.EXPERT_OBSERVATIONS,
-                                    self._on_observations, STREAM_QOS)
+        observations = DirectReader(self.context, "expert_relay_observations")
+        observations.subscribe(ObservationBatch, topics.EXPERT_OBSERVATIONS, STREAM_QOS,
+                               self._on_observations)
+        self.readers = [observations]
         self.rollout = self.io.create_client(Rollout, topics.ROLLOUT)
         serve(self, Demonstrate, topics.DEMONSTRATE, self._demonstrate)
         self._ids = itertools.count(topics.EXPERT_ROLLOUTS)

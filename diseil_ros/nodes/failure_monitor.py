@@ -18,6 +18,7 @@ from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.msg import EpisodeEvent, FailureRecord, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure_msg, rows
+from diseil_ros.nodes.direct import DirectReader
 from diseil_ros.nodes.runtime import declare_run_config, serve, shutting_down, spin
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
 from diseil_ros.runner.rollout import Episode
@@ -48,11 +49,12 @@ class FailureMonitor(Node):
         self.lock = threading.Lock()
         self.traces: dict[int, dict[int, EpisodeTrace]] = defaultdict(lambda: defaultdict(EpisodeTrace))
         self.ignored: set[int] = set()
-        self.io = Node("failure_monitor_io")
-        self.companions = [self.io]
-        self.io.create_subscription(ObservationBatch, topics.OBSERVATIONS, self._on_obs, STREAM_QOS)
-        self.io.create_subscription(StepLossBatch, topics.STEP_LOSS, self._on_loss, STREAM_QOS)
-        self.io.create_subscription(EpisodeEvent, topics.EPISODE_EVENTS, self._on_event, STREAM_QOS)
+        streams = DirectReader(self.context, "failure_monitor_streams")
+        streams.subscribe(ObservationBatch, topics.SCREENING_OBSERVATIONS, STREAM_QOS,
+                          self._on_obs)
+        streams.subscribe(StepLossBatch, topics.STEP_LOSS, STREAM_QOS, self._on_loss)
+        streams.subscribe(EpisodeEvent, topics.EPISODE_EVENTS, STREAM_QOS, self._on_event)
+        self.readers = [streams]
         self.failure_pub = self.create_publisher(FailureRecord, "/diseil/failures", 100)
         serve(self, GetFailures, topics.GET_FAILURES, self._get)
 

@@ -2,8 +2,9 @@
 
 Answers every ObservationBatch addressed to the policy with an ActionBatch and, on the
 rollouts whose failures are watched, the per-step loss of the actions it took
-(StepLossBatch). Services: fit (add demonstrations,
-refit from scratch, recalibrate eta) and trajectory loss (goodness).
+(StepLossBatch); the observations are read on a thread of their own, straight from their
+wait set (nodes.direct). Services: fit (add demonstrations, refit from scratch,
+recalibrate eta) and trajectory loss (goodness).
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from rclpy.node import Node
 
 from diseil_ros.msg import ActionBatch, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
+from diseil_ros.nodes.direct import DirectReader
 from diseil_ros.nodes.convert import f64_field, trajectory, unpack_observations
 from diseil_ros.nodes.runtime import declare_run_config, serve, spin, wait_for_subscribers
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
@@ -44,8 +46,10 @@ class PolicyNode(Node):
         self.lock = threading.Lock()
         self.action_pub = self.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
         self.loss_pub = self.create_publisher(StepLossBatch, topics.STEP_LOSS, STREAM_QOS)
-        self.create_subscription(ObservationBatch, topics.OBSERVATIONS, self._on_observations,
-                                 STREAM_QOS)
+        observations = DirectReader(self.context, "policy_observations")
+        for topic in (topics.OBSERVATIONS, topics.SCREENING_OBSERVATIONS):
+            observations.subscribe(ObservationBatch, topic, STREAM_QOS, self._on_observations)
+        self.readers = [observations]
         serve(self, Fit, topics.FIT, self._fit)
         serve(self, TrajectoryLoss, topics.TRAJECTORY_LOSS, self._loss)
         self._answered: set[tuple[int, int]] = set()
@@ -63,15 +67,16 @@ class PolicyNode(Node):
                 actions, losses = self.policy.predict(observations), None
             else:
                 actions, losses = self.policy.act(observations)
+            key = (msg.rollout_id, msg.step)
+            # a resent step is answered again but its loss published once
+            first_loss = losses is not None and key not in self._answered
+            if first_loss:
+                self._answered.add(key)
         ids = list(msg.episode_ids)
         self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
                                             episode_ids=ids, action_dim=self.action_width,
                                             actions=f64_field(actions)))
-        if losses is None:
-            return
-        key = (msg.rollout_id, msg.step)
-        if key not in self._answered:  # a resent step is answered again but its loss counted once
-            self._answered.add(key)
+        if first_loss:
             if msg.purpose == topics.WATCHED and not wait_for_subscribers(
                     self.loss_pub, 1, LOSS_READER_TIMEOUT_S, self.context):
                 self.get_logger().error(f"no failure monitor matched to {topics.STEP_LOSS}; "

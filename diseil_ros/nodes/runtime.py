@@ -81,9 +81,12 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
     """rclpy.init, build the node, spin until shutdown, clean up.
 
     Every node object gets its own SingleThreadedExecutor on its own thread: a node's
-    ``io`` companion (streams, clients) keeps being served while a service callback of the
-    main node blocks on it. rclpy's MultiThreadedExecutor was measured at 60-160 ms per
-    topic round trip on this machine against about 1 ms for a SingleThreadedExecutor.
+    ``io`` companion (clients) keeps being served while a service callback of the main
+    node blocks on it. rclpy's MultiThreadedExecutor was measured at 60-160 ms per topic
+    round trip on this machine against about 1 ms for a SingleThreadedExecutor. The
+    lock-step streams bypass executors altogether: a node's ``readers`` (DirectReader)
+    are started here and stopped before anything is destroyed; an error in one of their
+    callbacks ends the node like an error in an executor's callback.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -95,11 +98,15 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
         threading.Thread(target=_shutdown_without_parent,
                          args=(int(os.environ[PARENT_ENV]), parent_gone), daemon=True).start()
     nodes: list[Any] = []
+    readers: list[Any] = []
     executors: list[Any] = []
     threads: list[threading.Thread] = []
     try:
         node = node_factory()
         nodes = [node, *getattr(node, "companions", [])]
+        readers = list(getattr(node, "readers", []))
+        for reader in readers:
+            reader.start()
         for n in nodes:
             executor = SingleThreadedExecutor()
             executor.add_node(n)
@@ -114,13 +121,20 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
     finally:
         parent_gone.set()
         with bounded_teardown():
+            for reader in readers:
+                reader.stop()
             for executor in executors:
                 executor.shutdown()
             for thread in threads:
                 thread.join(timeout=5)
+            for reader in readers:
+                reader.destroy()
             for n in nodes:
                 n.destroy_node()
             rclpy.try_shutdown()
+    failed = next((reader.error for reader in readers if reader.error), None)
+    if failed is not None:
+        raise failed
 
 
 @contextmanager

@@ -2,12 +2,13 @@
 
 Each step it publishes one ObservationBatch (observations and privileged state of every
 live episode) and waits for the ActionBatch of the controller named in the request (the
-policy node or the expert relay), as fast as the simulator allows. Episode starts and ends
-go out as EpisodeEvents. Services: rollout, reset to a configuration, restore an anchor.
+policy node or the expert relay), as fast as the simulator allows: the rollout service
+takes the actions itself, straight from the subscription's wait set (nodes.direct).
+Episode starts and ends go out as EpisodeEvents. Services: rollout, reset to a configuration, restore an anchor.
 """
 from __future__ import annotations
 
-import threading
+import time
 
 import numpy as np
 from rclpy.node import Node
@@ -17,6 +18,7 @@ from diseil_ros.msg import ActionBatch, EpisodeEvent, ObservationBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (demonstration_msg, f64, f64_field, pack_observations, rows,
                                      unpack_actions)
+from diseil_ros.nodes.direct import DirectReader
 from diseil_ros.runner.rollout import batch_actions
 from diseil_ros.nodes.runtime import (declare_run_config, serve, shutting_down, spin,
                                       wait_for_subscribers)
@@ -39,46 +41,24 @@ class SimBridge(Node):
         self.step_timeout = self.declare_parameter("step_timeout_s", 30.0).value
         self.resend_after = self.declare_parameter("resend_after_s", 1.0).value
         self.min_subscribers = self.declare_parameter("min_observation_subscribers", 1).value
-        self.io = Node("sim_bridge_io")
-        self.companions = [self.io]
         self.obs_pubs = {
             "policy": self.create_publisher(ObservationBatch, topics.OBSERVATIONS, STREAM_QOS),
+            "screening": self.create_publisher(ObservationBatch, topics.SCREENING_OBSERVATIONS,
+                                               STREAM_QOS),
             "expert": self.create_publisher(ObservationBatch, topics.EXPERT_OBSERVATIONS, STREAM_QOS),
         }
         self.event_pub = self.create_publisher(EpisodeEvent, topics.EPISODE_EVENTS, STREAM_QOS)
-        self.io.create_subscription(ActionBatch, topics.ACTIONS, self._on_actions, STREAM_QOS)
+        self.actions = DirectReader(self.context, "sim_bridge_actions")
+        self.actions.subscribe(ActionBatch, topics.ACTIONS, STREAM_QOS)
+        self.readers = [self.actions]
         serve(self, Rollout, topics.ROLLOUT, self._rollout)
         serve(self, ResetToConfig, topics.RESET_TO_CONFIG, self._reset)
         serve(self, RestoreAnchor, topics.RESTORE_ANCHOR, self._restore)
-        self._pending: tuple[int, int] | None = None
-        self._answer: ActionBatch | None = None
-        self._answered = threading.Event()
         self.get_logger().info(f"sim_bridge ready: task={cfg.task} obs={cfg.obs}")
 
     # lock-step ------------------------------------------------------------------------
-    def _on_actions(self, msg: ActionBatch) -> None:
-        if self._pending == (msg.rollout_id, msg.step) and not self._answered.is_set():
-            self._answer = msg
-            self._answered.set()
-
     def _exchange(self, obs_msg: ObservationBatch, ids: list[int]) -> np.ndarray:
-        self._answer = None
-        self._answered.clear()
-        self._pending = (obs_msg.rollout_id, obs_msg.step)
-        waited = 0.0
-        publisher = self.obs_pubs[obs_msg.controller]
-        while True:
-            publisher.publish(obs_msg)
-            if self._answered.wait(self.resend_after):
-                break
-            waited += self.resend_after
-            if shutting_down(self.context):
-                raise TimeoutError(f"shutting down at step {obs_msg.step} of rollout "
-                                   f"{obs_msg.rollout_id}")
-            if waited >= self.step_timeout:
-                raise TimeoutError(f"no {obs_msg.controller} answered step {obs_msg.step} of "
-                                   f"rollout {obs_msg.rollout_id} within {self.step_timeout:.0f} s")
-        answer = self._answer
+        answer = self._answer_to(obs_msg)
         if list(answer.episode_ids) != ids:
             raise ValueError(f"the {obs_msg.controller}'s actions name episodes "
                              f"{list(answer.episode_ids)}, expected {ids}")
@@ -87,6 +67,34 @@ class SimBridge(Node):
                              f"{self.task.name} takes {self.task.action_width}-D")
         return unpack_actions(answer.actions, answer.action_dim)
 
+    def _answer_to(self, obs_msg: ObservationBatch) -> ActionBatch:
+        """Publish a step, resending it every ``resend_after`` seconds, until its actions
+        come back; actions for any other step (answers to a resent step) are dropped."""
+        publisher = self.obs_pubs[self._stream(obs_msg.controller, obs_msg.purpose)]
+        pending = (obs_msg.rollout_id, obs_msg.step)
+        give_up = time.monotonic() + self.step_timeout
+        while True:
+            publisher.publish(obs_msg)
+            resend = min(give_up, time.monotonic() + self.resend_after)
+            while (left := resend - time.monotonic()) > 0 and not shutting_down(self.context):
+                answer = self.actions.take(left)
+                if answer is not None and (answer.rollout_id, answer.step) == pending:
+                    return answer
+            if shutting_down(self.context):
+                raise TimeoutError(f"shutting down at step {obs_msg.step} of rollout "
+                                   f"{obs_msg.rollout_id}")
+            if time.monotonic() >= give_up:
+                raise TimeoutError(f"no {obs_msg.controller} answered step {obs_msg.step} of "
+                                   f"rollout {obs_msg.rollout_id} within {self.step_timeout:.0f} s")
+
+    @staticmethod
+    def _stream(controller: str, purpose: str) -> str:
+        """Which observation topic a step goes out on: the expert's, the screening one
+        (read by the policy and the failure monitor), or the policy's outcome-only one."""
+        if controller == "expert":
+            return "expert"
+        return "screening" if purpose == topics.WATCHED else "policy"
+
     def _wait_for_listeners(self, controller: str, purpose: str) -> None:
         """Hold the rollout until its readers are matched with this node's publishers.
 
@@ -94,7 +102,7 @@ class SimBridge(Node):
         A screening rollout, whose every event and step the failure monitor must read
         once, waits up to the step timeout and is refused if the monitor is not there.
         """
-        obs = self.obs_pubs[controller]
+        obs = self.obs_pubs[self._stream(controller, purpose)]
         if purpose != topics.WATCHED or controller != "policy":
             wait_for_subscribers(obs, self.min_subscribers, 5.0, self.context)
             return

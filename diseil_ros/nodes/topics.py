@@ -1,5 +1,8 @@
 """Topic and service names shared by the nodes."""
-OBSERVATIONS = "/diseil/observations"  # steps the policy controls
+OBSERVATIONS = "/diseil/observations"  # steps the policy controls, outcome only
+# Steps the policy controls on a screening rollout: the failure monitor reads these alone,
+# so the held-out and solvability batches never cost it a read.
+SCREENING_OBSERVATIONS = "/diseil/screening/observations"
 EXPERT_OBSERVATIONS = "/diseil/expert/observations"  # steps the expert controls
 ACTIONS = "/diseil/actions"
 STEP_LOSS = "/diseil/step_loss"
