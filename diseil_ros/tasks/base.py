@@ -54,9 +54,13 @@ class Task(ABC):
     action_kind: str = "discrete"
     observation_kinds: tuple[str, ...] = ("state", "image")
 
+    # Configurations validate() remembers as accepted, at most; then it starts over.
+    ACCEPTED_MEMO_SIZE = 65536
+
     def __init__(self, store: ConstraintStore) -> None:
         self.store = store
         self.checker = SymbolicChecker(store)
+        self._accepted: set[bytes] = set()
 
     @property
     def action_width(self) -> int:
@@ -77,9 +81,15 @@ class Task(ABC):
                 f"{self.name} configurations have {self.config_length} values "
                 f"({', '.join(self.store.metadata.config_fields)}), got shape {np.shape(configs)}")
         for i, config in enumerate(arr):
+            key = config.tobytes()
+            if key in self._accepted:  # the checks depend on the store alone
+                continue
             verdict = self.checker.check(config)
             if verdict is not None:
                 raise InvalidConfiguration(f"configuration {i} rejected ({verdict[0]}): {verdict[1]}")
+            if len(self._accepted) >= self.ACCEPTED_MEMO_SIZE:
+                self._accepted.clear()
+            self._accepted.add(key)
         return arr
 
     @abstractmethod
