@@ -115,13 +115,13 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from diseil_ros.runner.loop import run_in_process
-    from diseil_ros.runner.summary import write_summary
-
     cfg = load_config(args.config, task=args.task,
                       overrides=_overrides(args, ["obs", "method", "budget", "seed"]))
     out = args.out or default_run_dir(cfg)
     if args.in_process:
+        from diseil_ros.runner.loop import run_in_process  # torch: not for the graph's coordinator
+        from diseil_ros.runner.summary import write_summary
+
         summary = run_in_process(cfg, progress=not args.no_progress)
         write_summary(summary, out)
     else:
