@@ -41,6 +41,7 @@ class DirectReader:
         self._stopped = threading.Event()
         self._thread: threading.Thread | None = None
         self.error: Exception | None = None
+        context.on_shutdown(self._wake_up)  # as rclpy's executors do: a wait ends at once
 
     def subscribe(self, msg_type, topic: str, qos, callback: Callback | None = None):
         """Add a subscription; ``callback`` is what ``start``'s thread hands its messages to."""
@@ -76,12 +77,15 @@ class DirectReader:
     def stop(self) -> None:
         """Wake and end the waiting thread; a ``take`` in progress returns None."""
         self._stopped.set()
-        try:
-            self._wake.trigger()
-        except Exception:  # the context is already gone; the wait ends at its poll
-            pass
+        self._wake_up()
         if self._thread is not None and self._thread is not threading.current_thread():
             self._thread.join(timeout=5)
+
+    def _wake_up(self) -> None:
+        try:
+            self._wake.trigger()
+        except Exception:  # the guard condition is already destroyed; the wait ends at its poll
+            pass
 
     def destroy(self) -> None:
         self.stop()

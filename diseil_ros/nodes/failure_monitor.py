@@ -15,7 +15,7 @@ import numpy as np
 from rclpy.node import Node
 
 from diseil_ros.acquisition.perceive import perceive
-from diseil_ros.msg import EpisodeEvent, FailureRecord, ObservationBatch, StepLossBatch
+from diseil_ros.msg import EpisodeEvents, FailureRecord, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure_msg, rows
 from diseil_ros.nodes.direct import DirectReader
@@ -53,7 +53,7 @@ class FailureMonitor(Node):
         streams.subscribe(ObservationBatch, topics.SCREENING_OBSERVATIONS, STREAM_QOS,
                           self._on_obs)
         streams.subscribe(StepLossBatch, topics.STEP_LOSS, STREAM_QOS, self._on_loss)
-        streams.subscribe(EpisodeEvent, topics.EPISODE_EVENTS, STREAM_QOS, self._on_event)
+        streams.subscribe(EpisodeEvents, topics.EPISODE_EVENTS, STREAM_QOS, self._on_events)
         self.readers = [streams]
         self.failure_pub = self.create_publisher(FailureRecord, "/diseil/failures", 100)
         serve(self, GetFailures, topics.GET_FAILURES, self._get)
@@ -80,17 +80,21 @@ class FailureMonitor(Node):
             for episode_id, loss in zip(msg.episode_ids, msg.losses):
                 self.traces[msg.rollout_id][episode_id].losses[msg.step] = float(loss)
 
-    def _on_event(self, msg: EpisodeEvent) -> None:
+    def _on_events(self, msg: EpisodeEvents) -> None:
         with self.lock:
             if msg.purpose != topics.WATCHED:
                 self._ignore(msg.rollout_id)
                 return
             self.ignored.discard(msg.rollout_id)
-            trace = self.traces[msg.rollout_id][msg.episode_id]
-            trace.config = np.asarray(msg.config, float)
-            if msg.event == EpisodeEvent.END:
-                trace.ended, trace.success, trace.length = True, msg.success, msg.length
-                trace.final_state = np.asarray(msg.final_state, float)
+            configs = rows(msg.configs, msg.config_length)
+            ended = msg.event == EpisodeEvents.END
+            finals = rows(msg.final_states, msg.state_length) if ended else None
+            for i, episode_id in enumerate(msg.episode_ids):
+                trace = self.traces[msg.rollout_id][episode_id]
+                trace.config = configs[i]
+                if ended:
+                    trace.ended, trace.success = True, bool(msg.success[i])
+                    trace.length, trace.final_state = int(msg.lengths[i]), finals[i]
 
     def _get(self, req: GetFailures.Request, res: GetFailures.Response):
         deadline = time.monotonic() + (req.timeout_s or 10.0)

@@ -4,7 +4,7 @@ Each step it publishes one ObservationBatch (observations and privileged state o
 live episode) and waits for the ActionBatch of the controller named in the request (the
 policy node or the expert relay), as fast as the simulator allows: the rollout service
 takes the actions itself, straight from the subscription's wait set (nodes.direct).
-Episode starts and ends go out as EpisodeEvents. Services: rollout, reset to a configuration, restore an anchor.
+The episodes' starts and ends go out as one EpisodeEvents message each. Services: rollout, reset to a configuration, restore an anchor.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
-from diseil_ros.msg import ActionBatch, EpisodeEvent, ObservationBatch
+from diseil_ros.msg import ActionBatch, EpisodeEvents, ObservationBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (demonstration_msg, f64, f64_field, pack_observations, rows,
                                      unpack_actions)
@@ -47,7 +47,7 @@ class SimBridge(Node):
                                                STREAM_QOS),
             "expert": self.create_publisher(ObservationBatch, topics.EXPERT_OBSERVATIONS, STREAM_QOS),
         }
-        self.event_pub = self.create_publisher(EpisodeEvent, topics.EPISODE_EVENTS, STREAM_QOS)
+        self.event_pub = self.create_publisher(EpisodeEvents, topics.EPISODE_EVENTS, STREAM_QOS)
         self.actions = DirectReader(self.context, "sim_bridge_actions")
         self.actions.subscribe(ActionBatch, topics.ACTIONS, STREAM_QOS)
         self.readers = [self.actions]
@@ -143,11 +143,10 @@ class SimBridge(Node):
             raise ValueError("record_trajectory runs a batch of one")
         ids = [req.first_episode_id + i for i in range(b)]
         self._wait_for_listeners(req.controller, req.purpose)
-        for i in range(b):
-            self.event_pub.publish(EpisodeEvent(rollout_id=req.rollout_id, episode_id=ids[i],
-                                                event=EpisodeEvent.START, purpose=req.purpose,
-                                                config=f64(configs[i]).tolist(),
-                                                from_anchor=from_anchor))
+        events = EpisodeEvents(rollout_id=req.rollout_id, event=EpisodeEvents.START,
+                               purpose=req.purpose, from_anchor=from_anchor, episode_ids=ids,
+                               config_length=configs.shape[1], configs=f64_field(configs.ravel()))
+        self.event_pub.publish(events)
         expert = req.controller == "expert"
         limit = self.task.horizon * 4
         lengths = np.zeros(b, np.int64)
@@ -171,14 +170,12 @@ class SimBridge(Node):
                                    ignore_horizon=expert)
             step += 1
         final = self.task.anchor(state)
-        for i in range(b):
-            self.event_pub.publish(EpisodeEvent(rollout_id=req.rollout_id, episode_id=ids[i],
-                                                event=EpisodeEvent.END, purpose=req.purpose,
-                                                config=f64(configs[i]).tolist(),
-                                                from_anchor=from_anchor,
-                                                success=bool(state.success[i]),
-                                                length=int(lengths[i]),
-                                                final_state=f64(final[i]).tolist()))
+        events.event = EpisodeEvents.END
+        events.success = [bool(s) for s in state.success]
+        events.lengths = [int(n) for n in lengths]
+        events.state_length = final.shape[1]
+        events.final_states = f64_field(final.ravel())
+        self.event_pub.publish(events)
         res.episode_ids = ids
         res.successes = [bool(s) for s in state.success]
         res.lengths = [int(n) for n in lengths]

@@ -7,7 +7,7 @@ import time
 import pytest
 import rclpy
 
-from diseil_ros.msg import EpisodeEvent, StepLossBatch
+from diseil_ros.msg import EpisodeEvents, StepLossBatch
 from diseil_ros.nodes.direct import DirectReader
 from diseil_ros.nodes.runtime import wait_for_subscribers
 from diseil_ros.nodes.sim_bridge import STREAM_QOS
@@ -67,21 +67,21 @@ def test_the_reader_thread_hands_each_subscription_its_own_messages(context):
     reader = DirectReader(context, "reader")
     losses, events = [], []
     reader.subscribe(StepLossBatch, "/t/loss", STREAM_QOS, losses.append)
-    reader.subscribe(EpisodeEvent, "/t/events", STREAM_QOS, events.append)
+    reader.subscribe(EpisodeEvents, "/t/events", STREAM_QOS, events.append)
     loss_node, loss_pub = _publisher(context, StepLossBatch, "/t/loss")
-    event_node, event_pub = _publisher(context, EpisodeEvent, "/t/events")
+    event_node, event_pub = _publisher(context, EpisodeEvents, "/t/events")
     reader.start()
     try:
         assert wait_for_subscribers(loss_pub, 1, 10.0, context)
         assert wait_for_subscribers(event_pub, 1, 10.0, context)
         for step in range(5):
             loss_pub.publish(StepLossBatch(rollout_id=1, step=step, episode_ids=[0], losses=[1.0]))
-        event_pub.publish(EpisodeEvent(rollout_id=1, episode_id=0, event=EpisodeEvent.END))
+        event_pub.publish(EpisodeEvents(rollout_id=1, episode_ids=[0], event=EpisodeEvents.END))
         deadline = time.monotonic() + 10
         while (len(losses) < 5 or not events) and time.monotonic() < deadline:
             time.sleep(0.01)
         assert [m.step for m in losses] == [0, 1, 2, 3, 4]
-        assert [m.event for m in events] == [EpisodeEvent.END]
+        assert [m.event for m in events] == [EpisodeEvents.END]
     finally:
         reader.destroy()
         loss_node.destroy_node()
