@@ -51,10 +51,12 @@ class DirectReader:
         self._subscriptions.append((subscription, callback))
         return subscription
 
-    def take(self, timeout_s: float, which: int = 0):
-        """The next message of subscription ``which``; None after ``timeout_s`` without one,
-        once the reader is stopped, or once the context is shut down."""
-        subscription = self._subscriptions[which][0]
+    def take(self, timeout_s: float):
+        """The next message of a reader's only subscription; None after ``timeout_s`` without
+        one, once the reader is stopped, or once the context is shut down."""
+        if len(self._subscriptions) != 1:
+            raise RuntimeError("take reads a reader of one subscription; start dispatches several")
+        subscription = self._subscriptions[0][0]
         deadline = time.monotonic() + timeout_s
         while True:
             message = self._take_one(subscription)

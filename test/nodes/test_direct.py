@@ -117,3 +117,14 @@ def test_an_error_in_a_reader_callback_ends_the_node_with_that_error(domain):
                             capture_output=True, text=True, timeout=60)
     assert result.returncode != 0
     assert "ValueError: cannot handle step 3" in result.stderr
+
+
+def test_take_refuses_a_reader_of_several_subscriptions(context):
+    reader = DirectReader(context, "reader")
+    reader.subscribe(StepLossBatch, "/t/loss", STREAM_QOS)
+    reader.subscribe(EpisodeEvents, "/t/events", STREAM_QOS)
+    try:
+        with pytest.raises(RuntimeError, match="one subscription"):
+            reader.take(0.1)
+    finally:
+        reader.destroy()
