@@ -94,9 +94,11 @@ class DirectReader:
         self.node.destroy_node()
 
     def _dispatch(self) -> None:
-        """Like an executor, a callback that raises ends the node: the error is kept for
-        ``spin`` to raise once the node is torn down, and the context is shut down so that
-        the main executor stops and whoever depends on this node sees it gone."""
+        """A callback that raises ValueError has refused a malformed message: it is logged
+        and dropped, and the node goes on. Any other error ends the node, as in an
+        executor: it is kept for ``spin`` to raise once the node is torn down, and the
+        context is shut down so that the main executor stops and whoever depends on this
+        node sees it gone."""
         try:
             while not self._stopped.is_set() and self.node.context.ok():
                 idle = True
@@ -105,7 +107,7 @@ class DirectReader:
                     if message is not None:
                         idle = False
                         if callback is not None:
-                            callback(message)
+                            self._hand(subscription, callback, message)
                 if idle:
                     self._wait(POLL_S)
         except Exception as err:
@@ -113,6 +115,13 @@ class DirectReader:
                 self.error = err
                 self.node.get_logger().error(f"{type(err).__name__}: {err}")
                 self.node.context.try_shutdown()
+
+    def _hand(self, subscription, callback: Callback, message) -> None:
+        try:
+            callback(message)
+        except ValueError as err:
+            self.node.get_logger().error(f"dropped a malformed message on "
+                                         f"{subscription.topic_name}: {err}")
 
     def _take_one(self, subscription):
         try:

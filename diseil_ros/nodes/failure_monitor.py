@@ -69,11 +69,17 @@ class FailureMonitor(Node):
                 self._ignore(msg.rollout_id)
             return
         anchors = rows(msg.privileged, msg.privileged_dim)
+        if len(anchors) != len(msg.episode_ids):
+            raise ValueError(f"step {msg.step} of rollout {msg.rollout_id}: {len(anchors)} "
+                             f"privileged states for {len(msg.episode_ids)} episodes")
         with self.lock:
             for i, episode_id in enumerate(msg.episode_ids):
                 self.traces[msg.rollout_id][episode_id].anchors[msg.step] = anchors[i]
 
     def _on_loss(self, msg: StepLossBatch) -> None:
+        if len(msg.losses) != len(msg.episode_ids):
+            raise ValueError(f"step {msg.step} of rollout {msg.rollout_id}: {len(msg.losses)} "
+                             f"losses for {len(msg.episode_ids)} episodes")
         with self.lock:
             if msg.rollout_id in self.ignored:
                 return
@@ -86,9 +92,14 @@ class FailureMonitor(Node):
                 self._ignore(msg.rollout_id)
                 return
             self.ignored.discard(msg.rollout_id)
+            n = len(msg.episode_ids)
             configs = rows(msg.configs, msg.config_length)
             ended = msg.event == EpisodeEvents.END
             finals = rows(msg.final_states, msg.state_length) if ended else None
+            if len(configs) != n or (ended and not len(finals) == len(msg.success)
+                                     == len(msg.lengths) == n):
+                raise ValueError(f"rollout {msg.rollout_id}: the events of {n} episodes do not "
+                                 f"carry one configuration (and, at the end, one outcome) each")
             for i, episode_id in enumerate(msg.episode_ids):
                 trace = self.traces[msg.rollout_id][episode_id]
                 trace.config = configs[i]

@@ -89,6 +89,31 @@ def test_the_reader_thread_hands_each_subscription_its_own_messages(context):
     assert reader.error is None
 
 
+def test_a_message_its_callback_refuses_is_dropped_and_the_next_one_handed_on(context):
+    reader = DirectReader(context, "reader")
+    handed = []
+
+    def refuse_odd_steps(msg):
+        if msg.step % 2:
+            raise ValueError(f"step {msg.step} is malformed")
+        handed.append(msg.step)
+
+    reader.subscribe(StepLossBatch, "/t/loss", STREAM_QOS, refuse_odd_steps)
+    node, pub = _publisher(context, StepLossBatch, "/t/loss")
+    reader.start()
+    try:
+        assert wait_for_subscribers(pub, 1, 10.0, context)
+        for step in range(5):
+            pub.publish(StepLossBatch(rollout_id=1, step=step))
+        deadline = time.monotonic() + 10
+        while len(handed) < 3 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert handed == [0, 2, 4] and reader.error is None and context.ok()
+    finally:
+        reader.destroy()
+        node.destroy_node()
+
+
 FAILING_NODE = """
 from rclpy.node import Node
 from diseil_ros.msg import StepLossBatch
@@ -106,17 +131,17 @@ class FailingNode(Node):
         self.create_timer(0.1, lambda: self.pub.publish(StepLossBatch(step=3)))
 
     def _fail(self, msg):
-        raise ValueError(f"cannot handle step {msg.step}")
+        raise RuntimeError(f"cannot handle step {msg.step}")
 
 spin(FailingNode)
 """
 
 
-def test_an_error_in_a_reader_callback_ends_the_node_with_that_error(domain):
+def test_an_error_other_than_a_refused_message_ends_the_node_with_that_error(domain):
     result = subprocess.run([sys.executable, "-c", FAILING_NODE], env=ros_env(domain),
                             capture_output=True, text=True, timeout=60)
     assert result.returncode != 0
-    assert "ValueError: cannot handle step 3" in result.stderr
+    assert "RuntimeError: cannot handle step 3" in result.stderr
 
 
 def test_take_refuses_a_reader_of_several_subscriptions(context):

@@ -117,6 +117,33 @@ def test_failure_monitor_rejects_an_unknown_rollout(graph):
     assert children.dead() is None
 
 
+def test_failure_monitor_drops_malformed_stream_messages_and_keeps_serving(graph):
+    from diseil_ros.msg import EpisodeEvents, StepLossBatch
+    from diseil_ros.nodes.runtime import wait_for_subscribers
+    from diseil_ros.nodes.sim_bridge import STREAM_QOS
+    from diseil_ros.srv import GetFailures
+
+    node, children = graph
+    events = node.create_publisher(EpisodeEvents, topics.EPISODE_EVENTS, STREAM_QOS)
+    losses = node.create_publisher(StepLossBatch, topics.STEP_LOSS, STREAM_QOS)
+    assert wait_for_subscribers(events, 1, 30.0) and wait_for_subscribers(losses, 1, 30.0)
+    events.publish(EpisodeEvents(rollout_id=7, event=EpisodeEvents.END, purpose=topics.WATCHED,
+                                 episode_ids=[0, 1], config_length=10, configs=[0.0] * 10,
+                                 success=[False], lengths=[3, 3]))
+    losses.publish(StepLossBatch(rollout_id=7, step=0, episode_ids=[0, 1], losses=[0.5]))
+    client = _client(node, GetFailures, topics.GET_FAILURES)
+    res = call(client, GetFailures.Request(rollout_id=7, eta=0.1, run_length=2,
+                                           episode_ids=[0, 1], timeout_s=0.5), 30)
+    assert not res.ok and "incomplete" in res.message
+    assert children.dead() is None
+    wanted = [f"dropped a malformed message on {t}" for t in (topics.EPISODE_EVENTS,
+                                                                topics.STEP_LOSS)]
+    log_file, deadline = children.log_dir / "failure_monitor.log", time.monotonic() + 10
+    while not all(w in log_file.read_text() for w in wanted) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert all(w in log_file.read_text() for w in wanted), log_file.read_text()[-800:]
+
+
 def test_clusterer_and_prescriber_reject_malformed_records(graph):
     from diseil_ros.msg import FailureRecord, ModeSet
     from diseil_ros.srv import CheckConstraint, Partition, Prescribe
