@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
 import time
 import weakref
@@ -78,7 +79,7 @@ def declare_run_config(node, prefixes: Iterable[str] = ("",)) -> RunConfig:
 
 
 def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None:
-    """rclpy.init, build the node, spin until shutdown, clean up.
+    """rclpy.init, build the node, spin until shutdown, clean up, end the process.
 
     Every node object gets its own SingleThreadedExecutor on its own thread: a node's
     ``io`` companion (clients) keeps being served while a service callback of the main
@@ -87,9 +88,16 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
     lock-step streams bypass executors altogether: a node's ``readers`` (DirectReader)
     are started here and stopped before anything is destroyed; an error in one of their
     callbacks ends the node like an error in an executor's callback.
+
+    After a clean teardown, which destroys the nodes and the context (and with it the DDS
+    participant and any shared-memory files), the process ends with ``os._exit``: what is
+    left is the interpreter's own finalization, 0.2-0.5 s a node here (torch's the
+    longest), which six nodes stopping together on two cores made about a second at the end
+    of every run. A node that fails still ends the ordinary way, with its traceback.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.utilities import get_default_context
 
     ros_environment()
     rclpy.init(args=args)
@@ -132,9 +140,13 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
             for n in nodes:
                 n.destroy_node()
             rclpy.try_shutdown()
+            get_default_context().destroy()
     failed = next((reader.error for reader in readers if reader.error), None)
     if failed is not None:
         raise failed
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 @contextmanager
