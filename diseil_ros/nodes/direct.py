@@ -30,13 +30,11 @@ def _unused(_: Any = None) -> None:
 
 class DirectReader:
     def __init__(self, context, name: str) -> None:
-        from rclpy.impl.implementation_singleton import rclpy_implementation
         from rclpy.node import Node
 
         self.node = Node(name, context=context)
         self._subscriptions: list[tuple[Any, Callback | None]] = []
         self._wake = self.node.create_guard_condition(_unused)
-        self._wait_set_type = rclpy_implementation.WaitSet
         self._wait_set = None
         self._stopped = threading.Event()
         self._thread: threading.Thread | None = None
@@ -63,7 +61,7 @@ class DirectReader:
             if message is not None:
                 return message
             remaining = deadline - time.monotonic()
-            if remaining <= 0 or self._stopped.is_set() or not self.node.context.ok():
+            if remaining <= 0 or self._finished():
                 return None
             self._wait(min(remaining, POLL_S))
 
@@ -100,7 +98,7 @@ class DirectReader:
         context is shut down so that the main executor stops and whoever depends on this
         node sees it gone."""
         try:
-            while not self._stopped.is_set() and self.node.context.ok():
+            while not self._finished():
                 idle = True
                 for subscription, callback in self._subscriptions:
                     message = self._take_one(subscription)
@@ -111,7 +109,7 @@ class DirectReader:
                 if idle:
                     self._wait(POLL_S)
         except Exception as err:
-            if self.node.context.ok() and not self._stopped.is_set():
+            if not self._finished():
                 self.error = err
                 self.node.get_logger().error(f"{type(err).__name__}: {err}")
                 self.node.context.try_shutdown()
@@ -127,18 +125,20 @@ class DirectReader:
         try:
             taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
         except Exception:  # the context was shut down under the take
-            if self.node.context.ok() and not self._stopped.is_set():
+            if not self._finished():
                 raise
             return None
         return None if taken is None else taken[0]
 
     def _wait(self, seconds: float) -> None:
         """Block until a subscription has data, ``seconds`` pass or the reader is stopped."""
-        if self._stopped.is_set() or not self.node.context.ok():
+        if self._finished():
             return
         if self._wait_set is None:
-            self._wait_set = self._wait_set_type(len(self._subscriptions), 1, 0, 0, 0, 0,
-                                                 self.node.context.handle)
+            from rclpy.impl.implementation_singleton import rclpy_implementation
+
+            self._wait_set = rclpy_implementation.WaitSet(len(self._subscriptions), 1, 0, 0, 0,
+                                                          0, self.node.context.handle)
         wait_set = self._wait_set
         try:
             wait_set.clear_entities()
@@ -147,5 +147,9 @@ class DirectReader:
             wait_set.add_guard_condition(self._wake.handle)
             wait_set.wait(int(seconds * 1e9))
         except Exception:  # the context was shut down under the wait
-            if self.node.context.ok() and not self._stopped.is_set():
+            if not self._finished():
                 raise
+
+    def _finished(self) -> bool:
+        """Stopped, or its context shut down: nothing more is taken or waited for."""
+        return self._stopped.is_set() or not self.node.context.ok()

@@ -86,8 +86,9 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
     node blocks on it. rclpy's MultiThreadedExecutor was measured at 60-160 ms per topic
     round trip on this machine against about 1 ms for a SingleThreadedExecutor. The
     lock-step streams bypass executors altogether: a node's ``readers`` (DirectReader)
-    are started here and stopped before anything is destroyed; an error in one of their
-    callbacks ends the node like an error in an executor's callback.
+    are started here and stopped before anything is destroyed; a message their callback
+    refuses with ValueError is logged and dropped, any other error in it ends the node
+    like an error in an executor's callback.
 
     After a clean teardown, which destroys the nodes and the context (and with it the DDS
     participant and any shared-memory files), the process ends with ``os._exit``: what is

@@ -4,7 +4,8 @@ Each step it publishes one ObservationBatch (observations and privileged state o
 live episode) and waits for the ActionBatch of the controller named in the request (the
 policy node or the expert relay), as fast as the simulator allows: the rollout service
 takes the actions itself, straight from the subscription's wait set (nodes.direct).
-The episodes' starts and ends go out as one EpisodeEvents message each. Services: rollout, reset to a configuration, restore an anchor.
+The episodes' starts and ends go out as one EpisodeEvents message each. Services:
+rollout, reset to a configuration, restore an anchor.
 """
 from __future__ import annotations
 
@@ -102,8 +103,9 @@ class SimBridge(Node):
         A screening rollout, whose every event and step the failure monitor must read
         once, waits up to the step timeout and is refused if the monitor is not there.
         """
-        obs = self.obs_pubs[self._stream(controller, purpose)]
-        if purpose != topics.WATCHED or controller != "policy":
+        stream = self._stream(controller, purpose)
+        obs = self.obs_pubs[stream]
+        if stream != "screening":
             wait_for_subscribers(obs, self.min_subscribers, 5.0, self.context)
             return
         # the policy and the failure monitor read the observations; the monitor the events
@@ -170,15 +172,13 @@ class SimBridge(Node):
                                    ignore_horizon=expert)
             step += 1
         final = self.task.anchor(state)
+        successes, steps_taken = [bool(s) for s in state.success], [int(n) for n in lengths]
         events.event = EpisodeEvents.END
-        events.success = [bool(s) for s in state.success]
-        events.lengths = [int(n) for n in lengths]
+        events.success, events.lengths = successes, steps_taken
         events.state_length = final.shape[1]
         events.final_states = f64_field(final.ravel())
         self.event_pub.publish(events)
-        res.episode_ids = ids
-        res.successes = [bool(s) for s in state.success]
-        res.lengths = [int(n) for n in lengths]
+        res.episode_ids, res.successes, res.lengths = ids, successes, steps_taken
         if req.record_trajectory:
             if not recorded_actions:
                 raise ValueError("the episode was already finished")
