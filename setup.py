@@ -17,6 +17,7 @@ setup(
         "pydantic>=2.6",
         "pyyaml>=6",
         "tqdm>=4.60",
+        "setproctitle>=1.3",
         "rosbags>=0.11",
         "mcap>=1.1",
     ],

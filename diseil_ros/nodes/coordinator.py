@@ -27,6 +27,8 @@ import yaml
 from diseil_ros.acquisition.base import SCREENING_POOLS, no_failure_reason
 from diseil_ros.config import RunConfig, to_ros_parameters
 from diseil_ros.nodes import topics
+from diseil_ros.nodes.children import (ForkedNode, NodeProcess, can_fork, node_command,
+                                       read_in_child)
 from diseil_ros.nodes.runtime import (PARENT_ENV, PeerDied, ServiceTimeout, call,
                                       declare_run_config, ros_environment, spinning_node)
 from diseil_ros.nodes.shm import clean_orphaned_segments
@@ -41,6 +43,10 @@ D0_NEEDS = (["rollout", "demonstrate"],
             [(topics.EXPERT_OBSERVATIONS, "subscribers", 1), (topics.ACTIONS, "publishers", 1),
              (topics.ACTIONS, "subscribers", 1)])
 FIT_NEEDS = (["fit"], [(topics.OBSERVATIONS, "subscribers", 1), (topics.ACTIONS, "publishers", 2)])
+# The nodes only the rounds need start once D0 is collected: by then sim_bridge and
+# expert_relay are idle and the policy is still loading torch, so they load on the core the
+# policy leaves free instead of beside it (on two cores: graph run 19.7 -> 19.3 s, seed 0).
+LATER_NODES = ("failure_monitor", "clusterer", "prescriber")
 ROUND_NEEDS = (["loss", "failures", "partition", "prescribe"],
                [(topics.SCREENING_OBSERVATIONS, "subscribers", 2),
                 (topics.STEP_LOSS, "subscribers", 1),
@@ -58,26 +64,50 @@ def pick_domain_id() -> None:
 
 
 class Children:
-    """The six node processes this coordinator started."""
+    """The six node processes this coordinator started (forked where it can: see children).
 
-    def __init__(self, params_file: Path, log_dir: Path) -> None:
-        self.procs: dict[str, subprocess.Popen] = {}
-        log_dir.mkdir(parents=True, exist_ok=True)
-        for name in CHILDREN:
-            log = open(log_dir / f"{name}.log", "wb")
-            self.procs[name] = subprocess.Popen(
-                [sys.executable, "-m", f"diseil_ros.nodes.{name}", "--ros-args",
-                 "--params-file", str(params_file)],
-                stdout=log, stderr=subprocess.STDOUT,
-                env={**os.environ, PARENT_ENV: str(os.getpid())})
-            log.close()
+    The nodes in ``later`` start only on ``start_later``: forked ones are forked now and
+    held (this process cannot fork once it runs ROS itself), the others are started then.
+    """
+
+    def __init__(self, params_file: Path, log_dir: Path, later: tuple[str, ...] = (),
+                 fork: bool | None = None) -> None:
+        """``fork``: fork the nodes (None: wherever ``can_fork`` allows)."""
+        self.procs: dict[str, NodeProcess] = {}
+        self.forked = can_fork() if fork is None else fork
+        if self.forked and not can_fork():
+            raise RuntimeError("this process has loaded rclpy and can no longer fork nodes")
         self.log_dir = log_dir
+        self.ros_args = ["--ros-args", "--params-file", str(params_file)]
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.later = [name for name in CHILDREN if name in later]
+        for name in CHILDREN:
+            if self.forked:
+                self.procs[name] = ForkedNode(name, node_command(name, self.ros_args),
+                                              log_dir / f"{name}.log", held=name in self.later)
+            elif name not in self.later:
+                self._start(name)
+
+    def _start(self, name: str) -> None:
+        with open(self.log_dir / f"{name}.log", "wb") as log:
+            self.procs[name] = subprocess.Popen(
+                node_command(name, self.ros_args), stdout=log, stderr=subprocess.STDOUT,
+                env={**os.environ, PARENT_ENV: str(os.getpid())})
+
+    def start_later(self) -> None:
+        for name in self.later:
+            if self.forked:
+                self.procs[name].release()
+            else:
+                self._start(name)
+        self.later = []
 
     def dead(self) -> str | None:
         for name, proc in self.procs.items():
             code = proc.poll()
             if code is not None:
-                tail = (self.log_dir / f"{name}.log").read_text(errors="replace")[-800:]
+                log = self.log_dir / f"{name}.log"
+                tail = log.read_text(errors="replace")[-800:] if log.exists() else "(no log)"
                 return f"node {name} (pid {proc.pid}) exited with code {code}; its log ends:\n{tail}"
         return None
 
@@ -85,6 +115,10 @@ class Children:
         return {name: proc.pid for name, proc in self.procs.items()}
 
     def stop(self, grace: float = 5.0) -> None:
+        for name in self.later:
+            if self.forked:
+                self.procs[name].release(start=False)
+        self.later = []
         for proc in self.procs.values():
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
@@ -218,6 +252,9 @@ class GraphRun:
         d0 = [self.demonstrate(0, c, None) for c in task.sample_configs(streams.d0, cfg.d0_size,
                                                                           exclude=excluded)]
         expert_seconds = time.perf_counter() - t0
+        if self.children is not None and self.children.later:
+            self.children.start_later()
+            write_manifest(self.out, cfg, self.run_id, False, self.children)
         self.wait_for_graph(*FIT_NEEDS)
         t_shared = time.perf_counter()
         fit = self.call("fit", Fit.Request(seed=streams.policy_seed(0), reset_dataset=True,
@@ -334,6 +371,7 @@ def write_manifest(out: Path, cfg: RunConfig, run_id: str, attach: bool,
         "config": cfg.model_dump(), "seed": cfg.seed, "attach": attach,
         "ros_domain_id": os.environ.get("ROS_DOMAIN_ID"),
         "nodes": children.pids() if children else {},
+        "nodes_started_by": ("fork" if children.forked else "exec") if children else "attach",
         "versions": package_versions(), "command": sys.argv,
     }
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
@@ -361,7 +399,7 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
                         f"{time.strftime('%Y%m%d-%H%M%S')}-{uuid.uuid4().hex[:6]}")
     params = out / "params.yaml"
     params.write_text(yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False))
-    children = None if attach else Children(params, out / "logs")
+    children = None if attach else Children(params, out / "logs", later=LATER_NODES)
     try:
         with spinning_node("coordinator", args) as node:
             write_manifest(out, cfg, run_id, attach, children)
@@ -380,6 +418,29 @@ class CoordinatorNode:
 
     @staticmethod
     def read(args: list[str] | None) -> tuple[RunConfig, dict[str, Any]]:
+        """The run config and the coordinator's own parameters, read by rclpy (params
+        files, ``-p``), in a forked child where this process can fork: rclpy loaded here
+        would leave the nodes to be started as new interpreters (see children)."""
+        if not can_fork():
+            return CoordinatorNode._read(args)
+        try:
+            reply = read_in_child(lambda: CoordinatorNode._reply(args))
+        except ChildProcessError as err:
+            raise RunFailed(f"reading the parameters failed: {err}") from None
+        if "error" in reply:
+            raise (RunFailed if reply["error"] == "RunFailed" else ValueError)(reply["error_message"])
+        return RunConfig.model_validate(reply["config"]), reply["extra"]
+
+    @staticmethod
+    def _reply(args: list[str] | None) -> dict[str, Any]:
+        try:
+            cfg, extra = CoordinatorNode._read(args)
+        except (RunFailed, ValueError) as err:
+            return {"error": type(err).__name__, "error_message": str(err)}
+        return {"config": cfg.model_dump(mode="json"), "extra": extra}
+
+    @staticmethod
+    def _read(args: list[str] | None) -> tuple[RunConfig, dict[str, Any]]:
         import rclpy
         from rclpy.node import Node
 

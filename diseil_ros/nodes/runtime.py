@@ -21,15 +21,25 @@ PARENT_ENV = "DISEIL_COORDINATOR_PID"
 # Seconds a node's teardown (executors, nodes, context) may take before the process ends.
 TEARDOWN_LIMIT_S = 10
 
+# Fast DDS participant profile under config/ (see ros_environment).
+FASTDDS_PROFILE = "fastdds_profile.xml"
+
 
 def ros_environment() -> None:
-    """Keep DDS traffic on this machine and off shared memory unless told otherwise.
+    """Keep DDS traffic on this machine and off shared memory unless told otherwise, and
+    give Fast DDS the package's participant profile (config/fastdds_profile.xml: shorter
+    periodic announcements, so a node that starts is discovered within half a second)
+    unless a profile file is named already.
 
     Fast DDS's shared-memory transport leaves /dev/shm/fastrtps_* files behind when a
     process is killed; UDP on loopback leaves nothing and is fast enough for lock-step.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
+    if not {"FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE"} & set(os.environ):
+        from diseil_ros.paths import config_dir
+
+        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(config_dir() / FASTDDS_PROFILE)
 
 
 def _range(field_info) -> tuple[float | None, float | None]:

@@ -49,6 +49,7 @@ def test_run_writes_summary_manifest_and_one_bag_per_round(graph_run):
     assert manifest["config"]["budget"] == BUDGET and manifest["seed"] == 0
     assert set(manifest["nodes"]) == {"sim_bridge", "policy", "failure_monitor", "clusterer",
                                       "prescriber", "expert_relay"}
+    assert manifest["nodes_started_by"] == "fork"  # the parameters were read in a child
     assert {"torch", "numpy", "python"} <= set(manifest["versions"])
     assert [p.name for p in round_bags(out)] == [f"round_{r:03d}" for r in range(BUDGET + 1)]
     assert summary["demonstrations_used"] == BUDGET

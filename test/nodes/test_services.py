@@ -27,7 +27,7 @@ def graph(tmp_path_factory):
     params.write_text(yaml.safe_dump(to_ros_parameters(load_config())))
     saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
     os.environ.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    children = Children(params, tmp / "logs")
+    children = Children(params, tmp / "logs", fork=False)  # the fork path: test_graph
     try:
         with spinning_node("probe", domain_id=domain) as node:
             yield node, children
