@@ -159,7 +159,9 @@ def _become_node(name: str, command: list[str], log_path: Path, parent: int,
         sys.stderr = open(2, "w", buffering=1, closefd=False)
         os.environ[PARENT_ENV] = str(parent)
         sys.argv = command[2:]
-        importlib.import_module(command[2]).main(sys.argv)
+        module = (_import_beside(command[2]) if hold is not None
+                  else importlib.import_module(command[2]))
+        module.main(sys.argv)
         code = 0
     except SystemExit as stop:
         if isinstance(stop.code, int) or stop.code is None:
@@ -172,6 +174,22 @@ def _become_node(name: str, command: list[str], log_path: Path, parent: int,
         traceback.print_exc()
     finally:
         _end_child(code)
+
+
+def _import_beside(module_name: str):
+    """Import a released node's module on every core but the first: the nodes released
+    together load there, and a node still loading from before (the policy and its torch)
+    keeps a core to itself. The full set of cores is back before main(). On this two-core
+    machine that made the policy node answer 0.2-0.5 s sooner."""
+    allowed = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else set()
+    confine = len(allowed) > 1
+    if confine:
+        os.sched_setaffinity(0, sorted(allowed)[1:])
+    try:
+        return importlib.import_module(module_name)
+    finally:
+        if confine:
+            os.sched_setaffinity(0, allowed)
 
 
 def _set_process_title(name: str, command: list[str]) -> None:

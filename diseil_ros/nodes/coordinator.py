@@ -123,10 +123,12 @@ class Children:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
         deadline = time.monotonic() + grace
-        for proc in self.procs.values():
+        for name, proc in self.procs.items():
             try:
                 proc.wait(max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
+                print(f"coordinator: node {name} (pid {proc.pid}) did not stop within {grace:.0f} s "
+                      "of SIGINT; killed", file=sys.stderr)
                 proc.kill()
                 proc.wait()
 

@@ -248,6 +248,9 @@ def spinning_node(name: str, args: list[str] | None = None, domain_id: int | Non
     finally:
         executor.shutdown()
         spinner.join(timeout=5)
+        if spinner.is_alive():
+            print(f"{name}: its executor thread did not stop within 5 s; going on without it",
+                  file=sys.stderr)
         node.destroy_node()
         rclpy.try_shutdown(context=context)
 

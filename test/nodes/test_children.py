@@ -17,9 +17,12 @@ from .conftest import wait_for
 FAKE_NODE = textwrap.dedent("""
     import json, os, sys, time
 
+    IMPORTED_ON = sorted(os.sched_getaffinity(0))
+
     def main(argv):
         with open(argv[argv.index("--out") + 1], "w") as f:
-            json.dump({"argv": argv, "parent": os.environ.get("DISEIL_COORDINATOR_PID")}, f)
+            json.dump({"argv": argv, "parent": os.environ.get("DISEIL_COORDINATOR_PID"),
+                       "imported_on": IMPORTED_ON, "runs_on": sorted(os.sched_getaffinity(0))}, f)
         print("fake node ran", flush=True)
         if "--exit" in argv:
             sys.exit(int(argv[argv.index("--exit") + 1]))
@@ -96,12 +99,16 @@ def test_a_held_node_shows_as_the_node_and_starts_only_when_released(tmp_path):
                       title=Path(f"/proc/{node.pid}/cmdline").read_bytes().replace(b"\\0", b" ").decode(),
                       comm=Path(f"/proc/{node.pid}/comm").read_text().strip())
         node.release()
-        report(before=before, code=node.wait(30), ran=ran("held") is not None)
+        report(before=before, code=node.wait(30), ran=ran("held"), cores=sorted(os.sched_getaffinity(0)))
     """)
     assert out["before"]["alive"] and not out["before"]["ran"]
+    cores = out["cores"]
+    assert out["ran"]["imported_on"] == (cores[1:] if len(cores) > 1 else cores), \
+        "a released node loads beside the first core"
+    assert out["ran"]["runs_on"] == cores
     assert out["before"]["title"].startswith("python -m fake_node --out ")
     assert out["before"]["comm"] == "fake_node"
-    assert out["code"] == 0 and out["ran"]
+    assert out["code"] == 0
 
 
 def test_a_held_node_that_is_not_started_ends_without_running(tmp_path):
