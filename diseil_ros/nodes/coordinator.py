@@ -81,6 +81,7 @@ class Children:
         self.ros_args = ["--ros-args", "--params-file", str(params_file)]
         log_dir.mkdir(parents=True, exist_ok=True)
         self.later = [name for name in CHILDREN if name in later]
+        self.interrupted = False
         for name in CHILDREN:
             if self.forked:
                 self.procs[name] = ForkedNode(name, node_command(name, self.ros_args),
@@ -114,14 +115,20 @@ class Children:
     def pids(self) -> dict[str, int]:
         return {name: proc.pid for name, proc in self.procs.items()}
 
-    def stop(self, grace: float = 5.0) -> None:
+    def interrupt(self) -> None:
+        """Tell every node to stop (SIGINT, once), without waiting for it."""
         for name in self.later:
             if self.forked:
                 self.procs[name].release(start=False)
         self.later = []
-        for proc in self.procs.values():
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
+        if not self.interrupted:
+            self.interrupted = True
+            for proc in self.procs.values():
+                if proc.poll() is None:
+                    proc.send_signal(signal.SIGINT)
+
+    def stop(self, grace: float = 5.0) -> None:
+        self.interrupt()
         deadline = time.monotonic() + grace
         for name, proc in self.procs.items():
             try:
@@ -160,8 +167,8 @@ class GraphRun:
     def alive(self) -> str | None:
         return self.children.dead() if self.children is not None else None
 
-    def call(self, name: str, request):
-        response = call(self.clients[name], request, self.deadline(name), self.alive)
+    def call(self, name: str, request, meanwhile: Callable[[], None] | None = None):
+        response = call(self.clients[name], request, self.deadline(name), self.alive, meanwhile)
         ok = getattr(response, "ok", True)
         if not ok:
             raise RunFailed(f"{self.clients[name].srv_name} refused the request: {response.message}")
@@ -230,8 +237,8 @@ class GraphRun:
     # the run ----------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
         from diseil_ros.msg import RoundReport, RunInfo
-        from diseil_ros.recording.bags import RoundBag
-        from diseil_ros.recording.replay import summary_from_run
+        from diseil_ros.recording.bags import RoundBag, prepare_recording, round_bag_path
+        from diseil_ros.recording.replay import ReadAhead, summary_from_run
         from diseil_ros.runner.seeds import SeedStreams
         from diseil_ros.srv import Fit, GetFailures, Partition, Prescribe, TrajectoryLoss
         from diseil_ros.tasks import make_task
@@ -257,6 +264,7 @@ class GraphRun:
         if self.children is not None and self.children.later:
             self.children.start_later()
             write_manifest(self.out, cfg, self.run_id, False, self.children)
+        prepare_recording()  # while the policy node is still loading
         self.wait_for_graph(*FIT_NEEDS)
         t_shared = time.perf_counter()
         fit = self.call("fit", Fit.Request(seed=streams.policy_seed(0), reset_dataset=True,
@@ -278,6 +286,7 @@ class GraphRun:
 
         used = 0
         round_index = 0
+        read_ahead = ReadAhead()
         while used < cfg.budget:
             round_index += 1
             rollout_seconds = flag_seconds = 0.0
@@ -322,8 +331,11 @@ class GraphRun:
             used += 1
 
             t_shared = time.perf_counter()
+            # the previous round's bag is decoded for the summary while the policy refits
             fit = self.call("fit", Fit.Request(seed=streams.policy_seed(round_index),
-                                               demonstrations=[demo]))
+                                               demonstrations=[demo]),
+                            meanwhile=lambda: read_ahead.prefetch(round_bag_path(self.out,
+                                                                                 round_index - 1)))
             evaluation = self.evaluate(round_index, heldout)
             evaluation.demonstrations = used
             shared = time.perf_counter() - t_shared
@@ -350,7 +362,9 @@ class GraphRun:
                 f"round {round_index}: {len(failures)} failures, k={modes.k}, "
                 f"{prescription.kind} ep{list(prescription.cited_episode_ids)}, "
                 f"held-out SR {evaluation.success_rate:.3f}")
-        return summary_from_run(self.out)
+        if self.children is not None:
+            self.children.interrupt()  # they stop while the summary is read back
+        return summary_from_run(self.out, read=read_ahead)
 
 
 def package_versions() -> dict[str, str]:

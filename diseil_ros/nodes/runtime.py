@@ -300,7 +300,8 @@ def serve(node, srv_type, name: str, handler: Callable[[Any, Any], Any]):
     return node.create_service(srv_type, name, callback)
 
 
-def call(client, request, timeout: float, alive: Callable[[], str | None] | None = None):
+def call(client, request, timeout: float, alive: Callable[[], str | None] | None = None,
+         meanwhile: Callable[[], None] | None = None):
     """Call a service and wait for the reply in this thread (an executor spins elsewhere).
 
     A client's first call is preceded by probes, repeated until one is answered: Fast DDS
@@ -308,7 +309,8 @@ def call(client, request, timeout: float, alive: Callable[[], str | None] | None
     reply reader, and a reply sent then is dropped ("failed to send response (timeout)"),
     which would leave a request that is not safe to repeat unanswered for good. ``alive``
     returns a message when a peer this call depends on has died; the wait then stops at
-    once with PeerDied instead of running into the timeout.
+    once with PeerDied instead of running into the timeout. ``meanwhile`` is run once the
+    request is sent, before the wait: work for this thread while the server is busy.
     """
     deadline = time.monotonic() + timeout
     while not client.service_is_ready():
@@ -323,17 +325,20 @@ def call(client, request, timeout: float, alive: Callable[[], str | None] | None
         elif time.monotonic() > deadline:
             raise ServiceTimeout(f"service {client.srv_name} answered no probe within "
                                  f"{timeout:.0f} s")
-    result = _answer(client, request, deadline, alive)
+    result = _answer(client, request, deadline, alive, meanwhile)
     if result is None:
         raise ServiceTimeout(f"service {client.srv_name} did not answer within {timeout:.0f} s")
     return result
 
 
-def _answer(client, request, deadline: float, alive: Callable[[], str | None] | None):
+def _answer(client, request, deadline: float, alive: Callable[[], str | None] | None,
+            meanwhile: Callable[[], None] | None = None):
     """Send one request; its reply, or None if none came by ``deadline``."""
     done = threading.Event()
     future = client.call_async(request)
     future.add_done_callback(lambda _: done.set())
+    if meanwhile is not None:
+        meanwhile()
     while not done.wait(0.05):
         _check(client, alive)
         if time.monotonic() > deadline:

@@ -45,6 +45,21 @@ def typestore():
     return store
 
 
+@lru_cache(maxsize=None)
+def definition(name: str) -> tuple[str, str]:
+    """(message definition, RIHS01 hash) of one of our types, computed once per process
+    rather than once per connection of every round's bag."""
+    store = typestore()
+    return store.generate_msgdef(msgtype(name), ros_version=2)[0], store.hash_rihs01(msgtype(name))
+
+
+def prepare_recording() -> None:
+    """Build the typestore and every recorded type's definition now (0.2 s) rather than
+    when the first bag is written."""
+    for name in set(TOPICS.values()):
+        definition(name)
+
+
 def round_bag_path(run_dir: str | Path, round_index: int) -> Path:
     return Path(run_dir) / f"round_{round_index:03d}"
 
@@ -70,8 +85,9 @@ class RoundBag:
         if topic not in TOPICS:
             raise KeyError(f"{topic} is not a recorded topic")
         if topic not in self.connections:
+            msgdef, rihs01 = definition(TOPICS[topic])
             self.connections[topic] = self.writer.add_connection(
-                topic, msgtype(TOPICS[topic]), typestore=typestore())
+                topic, msgtype(TOPICS[topic]), msgdef=msgdef, rihs01=rihs01)
         self.writer.write(self.connections[topic], stamp_ns or time.time_ns(), data)
 
     def close(self) -> None:

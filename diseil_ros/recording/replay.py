@@ -2,14 +2,14 @@
 
 Decoding uses mcap_ros2 and the schemas embedded in each bag (no ROS build needed). It
 also copes with what rosbags' CDR reader rejects (empty float64[] at an offset of 4 mod 8).
-The coordinator writes its own summary.json with this same function, so a replay
-reproduces the live summary exactly.
+The coordinator writes its own summary.json with this same function, from the same bag
+files, so a replay reproduces the live summary exactly.
 """
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import yaml
 from mcap.reader import make_reader
@@ -97,9 +97,30 @@ def _round(bag: dict[str, list[Any]], where: Path) -> dict[str, Any]:
     }
 
 
-def summary_from_run(run_dir: str | Path) -> dict[str, Any]:
+class ReadAhead:
+    """Round bags decoded ahead of the summary, with ``read_bag`` itself: a coordinator
+    decodes each finished round while it waits for the next fit, and the summary at the end
+    of the run then decodes only the last round (0.2 s less at the end of a B = 20 run)."""
+
+    def __init__(self) -> None:
+        self._decoded: dict[Path, dict[str, list[Any]]] = {}
+
+    def prefetch(self, bag_dir: str | Path) -> None:
+        path = Path(bag_dir)
+        if path not in self._decoded and path.is_dir():
+            self._decoded[path] = read_bag(path)
+
+    def __call__(self, bag_dir: str | Path) -> dict[str, list[Any]]:
+        path = Path(bag_dir)
+        return self._decoded.pop(path) if path in self._decoded else read_bag(path)
+
+
+def summary_from_run(run_dir: str | Path,
+                     read: Callable[[Path], dict[str, list[Any]]] = read_bag) -> dict[str, Any]:
+    """The run's summary from its round bags, each decoded by ``read`` (read_bag, or a
+    ReadAhead that holds some already)."""
     bags = round_bags(run_dir)
-    first = read_bag(bags[0])
+    first = read(bags[0])
     info = _one(first, "/diseil/run_info", bags[0])
     initial = _one(first, "/diseil/evaluation", bags[0])
     initial_report = _one(first, "/diseil/round_report", bags[0])
@@ -108,7 +129,7 @@ def summary_from_run(run_dir: str | Path) -> dict[str, Any]:
     stopped_early = None
     last_report = initial_report
     for path in bags[1:]:
-        bag = read_bag(path)
+        bag = read(path)
         report = _one(bag, "/diseil/round_report", path)
         last_report = report
         if report.stopped:
