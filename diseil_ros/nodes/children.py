@@ -31,7 +31,7 @@ import sys
 import time
 import traceback
 from pathlib import Path
-from typing import Any, Callable, NoReturn, Protocol
+from typing import Any, Callable, Protocol
 
 from diseil_ros.nodes.runtime import PARENT_ENV
 
@@ -78,12 +78,8 @@ class ForkedNode:
         if held:
             hold_read, self._hold = os.pipe()
             _hold_pipes.add(self._hold)
-        sys.stdout.flush()
-        sys.stderr.flush()
         parent = os.getpid()
-        pid = os.fork()
-        if pid == 0:
-            _become_node(name, command, log_path, parent, hold_read)
+        pid = _fork(lambda: _become_node(name, command, log_path, parent, hold_read))
         if hold_read is not None:
             os.close(hold_read)
         self.pid = pid
@@ -130,38 +126,21 @@ class ForkedNode:
         self.send_signal(signal.SIGKILL)
 
 
-def _end_child(code: int) -> NoReturn:
-    """End a forked child without running the parent's exit handlers or finalizers."""
-    try:
-        sys.stdout.flush()
-        sys.stderr.flush()
-    finally:
-        os._exit(code)
-
-
-def _become_node(name: str, command: list[str], log_path: Path, parent: int,
-                 hold: int | None) -> NoReturn:
-    """The child's side of ForkedNode: wait if held, output to the node's log, then the
-    node's main(). It never returns into the coordinator's code."""
+def _fork(child: Callable[[], None]) -> int:
+    """Fork and return the child's pid; the child runs ``child`` and ends with its outcome
+    as exit code (0; SystemExit's code; 130 on Ctrl-C; 1, with the traceback, on an
+    error), without ever returning into this process's code or running its exit handlers.
+    The child first closes the hold pipes it inherited (see ``_hold_pipes``)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid:
+        return pid
     code = 1
     try:
         for fd in _hold_pipes:
             os.close(fd)
-        _set_process_title(name, command)
-        if hold is not None and not os.read(hold, 2):
-            _end_child(0)
-        log = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
-        os.dup2(log, 1)
-        os.dup2(log, 2)
-        os.close(log)
-        # whatever the parent had made of sys.stdout/stderr, the node writes to its log
-        sys.stdout = open(1, "w", buffering=1, closefd=False)
-        sys.stderr = open(2, "w", buffering=1, closefd=False)
-        os.environ[PARENT_ENV] = str(parent)
-        sys.argv = command[2:]
-        module = (_import_beside(command[2]) if hold is not None
-                  else importlib.import_module(command[2]))
-        module.main(sys.argv)
+        child()
         code = 0
     except SystemExit as stop:
         if isinstance(stop.code, int) or stop.code is None:
@@ -170,10 +149,35 @@ def _become_node(name: str, command: list[str], log_path: Path, parent: int,
             print(stop.code, file=sys.stderr)
     except KeyboardInterrupt:
         code = 130
-    except BaseException:  # noqa: BLE001 - reported in the node's log, then the child ends
+    except BaseException:  # noqa: BLE001 - reported on the child's stderr, then it ends
         traceback.print_exc()
     finally:
-        _end_child(code)
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+
+
+def _become_node(name: str, command: list[str], log_path: Path, parent: int,
+                 hold: int | None) -> None:
+    """The child's side of ForkedNode: wait if held (a closed pipe: end without
+    starting), output to the node's log, then the node's main()."""
+    _set_process_title(name, command)
+    if hold is not None and not os.read(hold, 2):
+        return
+    log = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    os.dup2(log, 1)
+    os.dup2(log, 2)
+    os.close(log)
+    # whatever the parent had made of sys.stdout/stderr, the node writes to its log
+    sys.stdout = open(1, "w", buffering=1, closefd=False)
+    sys.stderr = open(2, "w", buffering=1, closefd=False)
+    os.environ[PARENT_ENV] = str(parent)
+    sys.argv = command[2:]
+    module = (_import_beside(command[2]) if hold is not None
+              else importlib.import_module(command[2]))
+    module.main(sys.argv)
 
 
 def _import_beside(module_name: str):
@@ -215,25 +219,14 @@ def read_in_child(produce: Callable[[], dict[str, Any]]) -> dict[str, Any]:
     work that needs rclpy in a process that must stay free of it. Raises
     ChildProcessError when the child ends without a reply."""
     read_end, write_end = os.pipe()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    pid = os.fork()
-    if pid == 0:
-        code = 1
-        try:
-            os.close(read_end)
-            for fd in _hold_pipes:
-                os.close(fd)
-            payload = json.dumps(produce()).encode()
-            with os.fdopen(write_end, "wb") as pipe:
-                pipe.write(payload)
-            code = 0
-        except KeyboardInterrupt:
-            code = 130
-        except BaseException:  # noqa: BLE001 - reported here, then the child ends
-            traceback.print_exc()
-        finally:
-            _end_child(code)
+
+    def child() -> None:
+        os.close(read_end)
+        payload = json.dumps(produce()).encode()
+        with os.fdopen(write_end, "wb") as pipe:
+            pipe.write(payload)
+
+    pid = _fork(child)
     os.close(write_end)
     with os.fdopen(read_end, "rb") as pipe:
         payload = pipe.read()

@@ -263,7 +263,8 @@ class GraphRun:
         expert_seconds = time.perf_counter() - t0
         if self.children is not None and self.children.later:
             self.children.start_later()
-            write_manifest(self.out, cfg, self.run_id, False, self.children)
+            if not self.children.forked:  # forked ones had their pids from the start
+                write_manifest(self.out, cfg, self.run_id, False, self.children)
         prepare_recording()  # while the policy node is still loading
         self.wait_for_graph(*FIT_NEEDS)
         t_shared = time.perf_counter()
