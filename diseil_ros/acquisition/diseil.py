@@ -46,7 +46,9 @@ class Diseil(AcquisitionMethod):
             return bool(run_to_outcome(ctx.task, ctx.policy, ctx.obs_kind, state)[0])
 
         return lambda candidate: verify_candidate(candidate, store_check, solves,
-                                                  InvalidConfiguration)
+                                                  InvalidConfiguration,
+                                                  # a policy that does not say is screened
+                                                  getattr(ctx.policy, "deterministic", False))
 
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
         timings: dict[str, float] = {}

@@ -61,6 +61,13 @@ def bridging_allowed(cfg: RunConfig, task: Task) -> bool:
     return task.store.metadata.bridging_applicable and cfg.prescribe.bridging
 
 
+def policy_acts_deterministically(task: Task) -> bool:
+    """Whether the policy class ``policies.make_task_policy`` trains on ``task`` acts
+    deterministically (its ``deterministic``), known without building it: the prescriber
+    node never imports torch."""
+    return task.action_kind != "continuous"
+
+
 def store_checks_on(cfg: RunConfig) -> bool:
     """The store's symbolic checks run unless A6 removed the store from a model run."""
     return cfg.reasoning.use_constraints or not cfg.prescribe.uses_models

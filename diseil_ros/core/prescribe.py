@@ -100,7 +100,8 @@ StoreCheck = Callable[[np.ndarray], "tuple[str, str] | None"]
 
 def verify_candidate(candidate: Candidate, store_check: StoreCheck | None,
                      solves: Callable[[Candidate], bool],
-                     refused: type[Exception]) -> tuple[str, str] | None:
+                     refused: type[Exception],
+                     deterministic_policy: bool = False) -> tuple[str, str] | None:
     """eq:verify for one candidate: V_K, then the solvability screen.
 
     ``store_check`` is the constraint store's V_K (None under A6, the store removed);
@@ -108,10 +109,18 @@ def verify_candidate(candidate: Candidate, store_check: StoreCheck | None,
     for SELECT from t*). A configuration the simulator cannot build raises ``refused``,
     and that refusal is the rejection, so A6 still never hands the expert an impossible
     start.
+
+    A SELECT cites a failure of this round, recorded under the current policy from the
+    same anchored state to the same horizon. When that policy acts deterministically
+    (``deterministic_policy``: the greedy MLP / CNN) the screen would replay the recorded
+    episode, so its answer is already known, not solved, and no rollout is spent on it.
+    A sampling policy (diffusion) may succeed on a second try, so its SELECTs are screened.
     """
     verdict = store_check(candidate.config) if store_check is not None else None
     if verdict is not None:
         return verdict
+    if deterministic_policy and candidate.kind is Kind.SELECT:
+        return None
     try:
         solved = solves(candidate)
     except refused as err:

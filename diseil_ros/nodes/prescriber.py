@@ -11,7 +11,8 @@ import itertools
 
 from rclpy.node import Node
 
-from diseil_ros.acquisition.perceive import bridging_allowed, make_prescriber, store_checks_on
+from diseil_ros.acquisition.perceive import (bridging_allowed, make_prescriber,
+                                             policy_acts_deterministically, store_checks_on)
 from diseil_ros.core.prescribe import Candidate, PrescriptionRequest, prescribe, verify_candidate
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (allocation, f64, failure, prescription_msg,
@@ -30,6 +31,7 @@ class PrescriberNode(Node):
                               and self.cfg.reasoning.use_vlm)
         self.prescriber, self.stack = make_prescriber(self.cfg, self.task)
         self.use_store = store_checks_on(self.cfg)
+        self.deterministic_policy = policy_acts_deterministically(self.task)
         self.timeout = self.declare_parameter("service_timeout_s", 60.0).value
         self.io = Node("prescriber_io")
         self.companions = [self.io]
@@ -53,7 +55,7 @@ class PrescriberNode(Node):
     def _verify(self, candidate: Candidate) -> tuple[str, str] | None:
         """eq:verify with the solvability screen streamed through sim_bridge and policy."""
         return verify_candidate(candidate, self.task.checker.check if self.use_store else None,
-                                self._solves, ValueError)
+                                self._solves, ValueError, self.deterministic_policy)
 
     def _prescribe(self, req: Prescribe.Request, res: Prescribe.Response):
         try:

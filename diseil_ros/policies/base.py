@@ -39,6 +39,9 @@ class DiscretePolicy:
 
     kind = "discrete"
     stackable = False  # whether fit_stacked trains several members in one vmapped loop
+    # Greedy actions: the same observation always gets the same action, so an episode
+    # rolled out again from a recorded state repeats itself (see core.prescribe).
+    deterministic = True
 
     def __init__(self, obs_shape: tuple[int, ...], n_actions: int, config: PolicyConfig) -> None:
         self.obs_shape = tuple(obs_shape)

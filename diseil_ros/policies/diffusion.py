@@ -117,6 +117,7 @@ class _NoiseNet(nn.Module):
 class DiffusionPolicy:
     kind = "continuous"
     stackable = False  # fit_stacked fits several in turn
+    deterministic = False  # every rollout samples fresh noise from the fit's stream
 
     def __init__(self, obs_shape: tuple[int, ...], action_dim: int, config: DiffusionConfig,
                  dropout: float = 0.0) -> None:

@@ -169,3 +169,24 @@ def test_verify_candidate_store_first_then_the_screen():
     assert check == "simulator" and "cube inside the table" in reason
     with pytest.raises(ValueError):  # only the simulator's refusal is a rejection
         verify_candidate(_candidate(False), None, lambda c: int("x"), Refused)
+
+
+def test_a_select_under_a_deterministic_policy_is_not_rolled_out_again():
+    rolled: list[Kind] = []
+
+    def solves(candidate):
+        rolled.append(candidate.kind)
+        return True
+
+    select = _candidate(True)
+    bridge = Candidate(Kind.BRIDGE, (12, 13), np.zeros(10), False)
+    # the recorded failure is the screen's answer: accepted without a rollout
+    assert verify_candidate(select, accept_all, solves, Refused, deterministic_policy=True) is None
+    assert rolled == []
+    # the store still decides first
+    assert verify_candidate(select, lambda c: ("workspace", "out"), solves, Refused,
+                            deterministic_policy=True) == ("workspace", "out")
+    # a BRIDGE start was never rolled out, and a sampling policy may succeed the second time
+    assert verify_candidate(bridge, accept_all, solves, Refused, deterministic_policy=True)[0] == "solved"
+    assert verify_candidate(select, accept_all, solves, Refused)[0] == "solved"
+    assert rolled == [Kind.BRIDGE, Kind.SELECT]

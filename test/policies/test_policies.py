@@ -50,3 +50,29 @@ def test_unfitted_policy_refuses_to_act(gridworld):
     policy = make_policy("state", gridworld.observation_shape("state"), 4, PolicyConfig())
     with pytest.raises(RuntimeError, match="not been fitted"):
         policy.act(np.zeros((1, 162)))
+
+
+def test_a_recorded_failure_replays_as_a_failure_so_select_needs_no_screen(fitted, gridworld):
+    """What verify_candidate relies on to skip a SELECT's solvability screen: the greedy
+    policy, rolled out again from a failure's anchored state (a batch of one, as the
+    screen runs it), fails again, with the actions it took in the recorded batch."""
+    from diseil_ros.acquisition.perceive import perceive, policy_acts_deterministically
+    from diseil_ros.runner.rollout import rollout_configs, run_to_outcome
+
+    kind, policy, _, _, _, _ = fitted
+    assert policy.deterministic and policy_acts_deterministically(gridworld)
+    configs = gridworld.heldout_configs()[20:120]
+    failures = perceive(gridworld, rollout_configs(gridworld, policy, kind, configs), 0.05, 2)
+    assert len(failures) >= 5
+    for f in failures:
+        assert not run_to_outcome(gridworld, policy, kind, gridworld.restore(f.anchor_state))[0]
+
+
+def test_the_sampling_policy_is_screened_again():
+    from types import SimpleNamespace
+
+    from diseil_ros.acquisition.perceive import policy_acts_deterministically
+    from diseil_ros.policies.diffusion import DiffusionPolicy
+
+    assert not DiffusionPolicy.deterministic
+    assert not policy_acts_deterministically(SimpleNamespace(action_kind="continuous"))
