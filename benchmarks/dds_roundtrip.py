@@ -45,7 +45,7 @@ def echo(direct: bool) -> None:
     from diseil_ros.msg import ActionBatch, ObservationBatch
     from diseil_ros.nodes.direct import DirectReader
     from diseil_ros.nodes.runtime import spin
-    from diseil_ros.nodes.sim_bridge import STREAM_QOS
+    from diseil_ros.nodes.qos import STREAM_QOS
     from rclpy.node import Node
 
     class Echo(Node):
@@ -73,7 +73,7 @@ def passive(direct: bool) -> None:
     from diseil_ros.msg import ObservationBatch
     from diseil_ros.nodes.direct import DirectReader
     from diseil_ros.nodes.runtime import spin
-    from diseil_ros.nodes.sim_bridge import STREAM_QOS
+    from diseil_ros.nodes.qos import STREAM_QOS
     from rclpy.node import Node
 
     class Passive(Node):
@@ -137,7 +137,7 @@ def measure(steps: int, readers: int = 1, direct: bool = False) -> list[dict]:
     from diseil_ros.msg import ActionBatch, ObservationBatch
     from diseil_ros.nodes.direct import DirectReader
     from diseil_ros.nodes.runtime import spinning_node
-    from diseil_ros.nodes.sim_bridge import STREAM_QOS
+    from diseil_ros.nodes.qos import STREAM_QOS
 
     rows = []
     with spinning_node("bench_driver") as node:

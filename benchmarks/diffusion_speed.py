@@ -21,7 +21,7 @@ import numpy as np
 
 from diseil_ros.config import DiffusionConfig
 from diseil_ros.policies.diffusion import DiffusionPolicy, action_chunks
-from diseil_ros.runner.rollout import rollout_configs, run_to_outcome
+from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome
 from diseil_ros.tasks import make_task
 
 

@@ -19,8 +19,8 @@ import numpy as np
 
 from diseil_ros.config import load_config
 from diseil_ros.policies import make_task_policy
-from diseil_ros.runner.loop import collect_demonstrations, fit_policy
-from diseil_ros.runner.rollout import success_rate
+from diseil_ros.acquisition.dataset import collect_demonstrations, fit_policy
+from diseil_ros.acquisition.rollout import success_rate
 from diseil_ros.runner.seeds import SeedStreams
 from diseil_ros.tasks import make_task
 

@@ -230,3 +230,9 @@ def load_config(path: str | Path | None = None, task: str = "gridworld",
     data = unwrap_ros_parameters(data)
     data = _merge(data, overrides or {})
     return validate_config(data, f"config {path}")
+
+
+def with_overrides(cfg: RunConfig, changes: dict[str, Any]) -> RunConfig:
+    """``cfg`` with dotted-name overrides applied (``{"memory.weight": 0.0}``), validated:
+    the one spelling of an override, for ``--set`` and for the registry's knockouts."""
+    return validate_config(_merge(cfg.model_dump(), unflatten(changes)), "overrides")

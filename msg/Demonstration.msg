@@ -9,5 +9,4 @@ uint32 action_dim
 float64[] actions          # row-major (length, action_dim)
 uint32 expert_steps        # steps under expert control (counted against the teacher's time)
 bool success
-bool from_anchor
-float64[] start            # the configuration or anchor state the expert started from
+Start start                # where the expert started

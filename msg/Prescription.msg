@@ -1,13 +1,15 @@
-# The accepted request sent to the expert.
+# The accepted request sent to the expert (every method makes one per round).
+string SELECT="SELECT"     # the expert continues from a cited failure's anchor at t*
+string BRIDGE="BRIDGE"     # a new start configuration built from >= 2 cited failures
+string FALLBACK="FALLBACK" # the nearest untried failure after J_max rejections
+string QUERY="QUERY"       # a query gate fired: the expert takes over at that state
+string STATES="STATES"     # STAGGER: the expert labels single states
 std_msgs/Header header
 uint32 round_index
-string prescriber          # name of the prescriber that produced it
-string kind                # SELECT, BRIDGE or FALLBACK
+string prescriber          # name of the prescriber (or method) that produced it
+string kind                # one of the constants above
 uint32[] cited_episode_ids
-float64[] config           # start configuration xi
-bool from_anchor           # true: the expert continues from the cited failure's anchor at t_star
-uint32 anchor_step
-float64[] anchor_state
+Start start
 RejectedAttempt[] rejected
 int32 confidence           # 0-100 when the prescriber reports one, -1 otherwise
 string rationale

@@ -3,7 +3,6 @@ std_msgs/Header header
 uint32 round_index
 uint32 demonstrations_used
 uint32 budget
-uint32 n_failures
 float64 eta                # threshold used to flag this round's failures
 float64 goodness           # mean per-step loss of the round's policy on the new demonstration
 float64 eta_after          # threshold after the refit

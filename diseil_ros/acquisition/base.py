@@ -1,48 +1,26 @@
 """The one interface every acquisition method implements.
 
-Each round the runner hands a method a RoundContext (the current policy, eta, the
-task, a seeded stream of fresh resets) and receives an Acquisition: where the expert's
-demonstration starts, and a record of how that was decided. The method never calls the
+Each round the runner hands a method a RoundContext (eta, the fit seed, a seeded stream of
+fresh resets, the method's own random stream, and the round's ``Stages``) and receives an
+Acquisition: where the expert starts and how that was decided. A method never calls the
 expert itself, so every method shares the same expert, budget and retraining schedule.
+
+``Stages`` are the steps of a round that run where their state lives: screening rollouts
+and flagging, partition with the cluster memory, the prescription loop with its store, a
+watched rollout with a gate's models. The in-process backend runs them in this process;
+the graph backend calls the nodes that own them. A method is written once against them.
 """
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable
+from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
-from diseil_ros.tasks.base import Task
-
-if TYPE_CHECKING:
-    from diseil_ros.policies.base import DiscretePolicy
-
-
-@dataclass
-class RoundContext:
-    round_index: int
-    task: Task
-    policy: "DiscretePolicy"
-    obs_kind: str
-    eta: float
-    sample_resets: Callable[[int], np.ndarray]  # n -> (n, L) fresh collection configurations
-    rng: np.random.Generator  # the method's own seeded stream
-    dataset: Any = None  # D, for methods that fit their own models on it (gates, classifiers)
-    fit_seed: int = 0  # the seed of the round's policy fit; auxiliary models derive theirs
-
-
-@dataclass
-class Acquisition:
-    """Where the expert starts: a configuration reset, or a restored anchor state."""
-
-    config: np.ndarray
-    from_anchor: bool
-    anchor_state: np.ndarray | None
-    record: dict[str, Any] = field(default_factory=dict)  # JSON-serialisable round details
-    timings: dict[str, float] = field(default_factory=dict)
-    labelled_states: np.ndarray | None = None  # (Q, P) anchors: expert actions at single states
-
+from diseil_ros.core.prescribe import Prescription
+from diseil_ros.core.records import CallCost, Query
+from diseil_ros.core.types import Allocation, Failure, Start
 
 SCREENING_POOLS = 5
 """Pools of fresh resets a method screens in one round before it stops for lack of a
@@ -54,11 +32,91 @@ def no_failure_reason(rollouts_per_pool: int) -> str:
     return f"no failure in {SCREENING_POOLS} pools of {rollouts_per_pool} rollouts"
 
 
+@dataclass(frozen=True)
+class WatchResult:
+    """What a watch found on one watched rollout (``found`` False: nothing).
+
+    ``states`` holds the start(s) handed to the expert: one anchored state for a gate's
+    query (``episode``'s state at ``step``), the labelled states for STAGGER (the first
+    visited by ``episode`` at ``step``).
+    """
+
+    found: bool
+    episode: int = 0
+    step: int = 0
+    signal: float = 0.0
+    candidates: int = 0
+    n_failed: int = 0
+    states: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+
+
+class Stages(Protocol):
+    def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float,
+               timings: dict[str, float]) -> list[Failure]:
+        """Roll the policy out from ``configs``, flag and describe every failed episode;
+        adds the rollout's seconds to ``rollout_seconds`` and the flagging's to
+        ``method_seconds`` of ``timings``."""
+
+    def allocate(self, round_index: int, failures: list[Failure]) -> Allocation:
+        """Partition, prioritise with the cluster memory, and build the context set."""
+
+    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure]
+                  ) -> tuple[Prescription, Sequence[CallCost]]:
+        """The propose-verify-revise loop; the prescription and the model calls it made."""
+
+    def prepare_watch(self, round_index: int, fit_seed: int) -> None:
+        """Fit the method's watch (a gate's models) on D under the round's policy."""
+
+    def watched_rollout(self, round_index: int, pool: int, configs: np.ndarray) -> WatchResult:
+        """Roll the policy out from ``configs`` with the method's watch reading every step."""
+
+
+@dataclass
+class RoundContext:
+    round_index: int
+    eta: float
+    fit_seed: int  # the seed of the round's policy fit; auxiliary models derive theirs
+    stages: Stages
+    sample_resets: Callable[[int], np.ndarray]  # n -> (n, L) fresh collection configurations
+    rng: np.random.Generator  # the method's own seeded stream
+    rollouts_per_pool: int = 1
+
+
+@dataclass
+class Acquisition:
+    """Where the expert starts (``prescription.start``), or the states it labels, and the
+    evidence of the decision that the round's record and bag keep."""
+
+    prescription: Prescription
+    failures: list[Failure] | None = None
+    allocation: Allocation | None = None
+    calls: Sequence[CallCost] = ()
+    query: Query | None = None
+    labelled_states: np.ndarray | None = None  # (Q, P) anchors: expert actions at single states
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def start(self) -> Start:
+        return self.prescription.start
+
+
 class AcquisitionMethod(ABC):
     name: str
     stop_reason: str | None = None  # why acquire() returned None
 
-
     @abstractmethod
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
         """Choose this round's demonstration, or None when no failure remains."""
+
+
+def screen_pools(ctx: RoundContext, timings: dict[str, float]) -> list[Failure]:
+    """Screen pools of fresh resets until one holds a failure, at most ``SCREENING_POOLS``;
+    the failures of that pool, or [] when none failed."""
+    timings.setdefault("rollout_seconds", 0.0)
+    timings.setdefault("method_seconds", 0.0)
+    for pool in range(SCREENING_POOLS):
+        failures = ctx.stages.screen(ctx.round_index, pool,
+                                     ctx.sample_resets(ctx.rollouts_per_pool), ctx.eta, timings)
+        if failures:
+            return failures
+    return []

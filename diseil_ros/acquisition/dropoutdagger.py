@@ -14,18 +14,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from diseil_ros.acquisition.base import RoundContext
-from diseil_ros.acquisition.gated import GatedDAgger
+from diseil_ros.acquisition.watch import GateWatch, PolicySide
 from diseil_ros.acquisition.uncertainty import DropoutModel, aux_seed, total_variation_spread
 from diseil_ros.policies import make_task_policy
 
 RATE, SAMPLES, QUANTILE = 0.25, 16, 0.99
 
 
-class DropoutDAgger(GatedDAgger):
+class DropoutDAgger(GateWatch):
     name = "dropoutdagger"
 
-    def prepare(self, ctx: RoundContext) -> None:
+    def prepare(self, ctx: PolicySide) -> None:
         if ctx.task.action_kind == "continuous":
             self._prepare_continuous(ctx)
             return
@@ -38,7 +37,7 @@ class DropoutDAgger(GatedDAgger):
         self.seed = aux_seed(ctx.fit_seed, 2, 1)
         self.threshold = float(np.quantile(self._spread(obs), QUANTILE))
 
-    def _prepare_continuous(self, ctx: RoundContext) -> None:
+    def _prepare_continuous(self, ctx: PolicySide) -> None:
         self.continuous = True
         self.model = make_task_policy(ctx.task, ctx.obs_kind, self.cfg, dropout=RATE)
         obs, chunks = ctx.dataset.arrays(self.model.targets)

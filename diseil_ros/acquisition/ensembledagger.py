@@ -12,17 +12,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from diseil_ros.acquisition.base import RoundContext
-from diseil_ros.acquisition.gated import GatedDAgger
+from diseil_ros.acquisition.watch import GateWatch, PolicySide
 from diseil_ros.acquisition.uncertainty import Ensemble, discrepancy, total_variation_spread
 
 SIZE, QUANTILE = 5, 0.99
 
 
-class EnsembleDAgger(GatedDAgger):
+class EnsembleDAgger(GateWatch):
     name = "ensembledagger"
 
-    def prepare(self, ctx: RoundContext) -> None:
+    def prepare(self, ctx: PolicySide) -> None:
         shape = ctx.task.observation_shape(ctx.obs_kind)
         self.ensemble = Ensemble(ctx.obs_kind, shape, ctx.task.n_actions, self.cfg.policy, SIZE)
         self.ensemble.fit(ctx.dataset.observations, ctx.dataset.actions, ctx.fit_seed, stream=3)

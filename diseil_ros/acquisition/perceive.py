@@ -1,19 +1,19 @@
-"""Perceive (eq:flag, eq:desc) and the prescriber names: shared by the in-process method
-and the failure_monitor / prescriber nodes, and free of torch and scikit-learn."""
+"""Perceive (eq:flag, eq:desc) and the prescriber's settings: shared by the in-process
+stages and the failure_monitor / prescriber nodes, and free of torch and scikit-learn."""
 from __future__ import annotations
 
-import time
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Callable
 
+from diseil_ros.acquisition.rollout import Episode
 from diseil_ros.config import RunConfig
 from diseil_ros.core.flagging import flag_step
-from diseil_ros.core.prescribe import Prescriber, RepresentativePrescriber
-from diseil_ros.core.types import Failure
-from diseil_ros.runner.rollout import Episode, rollout_configs
+from diseil_ros.core.prescribe import (Candidate, Prescriber, PrescriptionRequest,
+                                       RepresentativePrescriber, Verifier, verify_candidate)
+from diseil_ros.core.prioritize import ClusterMemory
+from diseil_ros.core.types import Allocation, Failure
 from diseil_ros.tasks.base import Task
 
 if TYPE_CHECKING:
-    from diseil_ros.acquisition.base import RoundContext
     from diseil_ros.reasoning.stack import ReasoningStack
 
 
@@ -34,28 +34,6 @@ def perceive(task: Task, episodes: list[Episode], eta: float, run_length: int) -
     return failures
 
 
-def screen_for_failures(ctx: "RoundContext", cfg: RunConfig,
-                        timings: dict[str, float]) -> list[Failure]:
-    """Roll the policy out from pools of fresh resets until one holds a failure, at most
-    ``SCREENING_POOLS`` pools; the failures of that pool, or [] when none failed. Adds the
-    rollouts' and the flagging's seconds to ``timings``."""
-    from diseil_ros.acquisition.base import SCREENING_POOLS
-
-    timings.setdefault("rollout_seconds", 0.0)
-    timings.setdefault("method_seconds", 0.0)
-    for _ in range(SCREENING_POOLS):
-        t0 = time.perf_counter()
-        episodes = rollout_configs(ctx.task, ctx.policy, ctx.obs_kind,
-                                   ctx.sample_resets(cfg.rollouts_per_round))
-        t1 = time.perf_counter()
-        failures = perceive(ctx.task, episodes, ctx.eta, cfg.flag.run_length)
-        timings["rollout_seconds"] += t1 - t0
-        timings["method_seconds"] += time.perf_counter() - t1
-        if failures:
-            return failures
-    return []
-
-
 def bridging_allowed(cfg: RunConfig, task: Task) -> bool:
     """BRIDGE is offered where the store allows it and the run has not switched it off (A7)."""
     return task.store.metadata.bridging_applicable and cfg.prescribe.bridging
@@ -66,6 +44,14 @@ def policy_acts_deterministically(task: Task) -> bool:
     deterministically (its ``deterministic``), known without building it: the prescriber
     node never imports torch."""
     return task.action_kind != "continuous"
+
+
+def policy_class_name(task: Task, obs_kind: str) -> str:
+    """The class ``policies.make_task_policy`` builds for ``task`` and ``obs_kind``, named
+    without building it (a coordinator never imports torch)."""
+    if task.action_kind == "continuous":
+        return "DiffusionPolicy"
+    return {"state": "MLPPolicy", "image": "CNNPolicy"}[obs_kind]
 
 
 def store_checks_on(cfg: RunConfig) -> bool:
@@ -82,3 +68,45 @@ def make_prescriber(cfg: RunConfig, task: Task) -> tuple[Prescriber, "ReasoningS
     from diseil_ros.reasoning.stack import make_reasoning_prescriber
 
     return make_reasoning_prescriber(task, cfg.prescribe, cfg.reasoning)
+
+
+def allocate_round(cfg: RunConfig, failures: list[Failure], memory: ClusterMemory,
+                   round_index: int) -> Allocation:
+    """The allocation stage with the run's settings (the clusterer node and the in-process
+    stages both call this)."""
+    from diseil_ros.core.allocate import allocate  # scikit-learn: not for the other nodes
+
+    p = cfg.partition
+    return allocate(failures, memory, round_index, min_to_cluster=p.min_to_cluster,
+                    k_cap=p.k_cap, fixed_k=p.fixed_k, kappa=cfg.prescribe.kappa,
+                    context_rule=cfg.prescribe.context_rule, seed=cfg.seed)
+
+
+def new_memory(cfg: RunConfig) -> ClusterMemory:
+    m = cfg.memory
+    return ClusterMemory(m.weight, m.recency, m.bandwidth)
+
+
+def prescription_request(cfg: RunConfig, task: Task, round_index: int, alloc: Allocation,
+                         failures: list[Failure]) -> PrescriptionRequest:
+    """What the prescriber sees this round; refuses a mode set that does not fit the
+    failures it came with."""
+    n = len(failures)
+    if alloc.partition.standardized.shape[0] != n:
+        raise ValueError(f"the mode set covers {alloc.partition.standardized.shape[0]} "
+                         f"failures but {n} were sent")
+    if any(not 0 <= i < n for m in alloc.partition.modes for i in m.members) or \
+            any(not 0 <= i < n for i in alloc.context):
+        raise ValueError("the mode set names a failure index outside the request")
+    return PrescriptionRequest(round_index, alloc.target, [failures[i] for i in alloc.context],
+                               failures, alloc.partition, task.config_length,
+                               bridging_allowed=bridging_allowed(cfg, task))
+
+
+def make_verifier(cfg: RunConfig, task: Task, solves: Callable[[Candidate], bool]) -> Verifier:
+    """eq:verify with the run's store setting; ``solves`` is the solvability screen (a
+    rollout of the round's policy here or through sim_bridge), raising Rejected when the
+    simulator cannot build the start."""
+    store_check = task.checker.check if store_checks_on(cfg) else None
+    deterministic = policy_acts_deterministically(task)
+    return lambda candidate: verify_candidate(candidate, store_check, solves, deterministic)

@@ -1,83 +1,62 @@
-"""Method names -> constructors; a new method is one file and one line here.
+"""Method names -> methods; a new method is one file and one line here.
 
-Knockouts that only change a DISEIL hyperparameter (A1 memory off, A11 fixed k) are
-registered as DISEIL with that override, so their code path is DISEIL's own.
+Knockouts that only change a DISEIL hyperparameter (A1 memory off, A11 fixed k, the
+reasoning knockouts) are registered as DISEIL with that override (dotted names, as
+``--set`` spells them), so their code path is DISEIL's own. A gate or STAGGER is a watch
+(``acquisition.watch``) that runs where the policy lives, plus the method that reads it.
 """
 from __future__ import annotations
 
-from typing import Callable
+import importlib
+from dataclasses import dataclass, field
+from typing import Any, Callable
 
 from diseil_ros.acquisition.base import AcquisitionMethod
-from diseil_ros.config import RunConfig
-
-Factory = Callable[[RunConfig], AcquisitionMethod]
-
-
-def _diseil(cfg: RunConfig) -> AcquisitionMethod:
-    from diseil_ros.acquisition.diseil import Diseil
-
-    return Diseil(cfg)
+from diseil_ros.acquisition.watch import RolloutWatch
+from diseil_ros.config import RunConfig, with_overrides
 
 
-def _override(**changes) -> Factory:
-    def factory(cfg: RunConfig) -> AcquisitionMethod:
-        from diseil_ros.acquisition.diseil import Diseil
+@dataclass(frozen=True)
+class Entry:
+    """``family``: diseil (DISEIL with ``changes``), control (a failure-replay control),
+    gate (a query-gated DAgger) or states (STAGGER); ``cls`` names the control or watch."""
 
-        return Diseil(apply_overrides(cfg, changes))
-    factory.changes = changes  # type: ignore[attr-defined]
-    return factory
-
-
-def apply_overrides(cfg: RunConfig, changes: dict) -> RunConfig:
-    data = cfg.model_dump()
-    for dotted, value in changes.items():
-        section, key = dotted.split("__")
-        data[section][key] = value
-    return RunConfig.model_validate(data)
+    family: str
+    cls: str = ""
+    changes: dict[str, Any] = field(default_factory=dict)
 
 
-_LM = {"prescribe__prescriber": "language_model"}
+def _lm(**changes: Any) -> Entry:
+    return Entry("diseil", changes={"prescribe.prescriber": "language_model", **changes})
 
 
-def _lazy(module: str, cls: str) -> Factory:
-    def factory(cfg: RunConfig) -> AcquisitionMethod:
-        import importlib
-
-        return getattr(importlib.import_module(f"diseil_ros.acquisition.{module}"), cls)(cfg)
-    return factory
-
-
-_METHODS: dict[str, Factory] = {
-    "diseil": _diseil,
-    "a1-no-memory": _override(memory__weight=0.0),
-    "a11-k2": _override(partition__fixed_k=2),
-    "a11-k3": _override(partition__fixed_k=3),
-    "a11-k4": _override(partition__fixed_k=4),
-    "a11-k5": _override(partition__fixed_k=5),
-    "a2-random": _lazy("a2_random", "UniformRandomFailure"),
-    "a3-greedy": _lazy("a3_greedy", "GreedyWorstLoss"),
-    "a8-fallback": _lazy("a8_fallback", "FallbackRuleOnly"),
-    "safedagger": _lazy("safedagger", "SafeDAgger"),
-    "dropoutdagger": _lazy("dropoutdagger", "DropoutDAgger"),
-    "ensembledagger": _lazy("ensembledagger", "EnsembleDAgger"),
-    "thriftydagger": _lazy("thriftydagger", "ThriftyDAgger"),
-    "stagger": _lazy("stagger", "Stagger"),
-    "diffdagger": _lazy("diffdagger", "DiffDAgger"),
-    # the reasoning stack (issue 5): these need an OpenAI-compatible server
-    "diseil-llm": _override(**_LM),
-    "a4-rule-prescription": _override(prescribe__label_failures=True),
-    "a5-no-vlm": _override(**_LM, reasoning__use_vlm=False),
-    "a6-no-constraints": _override(**_LM, reasoning__use_constraints=False),
-    "a7-no-bridge": _override(**_LM, prescribe__bridging=False),
-    "a9-no-representative": _override(**_LM, prescribe__context_rule="no_representative"),
-    "a9-no-worst": _override(**_LM, prescribe__context_rule="no_worst"),
-    "a9-no-diversity": _override(**_LM, prescribe__context_rule="no_diversity"),
-    "a9-random": _override(**_LM, prescribe__context_rule="random"),
-    "a12-k2": _override(**_LM, prescribe__kappa=2),
-    "a12-k5": _override(**_LM, prescribe__kappa=5),
-    "a12-top-peak": _override(**_LM, prescribe__context_rule="top_peak"),
+_METHODS: dict[str, Entry] = {
+    "diseil": Entry("diseil"),
+    "a1-no-memory": Entry("diseil", changes={"memory.weight": 0.0}),
+    **{f"a11-k{k}": Entry("diseil", changes={"partition.fixed_k": k}) for k in (2, 3, 4, 5)},
+    "a2-random": Entry("control", "a2_random.UniformRandomFailure"),
+    "a3-greedy": Entry("control", "a3_greedy.GreedyWorstLoss"),
+    "a8-fallback": Entry("control", "a8_fallback.FallbackRuleOnly"),
+    "safedagger": Entry("gate", "safedagger.SafeDAgger"),
+    "dropoutdagger": Entry("gate", "dropoutdagger.DropoutDAgger"),
+    "ensembledagger": Entry("gate", "ensembledagger.EnsembleDAgger"),
+    "thriftydagger": Entry("gate", "thriftydagger.ThriftyDAgger"),
+    "diffdagger": Entry("gate", "diffdagger.DiffDAgger"),
+    "stagger": Entry("states", "stagger.StaggerWatch"),
+    # the reasoning stack: these need an OpenAI-compatible server
+    "diseil-llm": _lm(),
+    "a4-rule-prescription": Entry("diseil", changes={"prescribe.label_failures": True}),
+    "a5-no-vlm": _lm(**{"reasoning.use_vlm": False}),
+    "a6-no-constraints": _lm(**{"reasoning.use_constraints": False}),
+    "a7-no-bridge": _lm(**{"prescribe.bridging": False}),
+    "a9-no-representative": _lm(**{"prescribe.context_rule": "no_representative"}),
+    "a9-no-worst": _lm(**{"prescribe.context_rule": "no_worst"}),
+    "a9-no-diversity": _lm(**{"prescribe.context_rule": "no_diversity"}),
+    "a9-random": _lm(**{"prescribe.context_rule": "random"}),
+    "a12-k2": _lm(**{"prescribe.kappa": 2}),
+    "a12-k5": _lm(**{"prescribe.kappa": 5}),
+    "a12-top-peak": _lm(**{"prescribe.context_rule": "top_peak"}),
 }
-
 
 # methods that do not apply to a task (the paper's dashes)
 # EnsembleDAgger and ThriftyDAgger are built on discrete action distributions; their
@@ -92,23 +71,18 @@ def method_names() -> list[str]:
     return sorted(_METHODS)
 
 
-def graph_config(cfg: RunConfig) -> RunConfig:
-    """The configuration the node graph runs for ``cfg.method``: DISEIL and the knockouts
-    that are DISEIL with overrides (the graph's nodes are DISEIL's stages)."""
-    if cfg.method == "diseil":
-        return cfg
-    changes = getattr(_METHODS.get(cfg.method), "changes", None)
-    if changes is None:
-        raise ValueError(f"the node graph runs DISEIL and its knockouts; {cfg.method!r} runs "
-                         "with --in-process")
-    return apply_overrides(cfg, changes)
+def _entry(name: str) -> Entry:
+    try:
+        return _METHODS[name]
+    except KeyError:
+        raise ValueError(f"unknown method {name!r}; known methods: {method_names()}") from None
 
 
 def needs_models(name: str) -> bool:
     """True for the methods that call the VLM / PM (they need a server at run time)."""
-    changes = getattr(_METHODS.get(name), "changes", {})
-    return changes.get("prescribe__prescriber") == "language_model" or \
-        bool(changes.get("prescribe__label_failures"))
+    changes = _METHODS[name].changes if name in _METHODS else {}
+    return changes.get("prescribe.prescriber") == "language_model" or \
+        bool(changes.get("prescribe.label_failures"))
 
 
 def methods_for(task: str, with_models: bool = False) -> list[str]:
@@ -119,12 +93,42 @@ def methods_for(task: str, with_models: bool = False) -> list[str]:
             and (with_models or not needs_models(m))]
 
 
-def make_method(cfg: RunConfig) -> AcquisitionMethod:
-    try:
-        factory = _METHODS[cfg.method]
-    except KeyError:
-        raise ValueError(f"unknown method {cfg.method!r}; known methods: {method_names()}") from None
+def effective_config(cfg: RunConfig) -> RunConfig:
+    """The configuration a run of ``cfg.method`` runs with: its overrides applied. Refuses a
+    method that is unknown or does not apply to the task."""
+    entry = _entry(cfg.method)
     if cfg.method not in methods_for(cfg.task, with_models=True):
         raise ValueError(f"{cfg.method} does not apply to {cfg.task}; methods for it: "
                          f"{methods_for(cfg.task, with_models=True)}")
-    return factory(cfg)
+    return with_overrides(cfg, entry.changes) if entry.changes else cfg
+
+
+def _class(path: str) -> Callable[..., Any]:
+    module, cls = path.rsplit(".", 1)
+    return getattr(importlib.import_module(f"diseil_ros.acquisition.{module}"), cls)
+
+
+def make_method(cfg: RunConfig) -> AcquisitionMethod:
+    """The method of ``cfg.method`` (``cfg`` already through ``effective_config``)."""
+    entry = _entry(cfg.method)
+    if entry.family == "diseil":
+        from diseil_ros.acquisition.diseil import Diseil
+
+        return Diseil(cfg.method)
+    if entry.family == "control":
+        return _class(entry.cls)(cfg)
+    if entry.family == "gate":
+        from diseil_ros.acquisition.gated import GatedQuery
+
+        return GatedQuery(cfg.method)
+    from diseil_ros.acquisition.stagger import Stagger
+
+    return Stagger()
+
+
+def make_watch(cfg: RunConfig) -> RolloutWatch | None:
+    """The watch ``cfg.method`` reads where the policy lives (a gate, STAGGER), or None."""
+    entry = _entry(cfg.method)
+    if entry.family not in ("gate", "states"):
+        return None
+    return _class(entry.cls)(cfg)

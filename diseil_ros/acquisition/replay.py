@@ -9,13 +9,11 @@ from __future__ import annotations
 import time
 from abc import abstractmethod
 
-import numpy as np
-
 from diseil_ros.acquisition.base import (Acquisition, AcquisitionMethod, RoundContext,
-                                          no_failure_reason)
-from diseil_ros.acquisition.perceive import screen_for_failures
+                                          no_failure_reason, screen_pools)
 from diseil_ros.config import RunConfig
-from diseil_ros.core.types import Failure
+from diseil_ros.core.prescribe import Kind, Prescription
+from diseil_ros.core.types import Failure, Start
 
 
 class FailureReplay(AcquisitionMethod):
@@ -28,19 +26,12 @@ class FailureReplay(AcquisitionMethod):
 
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
         timings: dict[str, float] = {}
-        failures = screen_for_failures(ctx, self.cfg, timings)
+        failures = screen_pools(ctx, timings)
         if not failures:
-            self.stop_reason = no_failure_reason(self.cfg.rollouts_per_round)
+            self.stop_reason = no_failure_reason(ctx.rollouts_per_pool)
             return None
         t1 = time.perf_counter()
         chosen = self.choose(failures, ctx)
-        record = {
-            "n_failures": len(failures), "n_crossed": int(sum(f.crossed for f in failures)),
-            "prescription_kind": "SELECT", "prescriber": self.name,
-            "cited_episode_ids": [chosen.episode_id],
-            "start_config": [float(v) for v in chosen.start_config],
-            "anchor_step": chosen.t_star, "rejected": [],
-        }
-        return Acquisition(np.asarray(chosen.start_config, float), True,
-                           np.asarray(chosen.anchor_state, float), record,
-                           {**timings, "method_seconds": timings["method_seconds"] + time.perf_counter() - t1})
+        prescription = Prescription(Kind.SELECT, (chosen.episode_id,), Start.at(chosen), self.name)
+        timings["method_seconds"] += time.perf_counter() - t1
+        return Acquisition(prescription, failures=failures, timings=timings)

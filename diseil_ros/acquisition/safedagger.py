@@ -15,8 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from diseil_ros.acquisition.base import RoundContext
-from diseil_ros.acquisition.gated import GatedDAgger
+from diseil_ros.acquisition.watch import GateWatch, PolicySide
 from diseil_ros.acquisition.uncertainty import BinaryClassifier, aux_seed
 from diseil_ros.policies import make_task_policy
 from diseil_ros.policies.stacked import fit_stacked
@@ -34,10 +33,10 @@ def deviates(predicted: np.ndarray, expert: np.ndarray) -> np.ndarray:
     return (rms > TAU_CONTINUOUS).astype(np.int64)
 
 
-class SafeDAgger(GatedDAgger):
+class SafeDAgger(GateWatch):
     name = "safedagger"
 
-    def prepare(self, ctx: RoundContext) -> None:
+    def prepare(self, ctx: PolicySide) -> None:
         data, task = ctx.dataset, ctx.task
         shape = task.observation_shape(ctx.obs_kind)
         folds = [list(range(0, len(data), 2)), list(range(1, len(data), 2))]

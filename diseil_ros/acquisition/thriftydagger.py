@@ -17,8 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from diseil_ros.acquisition.base import RoundContext
-from diseil_ros.acquisition.gated import GatedDAgger
+from diseil_ros.acquisition.watch import GateWatch, PolicySide
 from diseil_ros.acquisition.uncertainty import Ensemble, aux_seed, total_variation_spread
 from diseil_ros.config import RunConfig
 from diseil_ros.policies import make_policy
@@ -57,14 +56,14 @@ class SafetyCritic:
         return torch.sigmoid(picked).numpy()
 
 
-class ThriftyDAgger(GatedDAgger):
+class ThriftyDAgger(GateWatch):
     name = "thriftydagger"
 
     def __init__(self, cfg: RunConfig) -> None:
         super().__init__(cfg)
         self.online: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (obs, actions, success)
 
-    def prepare(self, ctx: RoundContext) -> None:
+    def prepare(self, ctx: PolicySide) -> None:
         data, task = ctx.dataset, ctx.task
         shape = task.observation_shape(ctx.obs_kind)
         held = [i for i in range(len(data)) if i % HELD_OUT_EVERY == HELD_OUT_EVERY - 1]

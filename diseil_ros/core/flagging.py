@@ -2,7 +2,8 @@
 
 t*_i = min{t : l_u > eta for all u in [t, t+K-1]}, and argmax_t l_t when no such t
 exists. eta is a quantile of the policy's own training-loss distribution and is
-recomputed after every refit (the Diff-DAgger query rule).
+recomputed after every refit. Read step by step (``StreamingFlag``) the same rule is
+Diff-DAgger's query gate: it fires at the step t* + K - 1 that completes the run.
 """
 from __future__ import annotations
 
@@ -21,6 +22,20 @@ class FlagResult:
     peak_loss: float
 
 
+class StreamingFlag:
+    """eq:flag one step at a time: ``update`` is True at every step that completes (or
+    continues) a run of ``run_length`` consecutive losses strictly above ``eta``."""
+
+    def __init__(self, eta: float, run_length: int) -> None:
+        if run_length < 1:
+            raise ValueError(f"run_length K must be >= 1, got {run_length}")
+        self.eta, self.run_length, self.run = float(eta), int(run_length), 0
+
+    def update(self, loss: float) -> bool:
+        self.run = self.run + 1 if float(loss) > self.eta else 0
+        return self.run >= self.run_length
+
+
 def flag_step(losses: Sequence[float] | np.ndarray, eta: float, run_length: int) -> FlagResult:
     """First step whose loss stays strictly above ``eta`` for ``run_length`` steps.
 
@@ -36,12 +51,10 @@ def flag_step(losses: Sequence[float] | np.ndarray, eta: float, run_length: int)
     if not np.all(np.isfinite(trace)):
         raise ValueError("a loss trace must be finite")
     peak = float(trace.max())
-    above = (trace > eta).astype(np.int64)
-    if trace.size >= run_length:
-        window = np.convolve(above, np.ones(run_length, dtype=np.int64), mode="valid")
-        hits = np.flatnonzero(window == run_length)
-        if hits.size:
-            return FlagResult(int(hits[0]), True, peak)
+    rule = StreamingFlag(eta, run_length)
+    for step, loss in enumerate(trace):
+        if rule.update(loss):
+            return FlagResult(step - run_length + 1, True, peak)
     return FlagResult(int(np.argmax(trace)), False, peak)
 
 

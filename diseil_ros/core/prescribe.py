@@ -14,13 +14,29 @@ from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
-from diseil_ros.core.types import Failure, FailureMode, Partition
+from diseil_ros.core.types import Failure, FailureMode, Partition, Start
 
 
 class Kind(str, Enum):
     SELECT = "SELECT"  # restore a cited failure's anchored state; the expert continues from t*
     BRIDGE = "BRIDGE"  # a new start configuration built from >= 2 cited failures
     FALLBACK = "FALLBACK"  # nearest untried failure after J_max rejections
+    QUERY = "QUERY"  # a query gate fired: the expert takes over the episode at that state
+    STATES = "STATES"  # STAGGER: the expert labels single states, no rollout
+
+
+class Rejected(Exception):
+    """A proposal or a start that a check refused: ``check`` names the check (parse,
+    citation, shape, workspace, reachability, valid_path, solved, simulator, teacher),
+    ``reason`` says why in words. Raised by decoding and by a screen that cannot build the
+    start; any other exception inside a check is a bug and is not recorded as a rejection."""
+
+    def __init__(self, check: str, reason: str) -> None:
+        super().__init__(check, reason)
+        self.check, self.reason = check, reason
+
+    def __str__(self) -> str:
+        return f"{self.check}: {self.reason}"
 
 
 class ProposalError(ValueError):
@@ -36,16 +52,35 @@ class Proposal:
     rationale: str = ""
 
 
+class _StartFields:
+    """Read-only views of ``start`` for the records that carry one."""
+
+    start: Start
+
+    @property
+    def config(self) -> np.ndarray:
+        return self.start.config
+
+    @property
+    def from_anchor(self) -> bool:
+        return self.start.from_anchor
+
+    @property
+    def anchor_state(self) -> np.ndarray | None:
+        return self.start.anchor_state
+
+    @property
+    def anchor_step(self) -> int:
+        return self.start.anchor_step
+
+
 @dataclass(frozen=True)
-class Candidate:
+class Candidate(_StartFields):
     """A decoded proposal: what the expert would be asked to do."""
 
     kind: Kind
     cited: tuple[int, ...]
-    config: np.ndarray  # the start configuration xi
-    from_anchor: bool
-    anchor_state: np.ndarray | None = None
-    anchor_step: int = 0
+    start: Start
 
 
 @dataclass(frozen=True)
@@ -69,20 +104,22 @@ class PrescriptionRequest:
     partition: Partition
     config_length: int
     bridging_allowed: bool = True
+    target_label: str | None = None  # set by a prescriber that labels the failures
 
 
 @dataclass
-class Prescription:
+class Prescription(_StartFields):
+    """The round's accepted request to the expert, with every rejected attempt before it.
+    Every method produces one: DISEIL's loop, a control's chosen failure, a gate's query."""
+
     kind: Kind
     cited: tuple[int, ...]
-    config: np.ndarray
-    from_anchor: bool
-    anchor_state: np.ndarray | None
-    anchor_step: int
+    start: Start
     prescriber: str
     rejected: list[Rejection] = field(default_factory=list)
     confidence: int | None = None
     rationale: str = ""
+    target_label: str | None = None  # the target mode's majority root-cause label
 
 
 class Prescriber(Protocol):
@@ -92,22 +129,23 @@ class Prescriber(Protocol):
         """Return a proposal, or raise ProposalError; ``feedback`` holds a^(1..j-1)."""
 
 
-Verifier = Callable[[Candidate], "tuple[str, str] | None"]
-"""Returns None to accept, or (check name, reason) to reject."""
+Verdict = Rejected | None
+"""A check's answer: None accepts, a Rejected names the check and the reason."""
+
+Verifier = Callable[[Candidate], Verdict]
 
 StoreCheck = Callable[[np.ndarray], "tuple[str, str] | None"]
 
 
 def verify_candidate(candidate: Candidate, store_check: StoreCheck | None,
                      solves: Callable[[Candidate], bool],
-                     refused: type[Exception],
-                     deterministic_policy: bool = False) -> tuple[str, str] | None:
+                     deterministic_policy: bool = False) -> Verdict:
     """eq:verify for one candidate: V_K, then the solvability screen.
 
     ``store_check`` is the constraint store's V_K (None under A6, the store removed);
     ``solves`` rolls the current policy out from the candidate (its start, or its anchor
-    for SELECT from t*). A configuration the simulator cannot build raises ``refused``,
-    and that refusal is the rejection, so A6 still never hands the expert an impossible
+    for SELECT from t*). A configuration the simulator cannot build raises Rejected
+    (check ``simulator``), and that refusal is the rejection, so A6 still never hands the expert an impossible
     start.
 
     A SELECT cites a failure of this round, recorded under the current policy from the
@@ -118,22 +156,22 @@ def verify_candidate(candidate: Candidate, store_check: StoreCheck | None,
     """
     verdict = store_check(candidate.config) if store_check is not None else None
     if verdict is not None:
-        return verdict
+        return Rejected(*verdict)
     if deterministic_policy and candidate.kind is Kind.SELECT:
         return None
     try:
         solved = solves(candidate)
-    except refused as err:
-        return ("simulator", f"the simulator refused this configuration: {err}")
+    except Rejected as err:
+        return err
     if solved:
         where = f"from t*={candidate.anchor_step}" if candidate.from_anchor else "from this start"
-        return ("solved", f"the current policy already solves this configuration {where}; "
-                "a demonstration there teaches nothing")
+        return Rejected("solved", f"the current policy already solves this configuration "
+                        f"{where}; a demonstration there teaches nothing")
     return None
 
 
 def decode(proposal: Proposal, request: PrescriptionRequest) -> Candidate:
-    """Turn a proposal into a concrete configuration; raise ValueError(check, reason)."""
+    """Turn a proposal into a concrete configuration; raise Rejected(check, reason)."""
     by_id = {f.episode_id: f for f in request.context}
     cited = tuple(int(c) for c in proposal.cited)
     unknown = [c for c in cited if c not in by_id]
@@ -146,8 +184,7 @@ def decode(proposal: Proposal, request: PrescriptionRequest) -> Candidate:
         if len(cited) != 1:
             raise _reject("citation", f"SELECT cites exactly one episode, got {len(cited)}")
         failure = by_id[cited[0]]
-        return Candidate(Kind.SELECT, cited, np.asarray(failure.start_config, float), True,
-                         np.asarray(failure.anchor_state, float), failure.t_star)
+        return Candidate(Kind.SELECT, cited, Start.at(failure))
     if proposal.kind is Kind.BRIDGE:
         if not request.bridging_allowed:
             raise _reject("citation", "BRIDGE is not offered for this task; use SELECT")
@@ -159,12 +196,12 @@ def decode(proposal: Proposal, request: PrescriptionRequest) -> Candidate:
         if config.shape != (request.config_length,) or not np.all(np.isfinite(config)):
             raise _reject("shape", f"a configuration has {request.config_length} finite values, "
                           f"got shape {config.shape}")
-        return Candidate(Kind.BRIDGE, cited, config, False)
+        return Candidate(Kind.BRIDGE, cited, Start(config))
     raise _reject("parse", f"a prescriber proposes SELECT or BRIDGE, not {proposal.kind}")
 
 
-def _reject(check: str, reason: str) -> ValueError:
-    return ValueError(check, reason)
+def _reject(check: str, reason: str) -> Rejected:
+    return Rejected(check, reason)
 
 
 def nearest_untried(request: PrescriptionRequest, tried: set[int]) -> Failure:
@@ -203,25 +240,22 @@ def prescribe(prescriber: Prescriber, request: PrescriptionRequest, verify: Veri
                       config=tuple(proposal.config) if proposal.config is not None else None)
         try:
             candidate = decode(proposal, request)
-        except ValueError as err:
-            check, reason = err.args if len(err.args) == 2 else ("parse", str(err))
-            rejected.append(Rejection(attempt, check, reason, **record))
+        except Rejected as err:
+            rejected.append(Rejection(attempt, err.check, err.reason, **record))
             continue
         record["config"] = tuple(float(v) for v in candidate.config)
         if candidate.kind is Kind.SELECT:
             tried.update(candidate.cited)
         verdict = verify(candidate)
         if verdict is not None:
-            rejected.append(Rejection(attempt, verdict[0], verdict[1], **record))
+            rejected.append(Rejection(attempt, verdict.check, verdict.reason, **record))
             continue
-        return Prescription(candidate.kind, candidate.cited, candidate.config,
-                            candidate.from_anchor, candidate.anchor_state, candidate.anchor_step,
-                            prescriber.name, rejected, proposal.confidence, proposal.rationale)
+        return Prescription(candidate.kind, candidate.cited, candidate.start, prescriber.name,
+                            rejected, proposal.confidence, proposal.rationale,
+                            request.target_label)
     failure = nearest_untried(request, tried)
-    return Prescription(Kind.FALLBACK, (failure.episode_id,),
-                        np.asarray(failure.start_config, float), True,
-                        np.asarray(failure.anchor_state, float), failure.t_star,
-                        prescriber.name, rejected)
+    return Prescription(Kind.FALLBACK, (failure.episode_id,), Start.at(failure),
+                        prescriber.name, rejected, target_label=request.target_label)
 
 
 class RepresentativePrescriber:

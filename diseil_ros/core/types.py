@@ -81,3 +81,27 @@ class Allocation:
     target: FailureMode
     largest: FailureMode
     context: list[int]  # failure indices of S, in context order
+
+
+@dataclass(frozen=True)
+class Start:
+    """Where an episode begins: a configuration reset, or an anchored state at step t*.
+
+    ``config`` is always the configuration xi the episode was (or would be) reset to;
+    ``anchor_state`` is the task's privileged state to restore instead, reached at
+    ``anchor_step`` of an earlier episode from that configuration (SELECT, a gate's query).
+    """
+
+    config: np.ndarray
+    anchor_state: np.ndarray | None = None
+    anchor_step: int = 0
+
+    @property
+    def from_anchor(self) -> bool:
+        return self.anchor_state is not None
+
+    @staticmethod
+    def at(failure: Failure) -> "Start":
+        """The anchored state of a recorded failure at its t*."""
+        return Start(np.asarray(failure.start_config, float),
+                     np.asarray(failure.anchor_state, float), int(failure.t_star))

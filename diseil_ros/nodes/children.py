@@ -235,3 +235,83 @@ def read_in_child(produce: Callable[[], dict[str, Any]]) -> dict[str, Any]:
         raise ChildProcessError(f"the child process ended with code "
                                 f"{os.waitstatus_to_exitcode(status)} and no reply")
     return json.loads(payload)
+
+
+CHILDREN = ["sim_bridge", "policy", "failure_monitor", "clusterer", "prescriber", "expert_relay"]
+
+
+class Children:
+    """The six node processes this coordinator started (forked where it can: see children).
+
+    The nodes in ``later`` start only on ``start_later``: forked ones are forked now and
+    held (this process cannot fork once it runs ROS itself), the others are started then.
+    """
+
+    def __init__(self, params_file: Path, log_dir: Path, later: tuple[str, ...] = (),
+                 fork: bool | None = None) -> None:
+        """``fork``: fork the nodes (None: wherever ``can_fork`` allows)."""
+        self.procs: dict[str, NodeProcess] = {}
+        self.forked = can_fork() if fork is None else fork
+        if self.forked and not can_fork():
+            raise RuntimeError("this process has loaded rclpy and can no longer fork nodes")
+        self.log_dir = log_dir
+        self.ros_args = ["--ros-args", "--params-file", str(params_file)]
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.later = [name for name in CHILDREN if name in later]
+        self.interrupted = False
+        for name in CHILDREN:
+            if self.forked:
+                self.procs[name] = ForkedNode(name, node_command(name, self.ros_args),
+                                              log_dir / f"{name}.log", held=name in self.later)
+            elif name not in self.later:
+                self._start(name)
+
+    def _start(self, name: str) -> None:
+        with open(self.log_dir / f"{name}.log", "wb") as log:
+            self.procs[name] = subprocess.Popen(
+                node_command(name, self.ros_args), stdout=log, stderr=subprocess.STDOUT,
+                env={**os.environ, PARENT_ENV: str(os.getpid())})
+
+    def start_later(self) -> None:
+        for name in self.later:
+            if self.forked:
+                self.procs[name].release()
+            else:
+                self._start(name)
+        self.later = []
+
+    def dead(self) -> str | None:
+        for name, proc in self.procs.items():
+            code = proc.poll()
+            if code is not None:
+                log = self.log_dir / f"{name}.log"
+                tail = log.read_text(errors="replace")[-800:] if log.exists() else "(no log)"
+                return f"node {name} (pid {proc.pid}) exited with code {code}; its log ends:\n{tail}"
+        return None
+
+    def pids(self) -> dict[str, int]:
+        return {name: proc.pid for name, proc in self.procs.items()}
+
+    def interrupt(self) -> None:
+        """Tell every node to stop (SIGINT, once), without waiting for it."""
+        for name in self.later:
+            if self.forked:
+                self.procs[name].release(start=False)
+        self.later = []
+        if not self.interrupted:
+            self.interrupted = True
+            for proc in self.procs.values():
+                if proc.poll() is None:
+                    proc.send_signal(signal.SIGINT)
+
+    def stop(self, grace: float = 5.0) -> None:
+        self.interrupt()
+        deadline = time.monotonic() + grace
+        for name, proc in self.procs.items():
+            try:
+                proc.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                print(f"coordinator: node {name} (pid {proc.pid}) did not stop within {grace:.0f} s "
+                      "of SIGINT; killed", file=sys.stderr)
+                proc.kill()
+                proc.wait()

@@ -5,8 +5,7 @@ import threading
 
 from rclpy.node import Node
 
-from diseil_ros.core.allocate import allocate
-from diseil_ros.core.prioritize import ClusterMemory
+from diseil_ros.acquisition.perceive import allocate_round, new_memory
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure, mode_set_msg
 from diseil_ros.nodes.runtime import declare_run_config, serve, spin
@@ -19,26 +18,17 @@ class Clusterer(Node):
         self.cfg = declare_run_config(self, ["seed", "partition.", "memory.", "prescribe.kappa",
                                              "prescribe.context_rule"])
         self.run_id: str | None = None
-        self.memory = self._new_memory()
+        self.memory = new_memory(self.cfg)
         self.lock = threading.Lock()
         serve(self, Partition, topics.PARTITION, self._partition)
-
-    def _new_memory(self) -> ClusterMemory:
-        m = self.cfg.memory
-        return ClusterMemory(m.weight, m.recency, m.bandwidth)
 
     def _partition(self, req: Partition.Request, res: Partition.Response):
         try:
             failures = [failure(f) for f in req.failures]
             with self.lock:
                 if req.run_id != self.run_id:
-                    self.run_id, self.memory = req.run_id, self._new_memory()
-                p = self.cfg.partition
-                alloc = allocate(failures, self.memory, req.round_index,
-                                 min_to_cluster=p.min_to_cluster, k_cap=p.k_cap,
-                                 fixed_k=p.fixed_k, kappa=self.cfg.prescribe.kappa,
-                                 context_rule=self.cfg.prescribe.context_rule,
-                                 seed=self.cfg.seed)
+                    self.run_id, self.memory = req.run_id, new_memory(self.cfg)
+                alloc = allocate_round(self.cfg, failures, self.memory, req.round_index)
             res.mode_set = mode_set_msg(alloc, failures, req.round_index)
             res.ok = True
         except ValueError as err:

@@ -1,4 +1,5 @@
-"""Messages <-> core types. No decisions are made here."""
+"""Core types -> messages (and, re-exported from ``recording.decode``, back). No
+decisions are made here."""
 from __future__ import annotations
 
 import math
@@ -6,18 +7,18 @@ from array import array
 
 import numpy as np
 
-from diseil_ros.core.prescribe import Kind, Prescription, Rejection
-from diseil_ros.core.types import Allocation, Failure, FailureMode, Partition
+from diseil_ros.core.prescribe import Prescription
+from diseil_ros.core.records import Query
+from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.msg import (Demonstration, FailureMode as FailureModeMsg, FailureRecord, ModeSet,
-                            Prescription as PrescriptionMsg, ReasoningCall as ReasoningCallMsg,
-                            RejectedAttempt)
+                            Prescription as PrescriptionMsg, Query as QueryMsg,
+                            ReasoningCall as ReasoningCallMsg, RejectedAttempt, Start as StartMsg)
 from diseil_ros.reasoning.client import CallRecord
+from diseil_ros.recording.decode import (allocation, f64, failure, image_array, prescription,  # noqa: F401
+                                         query, rows, start, trajectory, unpack_actions,
+                                         unpack_observations)
 from diseil_ros.tasks.base import ExpertTrajectory
 from sensor_msgs.msg import Image
-
-
-def f64(values) -> np.ndarray:
-    return np.asarray(values, dtype=float)
 
 
 def f64_field(values) -> array:
@@ -33,15 +34,6 @@ def f32_field(values) -> array:
     return out
 
 
-def rows(flat, width: int) -> np.ndarray:
-    arr = np.asarray(flat, dtype=float)
-    if width == 0:
-        return arr.reshape(0, 0)
-    if arr.size % width:
-        raise ValueError(f"{arr.size} values do not form rows of {width}")
-    return arr.reshape(-1, width)
-
-
 # images -------------------------------------------------------------------------------
 def image_msg(chw: np.ndarray) -> Image:
     """(3, H, W) uint8 -> sensor_msgs/Image rgb8 (H, W, 3)."""
@@ -49,13 +41,6 @@ def image_msg(chw: np.ndarray) -> Image:
     msg = Image(height=h, width=w, encoding="rgb8", is_bigendian=0, step=w * c)
     msg.data = np.ascontiguousarray(chw.transpose(1, 2, 0)).tobytes()
     return msg
-
-
-def image_array(msg: Image) -> np.ndarray:
-    if msg.encoding != "rgb8":
-        raise ValueError(f"expected rgb8 images, got {msg.encoding!r}")
-    hwc = np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(msg.height, msg.width, 3)
-    return hwc.transpose(2, 0, 1).copy()
 
 
 def pack_observations(obs: np.ndarray, target) -> None:
@@ -67,13 +52,6 @@ def pack_observations(obs: np.ndarray, target) -> None:
         target.images = [image_msg(o) for o in obs]
 
 
-def unpack_observations(source) -> np.ndarray:
-    if source.images:
-        return np.stack([image_array(m) for m in source.images])
-    n = len(source.state) // source.state_dim if source.state_dim else 0
-    return np.asarray(source.state, np.float32).reshape(n, source.state_dim)
-
-
 # actions ---------------------------------------------------------------------------------
 def pack_actions(actions: np.ndarray) -> tuple[int, array]:
     """(action_dim, row-major float64 field): discrete (B,) actions have action_dim 1."""
@@ -81,34 +59,14 @@ def pack_actions(actions: np.ndarray) -> tuple[int, array]:
     return (1 if acts.ndim == 1 else acts.shape[1]), f64_field(acts.ravel())
 
 
-def unpack_actions(flat, action_dim: int) -> np.ndarray:
-    """The inverse of ``pack_actions``: action_dim 1 is a discrete task's (B,) integers
-    (every continuous task here has 6 or 7 action dimensions), else (B, action_dim)."""
-    acts = np.asarray(flat, float)
-    if action_dim == 1:
-        return acts.astype(np.int64)
-    if action_dim == 0 or len(acts) % action_dim:
-        raise ValueError(f"{len(acts)} action values do not make rows of {action_dim}")
-    return acts.reshape(-1, action_dim)
-
-
 # demonstrations -------------------------------------------------------------------------
-def demonstration_msg(traj: ExpertTrajectory, round_index: int, from_anchor: bool,
-                      start: np.ndarray) -> Demonstration:
+def demonstration_msg(traj: ExpertTrajectory, round_index: int, start: Start) -> Demonstration:
     action_dim, actions = pack_actions(traj.actions)
     msg = Demonstration(round_index=round_index, length=len(traj.actions), action_dim=action_dim,
                         expert_steps=traj.expert_steps, success=traj.success,
-                        from_anchor=from_anchor, start=f64(start).tolist(), actions=actions)
+                        start=start_msg(start), actions=actions)
     pack_observations(traj.observations, msg)
     return msg
-
-
-def trajectory(msg: Demonstration) -> ExpertTrajectory:
-    obs = unpack_observations(msg)
-    actions = unpack_actions(msg.actions, msg.action_dim)
-    if len(obs) != len(actions):
-        raise ValueError(f"a demonstration has {len(obs)} observations but {len(actions)} actions")
-    return ExpertTrajectory(obs, actions, bool(msg.success))
 
 
 # failures -------------------------------------------------------------------------------
@@ -120,20 +78,6 @@ def failure_msg(f: Failure, round_index: int, eta: float) -> FailureRecord:
         start_config=f64(f.start_config).tolist(), descriptor=f64(f.descriptor).tolist(),
         peak_loss=f.peak_loss, loss_trace=f64(f.loss_trace).tolist(),
         root_cause=f.root_cause or "", phase=f.phase or "")
-
-
-def failure(msg: FailureRecord) -> Failure:
-    if len(msg.loss_trace) == 0 or len(msg.descriptor) == 0:
-        raise ValueError(f"failure record of episode {msg.episode_id} has no loss trace or descriptor")
-    if msg.t_star >= len(msg.loss_trace):
-        raise ValueError(f"episode {msg.episode_id}: t*={msg.t_star} is past its "
-                         f"{len(msg.loss_trace)}-step loss trace")
-    return Failure(episode_id=msg.episode_id, start_config=f64(msg.start_config),
-                   loss_trace=f64(msg.loss_trace), t_star=msg.t_star, crossed=msg.crossed,
-                   anchor_state=f64(msg.anchor_state), descriptor=f64(msg.descriptor),
-                   episode_length=msg.episode_length, root_cause=msg.root_cause or None,
-                   phase=msg.phase or None,
-                   final_state=f64(msg.final_state) if len(msg.final_state) else None)
 
 
 # modes ----------------------------------------------------------------------------------
@@ -158,40 +102,28 @@ def mode_set_msg(alloc: Allocation, failures: list[Failure], round_index: int) -
         mean=f64(part.mean).tolist(), scale=f64(part.scale).tolist())
 
 
-def allocation(msg: ModeSet) -> Allocation:
-    if not msg.modes:
-        raise ValueError("a mode set needs at least one mode")
-    modes = [FailureMode(
-        index=m.mode_index, members=[int(i) for i in m.member_indices], centroid=f64(m.centroid),
-        standardized_centroid=f64(m.standardized_centroid), mean_peak_loss=m.mean_peak_loss,
-        representative=m.representative_index, label=m.label or None,
-        adjusted_severity=None if math.isnan(m.adjusted_severity) else m.adjusted_severity)
-        for m in msg.modes]
-    by_index = {m.index: m for m in modes}
-    if msg.target_mode_index not in by_index or msg.largest_mode_index not in by_index:
-        raise ValueError("the mode set's target or largest mode index names no mode")
-    part = Partition(
-        modes=modes, standardized=rows(msg.standardized, msg.descriptor_dim), mean=f64(msg.mean),
-        scale=f64(msg.scale), k=msg.k, clustered=msg.clustered,
-        silhouette=None if math.isnan(msg.silhouette) else msg.silhouette,
-        silhouette_by_k=dict(zip((int(k) for k in msg.silhouette_k), msg.silhouette_scores)))
-    return Allocation(part, by_index[msg.target_mode_index], by_index[msg.largest_mode_index],
-                      [int(i) for i in msg.context_indices])
-
-
 # prescriptions --------------------------------------------------------------------------
-def prescription_msg(p: Prescription, round_index: int, target_label: str | None = None) -> PrescriptionMsg:
+def start_msg(s: Start) -> StartMsg:
+    return StartMsg(config=f64(s.config).tolist(), from_anchor=s.from_anchor,
+                    anchor_step=int(s.anchor_step),
+                    anchor_state=f64(s.anchor_state).tolist() if s.anchor_state is not None else [])
+
+
+def prescription_msg(p: Prescription, round_index: int) -> PrescriptionMsg:
     return PrescriptionMsg(
         round_index=round_index, prescriber=p.prescriber, kind=p.kind.value,
-        cited_episode_ids=list(p.cited), config=f64(p.config).tolist(), from_anchor=p.from_anchor,
-        anchor_step=p.anchor_step,
-        anchor_state=f64(p.anchor_state).tolist() if p.anchor_state is not None else [],
+        cited_episode_ids=list(p.cited), start=start_msg(p.start),
         rejected=[RejectedAttempt(
             attempt=r.attempt, kind=r.kind.value if r.kind else "", cited_episode_ids=list(r.cited),
             config=list(r.config) if r.config is not None else [], check=r.check, reason=r.reason)
             for r in p.rejected],
         confidence=p.confidence if p.confidence is not None else -1, rationale=p.rationale,
-        target_label=target_label or "")
+        target_label=p.target_label or "")
+
+
+def query_msg(q: Query, round_index: int) -> QueryMsg:
+    return QueryMsg(round_index=round_index, signal=float(q.signal), pools=q.pools,
+                    candidates=q.candidates, n_failed=q.n_failed)
 
 
 def reasoning_call_msg(c: CallRecord, round_index: int) -> ReasoningCallMsg:
@@ -204,13 +136,3 @@ def reasoning_call_msg(c: CallRecord, round_index: int) -> ReasoningCallMsg:
         latency_s=float(c.latency_s), ok=c.ok, error=c.error, parsed=c.parsed)
 
 
-def prescription(msg: PrescriptionMsg) -> Prescription:
-    return Prescription(
-        kind=Kind(msg.kind), cited=tuple(int(c) for c in msg.cited_episode_ids),
-        config=f64(msg.config), from_anchor=msg.from_anchor,
-        anchor_state=f64(msg.anchor_state) if msg.from_anchor else None,
-        anchor_step=msg.anchor_step, prescriber=msg.prescriber,
-        rejected=[Rejection(r.attempt, r.check, r.reason, Kind(r.kind) if r.kind else None,
-                            tuple(int(c) for c in r.cited_episode_ids),
-                            tuple(r.config) if len(r.config) else None) for r in msg.rejected],
-        confidence=None if msg.confidence < 0 else msg.confidence, rationale=msg.rationale)

@@ -13,11 +13,11 @@ from rclpy.node import Node
 
 from diseil_ros.msg import ActionBatch, ObservationBatch
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import f64, f64_field, rows
+from diseil_ros.nodes.convert import f64, f64_field, rows, start
 from diseil_ros.nodes.direct import DirectReader
 from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config, serve,
                                       spin)
-from diseil_ros.nodes.sim_bridge import STREAM_QOS
+from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.srv import Demonstrate, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
 
@@ -40,7 +40,7 @@ class ExpertRelay(Node):
         self._ids = itertools.count(topics.EXPERT_ROLLOUTS)
 
     def _on_observations(self, msg: ObservationBatch) -> None:
-        if msg.controller != "expert":
+        if msg.controller != topics.EXPERT:
             return
         try:
             actions = self.task.expert_actions_at(rows(msg.privileged, msg.privileged_dim))
@@ -53,21 +53,34 @@ class ExpertRelay(Node):
                                             actions=f64_field(actions)))
 
     def _demonstrate(self, req: Demonstrate.Request, res: Demonstrate.Response):
-        rollout = Rollout.Request(rollout_id=next(self._ids), purpose="demonstration",
-                                  controller="expert", record_trajectory=True)
-        if req.from_anchor:
-            rollout.anchor_length, rollout.anchors = len(req.anchor_state), f64(req.anchor_state).tolist()
-        else:
-            rollout.config_length, rollout.configs = len(req.config), f64(req.config).tolist()
+        """Drive sim_bridge with the expert from the start (or label the given states: one
+        step of the batch, no rollout) and return the recorded trajectory."""
+        labels = len(req.label_states) > 0
+        rollout = Rollout.Request(rollout_id=next(self._ids), controller=topics.EXPERT,
+                                  record_trajectory=True,
+                                  purpose=topics.LABELS if labels else topics.DEMONSTRATION)
         try:
+            if labels:
+                states = rows(req.label_states, req.state_length)
+                rollout.anchor_length, rollout.anchors = states.shape[1], states.ravel().tolist()
+                rollout.max_steps = 1
+            else:
+                begin = start(req.start)
+                if begin.from_anchor:
+                    rollout.anchor_length = len(begin.anchor_state)
+                    rollout.anchors = f64(begin.anchor_state).tolist()
+                else:
+                    rollout.config_length, rollout.configs = len(begin.config), f64(begin.config).tolist()
             out = call(self.rollout, rollout, self.timeout)
-        except (ServiceTimeout, PeerDied) as err:
+        except (ValueError, ServiceTimeout, PeerDied) as err:
             res.ok, res.message = False, str(err)
             return res
         res.ok, res.message = out.ok, out.message
         if out.ok:
             res.demonstration = out.trajectory
             res.demonstration.round_index = req.round_index
+            if labels:  # a label is the expert's answer at that state, whatever follows
+                res.demonstration.success = True
         return res
 
 

@@ -20,8 +20,8 @@ from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure_msg, rows
 from diseil_ros.nodes.direct import DirectReader
 from diseil_ros.nodes.runtime import declare_run_config, serve, shutting_down, spin
-from diseil_ros.nodes.sim_bridge import STREAM_QOS
-from diseil_ros.runner.rollout import Episode
+from diseil_ros.nodes.qos import STREAM_QOS
+from diseil_ros.acquisition.rollout import Episode
 from diseil_ros.srv import GetFailures
 from diseil_ros.tasks import make_task
 
@@ -64,7 +64,7 @@ class FailureMonitor(Node):
         self.traces.pop(rollout_id, None)
 
     def _on_obs(self, msg: ObservationBatch) -> None:
-        if msg.purpose != topics.WATCHED or msg.controller != "policy":
+        if msg.purpose != topics.WATCHED or msg.controller != topics.POLICY:
             with self.lock:
                 self._ignore(msg.rollout_id)
             return

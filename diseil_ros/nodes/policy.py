@@ -4,30 +4,32 @@ Answers every ObservationBatch addressed to the policy with an ActionBatch and, 
 rollouts whose failures are watched, the per-step loss of the actions it took
 (StepLossBatch); the observations are read on a thread of their own, straight from their
 wait set (nodes.direct). Services: fit (add demonstrations, refit from scratch,
-recalibrate eta) and trajectory loss (goodness).
+recalibrate eta), trajectory loss (goodness), and the run's watch (a query gate's models
+or STAGGER's scoring, ``acquisition.watch``), which reads every step of a watched rollout
+here, beside the policy: prepare watch, and watch result once the rollout has ended.
 """
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 from rclpy.node import Node
 
+from diseil_ros.acquisition.dataset import Dataset, fit_policy
+from diseil_ros.acquisition.registry import make_watch
+from diseil_ros.acquisition.watch import PolicySide
+from diseil_ros.config import RunConfig
 from diseil_ros.msg import ActionBatch, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
+from diseil_ros.nodes.convert import f64_field, rows, trajectory, unpack_observations
 from diseil_ros.nodes.direct import DirectReader
-from diseil_ros.nodes.convert import f64_field, trajectory, unpack_observations
 from diseil_ros.nodes.runtime import declare_run_config, serve, spin, wait_for_subscribers
-from diseil_ros.nodes.sim_bridge import STREAM_QOS
+from diseil_ros.nodes.qos import STREAM_QOS
+from diseil_ros.nodes.topics import OUTCOME_ONLY
 from diseil_ros.policies import make_task_policy
-from diseil_ros.runner.loop import Dataset, fit_policy
-from diseil_ros.srv import Fit, TrajectoryLoss
+from diseil_ros.srv import Fit, PrepareWatch, TrajectoryLoss, WatchResult
 from diseil_ros.tasks import make_task
-
-
-# Rollouts of which only the outcome is read: their steps get actions and no per-step loss,
-# as in the in-process loop (runner.rollout.run_to_outcome).
-OUTCOME_ONLY = frozenset({"heldout", "solvability"})
 
 # How long a screening step's losses wait for the failure monitor to be matched to this
 # node's loss publisher (published before that, they would never reach it).
@@ -37,11 +39,14 @@ LOSS_READER_TIMEOUT_S = 30.0
 class PolicyNode(Node):
     def __init__(self) -> None:
         super().__init__("policy")
-        self.cfg = declare_run_config(self, ["task", "obs", "policy.", "diffusion.",
-                                             "flag.eta_quantile"])
-        task = make_task(self.cfg.task)
-        self.policy = make_task_policy(task, self.cfg.obs, self.cfg)
-        self.action_width = task.action_width
+        self.cfg: RunConfig = declare_run_config(self, ["task", "obs", "method", "seed",
+                                                        "d0_size", "policy.", "diffusion.",
+                                                        "flag."])
+        self.task = make_task(self.cfg.task)
+        self.policy = make_task_policy(self.task, self.cfg.obs, self.cfg)
+        self.action_width = self.task.action_width
+        self.watch = make_watch(self.cfg)
+        self.watching: int | None = None  # the watched rollout in progress
         self.data = Dataset()
         self.lock = threading.Lock()
         self.action_pub = self.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
@@ -52,11 +57,13 @@ class PolicyNode(Node):
         self.readers = [observations]
         serve(self, Fit, topics.FIT, self._fit)
         serve(self, TrajectoryLoss, topics.TRAJECTORY_LOSS, self._loss)
+        serve(self, PrepareWatch, topics.PREPARE_WATCH, self._prepare_watch)
+        serve(self, WatchResult, topics.WATCH_RESULT, self._watch_result)
         self._answered: set[tuple[int, int]] = set()
         self.get_logger().info(f"policy ready: {type(self.policy).__name__} on {self.cfg.obs}")
 
     def _on_observations(self, msg: ObservationBatch) -> None:
-        if msg.controller != "policy":
+        if msg.controller != topics.POLICY:
             return
         with self.lock:
             if self.policy.net is None:
@@ -68,10 +75,13 @@ class PolicyNode(Node):
             else:
                 actions, losses = self.policy.act(observations)
             key = (msg.rollout_id, msg.step)
-            # a resent step is answered again but its loss published once
+            # a resent step is answered again but its loss published (and watched) once
             first_loss = losses is not None and key not in self._answered
             if first_loss:
                 self._answered.add(key)
+                if msg.purpose == topics.WATCHED_PURPOSE:
+                    self._watch_step(msg, observations, actions, losses)
+                    first_loss = False  # nobody reads a watched rollout's losses
         ids = list(msg.episode_ids)
         self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
                                             episode_ids=ids, action_dim=self.action_width,
@@ -84,13 +94,62 @@ class PolicyNode(Node):
             self.loss_pub.publish(StepLossBatch(rollout_id=msg.rollout_id, step=msg.step,
                                                 episode_ids=ids, losses=f64_field(losses)))
 
+    def _watch_step(self, msg: ObservationBatch, observations: np.ndarray, actions: np.ndarray,
+                    losses: np.ndarray) -> None:
+        """One step of a watched rollout (episodes from 0 in reset order, all from step 0)."""
+        if self.watch is None:
+            self.get_logger().error(f"{self.cfg.method} has no watch; step dropped")
+            return
+        if msg.step == 0:
+            self.watch.begin(len(msg.episode_ids))
+            self.watching = msg.rollout_id
+        if self.watching != msg.rollout_id:
+            self.get_logger().error(f"step {msg.step} of rollout {msg.rollout_id} arrived while "
+                                    f"rollout {self.watching} is watched; dropped")
+            return
+        episodes = np.asarray(msg.episode_ids, np.int64)
+        self.watch.step(episodes, np.full(len(episodes), msg.step), observations, actions,
+                        losses, rows(msg.privileged, msg.privileged_dim))
+
+    def _prepare_watch(self, req: PrepareWatch.Request, res: PrepareWatch.Response):
+        try:
+            if self.watch is None:
+                raise ValueError(f"{self.cfg.method} reads no watch")
+            t0 = time.perf_counter()
+            with self.lock:
+                if self.policy.net is None:
+                    raise ValueError("the watch is prepared after the first fit")
+                self.watch.prepare_round(PolicySide(self.task, self.policy, self.cfg.obs,
+                                                    self.data, req.fit_seed))
+            res.ok, res.seconds = True, time.perf_counter() - t0
+        except ValueError as err:
+            res.ok, res.message = False, str(err)
+        return res
+
+    def _watch_result(self, req: WatchResult.Request, res: WatchResult.Response):
+        try:
+            with self.lock:
+                if self.watch is None or self.watching != req.rollout_id:
+                    raise ValueError(f"rollout {req.rollout_id} was not watched here")
+                found = self.watch.end(np.asarray(req.successes, bool))
+                self.watching = None
+            res.ok, res.found = True, found.found
+            res.episode, res.step, res.signal = found.episode, found.step, found.signal
+            res.candidates, res.n_failed = found.candidates, found.n_failed
+            res.state_length = found.states.shape[1] if found.states.size else 0
+            res.states = f64_field(found.states.ravel())
+        except ValueError as err:
+            res.ok, res.message = False, str(err)
+        return res
+
     def _fit(self, req: Fit.Request, res: Fit.Response) -> Fit.Response:
         try:
             demos = [trajectory(d) for d in req.demonstrations]
             with self.lock:
-                if req.reset_dataset:
+                if req.reset_dataset:  # a new run: a new D and a new watch
                     self.data = Dataset()
                     self._answered.clear()
+                    self.watch = make_watch(self.cfg)
                 for demo in demos:
                     self.data.add(demo)
                 if len(self.data) == 0:
@@ -99,7 +158,7 @@ class PolicyNode(Node):
                                                       self.cfg.flag.eta_quantile)
             res.ok = True
             res.dataset_demonstrations = len(self.data)
-            res.dataset_samples = int(sum(len(a) for a in self.data.actions))
+            res.dataset_samples = self.data.samples
         except ValueError as err:
             res.ok, res.message = False, str(err)
         return res

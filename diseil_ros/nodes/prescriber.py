@@ -11,9 +11,8 @@ import itertools
 
 from rclpy.node import Node
 
-from diseil_ros.acquisition.perceive import (bridging_allowed, make_prescriber,
-                                             policy_acts_deterministically, store_checks_on)
-from diseil_ros.core.prescribe import Candidate, PrescriptionRequest, prescribe, verify_candidate
+from diseil_ros.acquisition.perceive import make_prescriber, make_verifier, prescription_request
+from diseil_ros.core.prescribe import Candidate, Rejected, prescribe
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (allocation, f64, failure, prescription_msg,
                                       reasoning_call_msg)
@@ -30,8 +29,7 @@ class PrescriberNode(Node):
         self.task = make_task(self.cfg.task, cameras=self.cfg.prescribe.uses_models
                               and self.cfg.reasoning.use_vlm)
         self.prescriber, self.stack = make_prescriber(self.cfg, self.task)
-        self.use_store = store_checks_on(self.cfg)
-        self.deterministic_policy = policy_acts_deterministically(self.task)
+        self.verify = make_verifier(self.cfg, self.task, self._solves)
         self.timeout = self.declare_parameter("service_timeout_s", 60.0).value
         self.io = Node("prescriber_io")
         self.companions = [self.io]
@@ -41,40 +39,28 @@ class PrescriberNode(Node):
         self._ids = itertools.count(topics.PRESCRIBER_ROLLOUTS)
 
     def _solves(self, candidate: Candidate) -> bool:
-        req = Rollout.Request(rollout_id=next(self._ids), purpose="solvability",
-                              controller="policy")
+        """The solvability screen, a policy rollout from the candidate through sim_bridge;
+        a start sim_bridge refuses is a ``simulator`` rejection."""
+        req = Rollout.Request(rollout_id=next(self._ids), purpose=topics.SOLVABILITY,
+                              controller=topics.POLICY)
         if candidate.from_anchor:
             req.anchor_length, req.anchors = len(candidate.anchor_state), f64(candidate.anchor_state).tolist()
         else:
             req.config_length, req.configs = len(candidate.config), f64(candidate.config).tolist()
         res = call(self.rollout, req, self.timeout)
         if not res.ok:
-            raise ValueError(res.message)
+            raise Rejected("simulator", f"the simulator refused this configuration: {res.message}")
         return bool(res.successes[0])
-
-    def _verify(self, candidate: Candidate) -> tuple[str, str] | None:
-        """eq:verify with the solvability screen streamed through sim_bridge and policy."""
-        return verify_candidate(candidate, self.task.checker.check if self.use_store else None,
-                                self._solves, ValueError, self.deterministic_policy)
 
     def _prescribe(self, req: Prescribe.Request, res: Prescribe.Response):
         try:
             failures = [failure(f) for f in req.failures]
-            alloc = allocation(req.mode_set)
-            if alloc.partition.standardized.shape[0] != len(failures):
-                raise ValueError(f"the mode set covers {alloc.partition.standardized.shape[0]} "
-                                 f"failures but {len(failures)} were sent")
-            if any(i >= len(failures) for m in alloc.partition.modes for i in m.members) or \
-                    any(i >= len(failures) for i in alloc.context):
-                raise ValueError("the mode set names a failure index outside the request")
-            request = PrescriptionRequest(
-                req.round_index, alloc.target, [failures[i] for i in alloc.context], failures,
-                alloc.partition, self.task.config_length,
-                bridging_allowed=bridging_allowed(self.cfg, self.task))
+            request = prescription_request(self.cfg, self.task, req.round_index,
+                                           allocation(req.mode_set), failures)
             if self.stack is not None:
                 self.stack.begin_round(req.round_index)
-            result = prescribe(self.prescriber, request, self._verify, self.cfg.prescribe.j_max)
-            res.prescription = prescription_msg(result, req.round_index, request.target.label)
+            result = prescribe(self.prescriber, request, self.verify, self.cfg.prescribe.j_max)
+            res.prescription = prescription_msg(result, req.round_index)
             if self.stack is not None:
                 res.calls = [reasoning_call_msg(c, req.round_index) for c in self.stack.transcript]
             res.ok = True

@@ -58,6 +58,10 @@ def _field_info(name: str):
     return model.model_fields[leaf]
 
 
+OPTIONAL_INTEGERS = ("heldout_limit", "partition.fixed_k")
+"""The run-config fields that default to None (an unset ROS parameter)."""
+
+
 def declare_run_config(node, prefixes: Iterable[str] = ("",)) -> RunConfig:
     """Declare the run-config parameters under ``prefixes`` (with descriptors) and validate.
 
@@ -66,9 +70,14 @@ def declare_run_config(node, prefixes: Iterable[str] = ("",)) -> RunConfig:
     """
     from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
+    from rclpy.parameter import Parameter
+
     prefixes = tuple(prefixes)
     values = flatten(RunConfig().model_dump())
-    for name, default in values.items():
+    # a field whose default is None (heldout_limit, partition.fixed_k) is declared by type
+    # only: unset, it stays None; a params file or -p sets it
+    optional = {name: Parameter.Type.INTEGER for name in OPTIONAL_INTEGERS}
+    for name, default in [*values.items(), *optional.items()]:
         if not any(name == p or name.startswith(p) for p in prefixes):
             continue
         info = _field_info(name)
@@ -82,9 +91,11 @@ def declare_run_config(node, prefixes: Iterable[str] = ("",)) -> RunConfig:
             descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo),
                                                                   to_value=float(hi), step=0.0)]
         try:
-            values[name] = node.declare_parameter(name, default, descriptor).value
+            value = node.declare_parameter(name, default, descriptor).value
         except (InvalidParameterValueException, InvalidParameterTypeException) as err:
             raise ConfigError(f"parameter {name} of node {node.get_name()}: {err}") from None
+        if value is not None:
+            values[name] = value
     return validate_config(unflatten(values), f"parameters of node {node.get_name()}")
 
 
@@ -266,6 +277,10 @@ def wait_for_subscribers(publisher, count: int, seconds: float, context=None) ->
             return False
         time.sleep(0.01)
     return True
+
+
+class RunFailed(RuntimeError):
+    """The run cannot go on: a node refused a request, or did not come up in time."""
 
 
 class ServiceTimeout(RuntimeError):

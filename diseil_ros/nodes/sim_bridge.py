@@ -13,24 +13,19 @@ import time
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
+from diseil_ros.core.types import Start
 from diseil_ros.msg import ActionBatch, EpisodeEvents, ObservationBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (demonstration_msg, f64, f64_field, pack_observations, rows,
                                      unpack_actions)
 from diseil_ros.nodes.direct import DirectReader
-from diseil_ros.runner.rollout import batch_actions
 from diseil_ros.nodes.runtime import (declare_run_config, serve, shutting_down, spin,
                                       wait_for_subscribers)
+from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.srv import ResetToConfig, RestoreAnchor, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
-from diseil_ros.tasks.base import ExpertTrajectory
-
-# Reliable and deep enough that a burst (an event per episode at the start and end of a
-# rollout) is never overwritten before a slow subscriber has read it.
-STREAM_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                        history=HistoryPolicy.KEEP_LAST)
+from diseil_ros.tasks.base import ExpertTrajectory, TaskState, drive
 
 
 class SimBridge(Node):
@@ -92,7 +87,7 @@ class SimBridge(Node):
     def _stream(controller: str, purpose: str) -> str:
         """Which observation topic a step goes out on: the expert's, the screening one
         (read by the policy and the failure monitor), or the policy's outcome-only one."""
-        if controller == "expert":
+        if controller == topics.EXPERT:
             return "expert"
         return "screening" if purpose == topics.WATCHED else "policy"
 
@@ -127,35 +122,42 @@ class SimBridge(Node):
         return res
 
     def _run(self, req: Rollout.Request, res: Rollout.Response) -> None:
-        if req.controller not in ("policy", "expert"):
-            raise ValueError(f"controller must be 'policy' or 'expert', got {req.controller!r}")
+        if req.controller not in topics.CONTROLLERS:
+            raise ValueError(f"controller must be one of {sorted(topics.CONTROLLERS)}, "
+                             f"got {req.controller!r}")
+        if req.purpose not in topics.PURPOSES:
+            raise ValueError(f"purpose must be one of {sorted(topics.PURPOSES)}, got {req.purpose!r}")
         if len(req.anchors):
             anchors = rows(req.anchors, req.anchor_length)
             state = self.task.restore(anchors)
             configs = self.task.configs_of(state)
-            from_anchor = True
+            starts = [Start(c, a, int(t)) for c, a, t in zip(configs, anchors, state.t)]
         else:
             configs = self.task.validate(rows(req.configs, req.config_length))
             state = self.task.reset(configs)
-            from_anchor = False
+            starts = [Start(c) for c in configs]
         b = state.batch
         if b == 0:
             raise ValueError("a rollout needs at least one episode")
-        if req.record_trajectory and b != 1:
-            raise ValueError("record_trajectory runs a batch of one")
+        if req.record_trajectory and b != 1 and req.max_steps != 1:
+            raise ValueError("record_trajectory runs a batch of one, or one step of a batch")
         ids = [req.first_episode_id + i for i in range(b)]
+        if ids[-1] >= 2**32:
+            raise ValueError(f"episode ids from {req.first_episode_id} overflow uint32")
         self._wait_for_listeners(req.controller, req.purpose)
         events = EpisodeEvents(rollout_id=req.rollout_id, event=EpisodeEvents.START,
-                               purpose=req.purpose, from_anchor=from_anchor, episode_ids=ids,
-                               config_length=configs.shape[1], configs=f64_field(configs.ravel()))
+                               purpose=req.purpose, from_anchor=starts[0].from_anchor,
+                               episode_ids=ids, config_length=configs.shape[1],
+                               configs=f64_field(configs.ravel()))
         self.event_pub.publish(events)
-        expert = req.controller == "expert"
-        limit = self.task.horizon * 4
+        expert = req.controller == topics.EXPERT
         lengths = np.zeros(b, np.int64)
-        recorded_obs, recorded_actions = [], []
+        recorded_obs: list[np.ndarray] = []
+        recorded_actions: list[np.ndarray] = []
         step = 0
-        while not state.done.all() and not (expert and step >= limit):
-            live = np.flatnonzero(~state.done)
+
+        def controller(state: TaskState, live: np.ndarray) -> np.ndarray:
+            nonlocal step
             obs = self.task.observe(state, self.obs_kind)[live]
             msg = ObservationBatch(rollout_id=req.rollout_id, step=step, controller=req.controller,
                                    purpose=req.purpose, episode_ids=[ids[i] for i in live])
@@ -165,12 +167,14 @@ class SimBridge(Node):
             msg.privileged = f64_field(privileged.ravel())
             actions = self._exchange(msg, [ids[i] for i in live])
             if req.record_trajectory:
-                recorded_obs.append(obs[0])
-                recorded_actions.append(actions[0])
+                recorded_obs.extend(obs)
+                recorded_actions.extend(actions)
             lengths[live] += 1
-            state = self.task.step(state, batch_actions(self.task, b, live, actions),
-                                   ignore_horizon=expert)
             step += 1
+            return actions
+
+        state = drive(self.task, state, controller, expert=expert,
+                      max_steps=req.max_steps or None)
         final = self.task.anchor(state)
         successes, steps_taken = [bool(s) for s in state.success], [int(n) for n in lengths]
         events.event = EpisodeEvents.END
@@ -184,8 +188,7 @@ class SimBridge(Node):
                 raise ValueError("the episode was already finished")
             traj = ExpertTrajectory(np.stack(recorded_obs), np.asarray(recorded_actions),
                                     bool(state.success[0]))
-            start = rows(req.anchors, req.anchor_length)[0] if from_anchor else configs[0]
-            res.trajectory = demonstration_msg(traj, 0, from_anchor, start)
+            res.trajectory = demonstration_msg(traj, 0, starts[0])
 
     def _reset(self, req: ResetToConfig.Request, res: ResetToConfig.Response):
         try:

@@ -1,4 +1,23 @@
-"""Topic and service names shared by the nodes."""
+"""Names, QoS and numbering shared by the nodes: topics, services, rollout purposes and
+controllers (the constants of ``Rollout.srv``), the stream QoS, and the rollout-id scheme."""
+from diseil_ros.srv import Rollout as _Rollout  # the generated module loads no rclpy
+
+# Stream QoS (reliable, depth 1000: a burst of episode events is never overwritten before a
+# slow subscriber reads it) is ``nodes.qos.STREAM_QOS``: rclpy.qos loads rclpy's extension,
+# which a coordinator must not hold before it forks its nodes (nodes.children).
+
+SCREENING = _Rollout.Request.SCREENING
+HELDOUT = _Rollout.Request.HELDOUT
+SOLVABILITY = _Rollout.Request.SOLVABILITY
+WATCHED_PURPOSE = _Rollout.Request.WATCHED
+DEMONSTRATION = _Rollout.Request.DEMONSTRATION
+LABELS = _Rollout.Request.LABELS
+POLICY = _Rollout.Request.POLICY
+EXPERT = _Rollout.Request.EXPERT
+PURPOSES = frozenset({SCREENING, HELDOUT, SOLVABILITY, WATCHED_PURPOSE, DEMONSTRATION, LABELS})
+CONTROLLERS = frozenset({POLICY, EXPERT})
+# Rollouts of which only the outcome is read: their steps get actions and no per-step loss.
+OUTCOME_ONLY = frozenset({HELDOUT, SOLVABILITY})
 OBSERVATIONS = "/diseil/observations"  # steps the policy controls, outcome only
 # Steps the policy controls on a screening rollout: the failure monitor reads these alone,
 # so the held-out and solvability batches never cost it a read.
@@ -9,7 +28,7 @@ STEP_LOSS = "/diseil/step_loss"
 EPISODE_EVENTS = "/diseil/episode_events"
 
 # The rollout purpose whose streams the failure monitor reads (a round's screening pools).
-WATCHED = "screening"
+WATCHED = SCREENING
 
 ROLLOUT = "/diseil/rollout"
 RESET_TO_CONFIG = "/diseil/reset_to_config"
@@ -21,10 +40,12 @@ PARTITION = "/diseil/partition"
 PRESCRIBE = "/diseil/prescribe"
 CHECK_CONSTRAINT = "/diseil/check_constraint"
 DEMONSTRATE = "/diseil/demonstrate"
+PREPARE_WATCH = "/diseil/prepare_watch"
+WATCH_RESULT = "/diseil/watch_result"
 
 SERVICES = {
     "sim_bridge": [ROLLOUT, RESET_TO_CONFIG, RESTORE_ANCHOR],
-    "policy": [FIT, TRAJECTORY_LOSS],
+    "policy": [FIT, TRAJECTORY_LOSS, PREPARE_WATCH, WATCH_RESULT],
     "failure_monitor": [GET_FAILURES],
     "clusterer": [PARTITION],
     "prescriber": [PRESCRIBE, CHECK_CONSTRAINT],
@@ -35,9 +56,19 @@ SERVICES = {
 PRESCRIBER_ROLLOUTS = 0x8000_0000
 EXPERT_ROLLOUTS = 0x4000_0000
 SCREENING_POOL_ROLLOUTS = 0x2000_0000
+WATCHED_POOL_ROLLOUTS = 0x1000_0000
 
 
 def screening_rollout_id(round_index: int, pool: int) -> int:
     """A round's first screening pool is rollout 4r + 1 (4r + 2 is its held-out evaluation);
     further pools, screened when the first holds no failure, number from their own range."""
     return 4 * round_index + 1 if pool == 0 else SCREENING_POOL_ROLLOUTS + 8 * round_index + pool
+
+
+def watched_rollout_id(round_index: int, pool: int) -> int:
+    """A round's watched pools (a gate's, STAGGER's) number from their own range."""
+    return WATCHED_POOL_ROLLOUTS + 8 * round_index + pool
+
+
+def heldout_rollout_id(round_index: int) -> int:
+    return 4 * round_index + 2

@@ -10,15 +10,13 @@ attempt is rejected with the reason, and after J_max rejections the core falls b
 """
 from __future__ import annotations
 
-from collections import Counter
 from typing import Sequence
-
-import numpy as np
 
 from diseil_ros.config import PrescribeConfig, ReasoningConfig
 from diseil_ros.constraints.render import render_store
 from diseil_ros.core.prescribe import (Prescriber, Proposal, ProposalError, PrescriptionRequest,
                                        Rejection, RepresentativePrescriber)
+from diseil_ros.core.partition import majority_label
 from diseil_ros.core.types import Failure, FailureMode
 from diseil_ros.reasoning import prompts
 from diseil_ros.reasoning.client import CallRecord, ModelClient, ModelError, Structured
@@ -99,7 +97,7 @@ class ReasoningStack:
             if label is not None:
                 self.labels[failure.episode_id] = label
                 failure.root_cause, failure.phase = label.root_cause, label.phase
-        request.target.label = mode_name(request.target, request.failures)
+        request.target_label = mode_name(request.target, request.failures)
 
     # prescription --------------------------------------------------------------------
     def cluster_summary(self, request: PrescriptionRequest) -> str:
@@ -107,7 +105,7 @@ class ReasoningStack:
         centroid = ", ".join(f"{v:.3f}" for v in target.centroid)
         severity = "" if target.adjusted_severity is None else \
             f", memory-adjusted severity {target.adjusted_severity:.4f}"
-        return (f"mode {target.index} '{target.label or 'unlabelled'}': {target.size} of "
+        return (f"mode {target.index} '{request.target_label or 'unlabelled'}': {target.size} of "
                 f"{len(request.failures)} failures this round, mean peak loss "
                 f"{target.mean_peak_loss:.4f}{severity}, centroid descriptor [{centroid}]")
 
@@ -149,14 +147,8 @@ class ReasoningStack:
 
 
 def mode_name(mode: FailureMode, failures: list[Failure]) -> str | None:
-    """The majority root-cause label of a mode's labelled members (a tie goes to the label
-    met first in member order)."""
-    labels = [failures[i].root_cause for i in mode.members if failures[i].root_cause]
-    if not labels:
-        return None
-    counts = Counter(labels)
-    best = max(counts.values())
-    return next(label for label in labels if counts[label] == best)
+    """The majority root-cause label of a mode's labelled members (core.partition's rule)."""
+    return majority_label([failures[i].root_cause for i in mode.members])
 
 
 def feedback_text(feedback: Sequence[Rejection]) -> str:
@@ -197,14 +189,3 @@ def make_reasoning_prescriber(task: Task, prescribe_cfg: PrescribeConfig,
     return LabellingRepresentativePrescriber(stack), stack
 
 
-def reasoning_summary(calls: list[CallRecord]) -> dict | None:
-    """The round's reasoning cost for the summary (rebuilt identically from the bag)."""
-    if not calls:
-        return None
-    return {
-        "calls": len(calls),
-        "failed_calls": sum(not c.ok for c in calls),
-        "prompt_tokens": sum(c.prompt_tokens for c in calls),
-        "completion_tokens": sum(c.completion_tokens for c in calls),
-        "model_seconds": float(np.sum([c.latency_s for c in calls])),
-    }

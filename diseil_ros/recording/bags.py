@@ -25,6 +25,7 @@ TOPICS: dict[str, str] = {
     "/diseil/mode_set": "ModeSet",
     "/diseil/reasoning_calls": "ReasoningCall",
     "/diseil/prescription": "Prescription",
+    "/diseil/query": "Query",
     "/diseil/demonstration": "Demonstration",
     "/diseil/evaluation": "Evaluation",
     "/diseil/round_report": "RoundReport",

@@ -11,10 +11,19 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
 from diseil_ros.constraints import ConstraintStore, SymbolicChecker
+from diseil_ros.core.types import Start
+
+# An expert may run past the horizon (a SELECT hands it an episode at t*); it stops at
+# this many times the horizon, so a broken expert cannot loop forever.
+EXPERT_HORIZON_FACTOR = 4
+
+Controller = Callable[["TaskState", np.ndarray], np.ndarray]
+"""(batch state, indices of the live episodes) -> the live episodes' actions."""
 
 
 class InvalidConfiguration(ValueError):
@@ -68,6 +77,24 @@ class Task(ABC):
         return 1 if self.action_kind == "discrete" else self.action_dim
 
     @property
+    def expert_step_limit(self) -> int:
+        """The most steps one expert demonstration may take."""
+        return self.horizon * EXPERT_HORIZON_FACTOR
+
+    def begin(self, starts: "Start | list[Start]") -> TaskState:
+        """A batch state at the given starts: every one a configuration reset, or every one
+        an anchored state restored (a batch is never mixed)."""
+        batch = [starts] if isinstance(starts, Start) else list(starts)
+        if not batch:
+            raise ValueError("a batch needs at least one start")
+        anchored = {s.from_anchor for s in batch}
+        if len(anchored) != 1:
+            raise ValueError("a batch restores anchors or resets configurations, not both")
+        if anchored.pop():
+            return self.restore(np.stack([np.asarray(s.anchor_state, float) for s in batch]))
+        return self.reset(np.stack([np.asarray(s.config, float) for s in batch]))
+
+    @property
     def config_length(self) -> int:
         return len(self.store.metadata.config_fields)
 
@@ -103,7 +130,8 @@ class Task(ABC):
     def reset(self, configs: np.ndarray) -> TaskState: ...
 
     @abstractmethod
-    def step(self, state: TaskState, actions: np.ndarray) -> TaskState: ...
+    def step(self, state: TaskState, actions: np.ndarray,
+             ignore_horizon: bool = False) -> TaskState: ...
 
     @abstractmethod
     def observe(self, state: TaskState, kind: str) -> np.ndarray: ...
@@ -145,15 +173,50 @@ class Task(ABC):
         """Let the expert control a batch-of-one state until the episode ends."""
         if state.batch != 1:
             raise ValueError("an expert demonstration runs one episode")
-        observations, actions = [], []
-        limit = self.horizon * 4
-        while not state.done[0] and len(actions) < limit:
+        observations: list[np.ndarray] = []
+        actions: list[np.ndarray] = []
+
+        def expert(state: TaskState, live: np.ndarray) -> np.ndarray:
             observations.append(self.observe(state, kind)[0])
             action = self.expert_actions(state)
             actions.append(action[0])
-            state = self.step(state, action, ignore_horizon=True)
+            return action
+
+        state = drive(self, state, expert, expert=True)
         if not actions:
             raise ValueError("the expert was handed a finished episode")
         dtype = np.int64 if self.action_kind == "discrete" else np.float64
         return ExpertTrajectory(np.stack(observations), np.asarray(actions, dtype=dtype),
                                 bool(state.success[0]))
+
+
+def batch_actions(task: Task, batch: int, live: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """The live episodes' actions in a full batch (finished episodes get zeros)."""
+    acts = np.asarray(actions)
+    if task.action_kind == "discrete":
+        full = np.zeros(batch, np.int64)
+    else:
+        full = np.zeros((batch, task.action_dim), float)
+    full[live] = acts
+    return full
+
+
+def drive(task: Task, state: TaskState, controller: Controller, *, expert: bool = False,
+          max_steps: int | None = None) -> TaskState:
+    """The one step loop: every rollout, gate, expert and stream steps through here.
+
+    Each step the controller is asked for the live episodes' actions (it may observe,
+    record or exchange messages first), then the batch steps. An expert runs past the
+    horizon, up to ``expert_step_limit`` steps; ``max_steps`` stops earlier.
+    """
+    limit = task.expert_step_limit if expert else None
+    if max_steps is not None:
+        limit = max_steps if limit is None else min(limit, max_steps)
+    steps = 0
+    while not state.done.all() and (limit is None or steps < limit):
+        live = np.flatnonzero(~state.done)
+        actions = controller(state, live)
+        state = task.step(state, batch_actions(task, state.batch, live, actions),
+                          ignore_horizon=expert)
+        steps += 1
+    return state

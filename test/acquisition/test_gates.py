@@ -3,11 +3,13 @@ import numpy as np
 import pytest
 
 from diseil_ros.acquisition.base import RoundContext
-from diseil_ros.acquisition.gated import GatedDAgger
+from diseil_ros.acquisition.dataset import collect_demonstrations, fit_policy
+from diseil_ros.acquisition.gated import GatedQuery
 from diseil_ros.acquisition.uncertainty import discrepancy, total_variation_spread, with_dropout
+from diseil_ros.acquisition.watch import GateWatch, PolicySide
 from diseil_ros.config import load_config
 from diseil_ros.policies import make_policy
-from diseil_ros.runner.loop import collect_demonstrations, fit_policy
+from diseil_ros.runner.in_process import InProcess
 
 LAYOUT = np.array([[0, 0, 0, 4, 2, 0, 2, 1, 2, 2]], float)  # straight run along row 0
 
@@ -19,10 +21,15 @@ class Scripted:
         return np.full(len(obs), 3), np.full(len(obs), 0.1)
 
 
-def _ctx(gridworld, policy, configs, dataset=None):
-    queue = iter([configs])
-    return RoundContext(1, gridworld, policy, "state", 0.1, lambda n: next(queue),
-                        np.random.default_rng(0), dataset=dataset, fit_seed=3)
+def _round(cfg, policy, watch, resets):
+    """A round of the gated method over in-process stages with a scripted policy."""
+    stages = InProcess(cfg)
+    stages.policy, stages.watch = policy, watch
+    return RoundContext(1, 0.1, 3, stages, resets, np.random.default_rng(0), 1)
+
+
+def _side(gridworld, policy, data):
+    return PolicySide(gridworld, policy, "state", data, 3)
 
 
 def test_total_variation_spread_and_discrepancy_by_hand():
@@ -37,7 +44,7 @@ def test_total_variation_spread_and_discrepancy_by_hand():
 def test_the_expert_is_called_from_the_state_where_the_gate_first_fires(gridworld):
     cfg = load_config(overrides={"rollouts_per_round": 1})
 
-    class AtStep2(GatedDAgger):
+    class AtStep2(GateWatch):
         name = "at-step-2"
 
         def prepare(self, ctx):
@@ -47,20 +54,22 @@ def test_the_expert_is_called_from_the_state_where_the_gate_first_fires(gridworl
             self.calls += 1
             return np.array([self.calls >= 3]), np.array([float(self.calls)])
 
-    method = AtStep2(cfg)
-    acquisition = method.acquire(_ctx(gridworld, Scripted(), LAYOUT))
+    queue = iter([LAYOUT])
+    acquisition = GatedQuery("at-step-2").acquire(
+        _round(cfg, Scripted(), AtStep2(cfg), lambda n: next(queue)))
     # steps 0 and 1 move right; the gate fires at step 2 with the agent on (0, 2)
-    assert acquisition.from_anchor
-    assert acquisition.anchor_state[:3].tolist() == [0.0, 2.0, 2.0]
-    assert acquisition.record["anchor_step"] == 2
-    demo = gridworld.expert_demonstration(gridworld.restore(acquisition.anchor_state), "state")
+    start = acquisition.start
+    assert start.from_anchor and start.anchor_step == 2
+    assert start.anchor_state[:3].tolist() == [0.0, 2.0, 2.0]
+    assert acquisition.prescription.kind.value == "QUERY" and acquisition.query.pools == 1
+    demo = gridworld.expert_demonstration(gridworld.begin(start), "state")
     assert demo.success and demo.expert_steps == 2
 
 
 def test_no_crossing_in_any_pool_stops_with_a_reason(gridworld):
     cfg = load_config(overrides={"rollouts_per_round": 1})
 
-    class Never(GatedDAgger):
+    class Never(GateWatch):
         name = "never"
 
         def prepare(self, ctx):
@@ -69,10 +78,9 @@ def test_no_crossing_in_any_pool_stops_with_a_reason(gridworld):
         def gate(self, ctx, observations, actions, losses, episodes):
             return np.zeros(len(observations), bool), np.zeros(len(observations))
 
-    method = Never(cfg)
-    ctx = RoundContext(1, gridworld, Scripted(), "state", 0.1, lambda n: LAYOUT,
-                       np.random.default_rng(0), fit_seed=3)
-    assert method.acquire(ctx) is None and "no query" in method.stop_reason
+    method = GatedQuery("never")
+    assert method.acquire(_round(cfg, Scripted(), Never(cfg), lambda n: LAYOUT)) is None
+    assert "no query" in method.stop_reason
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +94,7 @@ def fitted(gridworld):
 
 def _prepared(method_cls, cfg, data, policy, gridworld):
     method = method_cls(cfg)
-    method.prepare(_ctx(gridworld, policy, LAYOUT, data))
+    method.prepare_round(_side(gridworld, policy, data))
     return method
 
 

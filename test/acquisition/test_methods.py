@@ -37,9 +37,12 @@ def test_stagger_counts_one_demonstration_per_round_of_state_queries():
     assert len(queries) == 1 and summary["expert_steps"] == [queries.pop()] * 2
 
 
-def test_a1_is_diseil_without_memory():
+def test_knockouts_are_diseil_with_one_dotted_override():
     from diseil_ros.acquisition import make_method
+    from diseil_ros.acquisition.diseil import Diseil
+    from diseil_ros.acquisition.registry import effective_config
 
-    method = make_method(load_config(overrides={"method": "a1-no-memory"}))
-    assert method.memory.weight == 0.0
-    assert make_method(load_config(overrides={"method": "a11-k3"})).cfg.partition.fixed_k == 3
+    a1 = effective_config(load_config(overrides={"method": "a1-no-memory"}))
+    assert a1.memory.weight == 0.0 and isinstance(make_method(a1), Diseil)
+    assert effective_config(load_config(overrides={"method": "a11-k3"})).partition.fixed_k == 3
+    assert load_config().memory.weight > 0  # the default is left alone

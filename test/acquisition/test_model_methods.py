@@ -1,7 +1,7 @@
 """The knockouts that need the models (A4-A7, A9, A12): what each changes, and smoke runs."""
 import pytest
 
-from diseil_ros.acquisition.registry import graph_config, methods_for, needs_models
+from diseil_ros.acquisition.registry import effective_config, methods_for, needs_models
 from diseil_ros.config import load_config
 from diseil_ros.runner.loop import run_in_process
 
@@ -22,14 +22,14 @@ EXPECTED = {
 
 @pytest.mark.parametrize("method", sorted(EXPECTED))
 def test_each_knockout_is_full_diseil_with_one_change(method):
-    cfg = graph_config(load_config(overrides={"method": method}))
+    cfg = effective_config(load_config(overrides={"method": method}))
     assert needs_models(method) and cfg.prescribe.prescriber == "language_model"
     for (section, key), value in EXPECTED[method].items():
         assert getattr(getattr(cfg, section), key) == value
 
 
 def test_a4_keeps_labelling_and_the_deterministic_rule():
-    cfg = graph_config(load_config(overrides={"method": "a4-rule-prescription"}))
+    cfg = effective_config(load_config(overrides={"method": "a4-rule-prescription"}))
     assert cfg.prescribe.prescriber == "representative" and cfg.prescribe.label_failures
     assert needs_models("a4-rule-prescription")
 

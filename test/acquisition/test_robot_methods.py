@@ -30,7 +30,7 @@ def test_diffdagger_gate_needs_two_consecutive_steps_over_the_threshold():
     from diseil_ros.acquisition.diffdagger import DiffDAgger
 
     gate = DiffDAgger(load_config(overrides={**TINY_LIFT, "method": "diffdagger"}))
-    gate.threshold = 1.0
+    gate.threshold = 1.0  # flag.run_length = 2: two consecutive steps over it
     gate.start_pool(2)
     episodes = np.array([0, 1])
     assert not gate.gate(None, None, None, np.array([2.0, 0.5]), episodes)[0].any()
@@ -40,17 +40,17 @@ def test_diffdagger_gate_needs_two_consecutive_steps_over_the_threshold():
 
 
 def test_dropoutdagger_spread_on_the_diffusion_policy():
-    from diseil_ros.acquisition.base import RoundContext
+    from diseil_ros.acquisition.dataset import collect_demonstrations
     from diseil_ros.acquisition.dropoutdagger import DropoutDAgger
-    from diseil_ros.runner.loop import collect_demonstrations
+    from diseil_ros.acquisition.watch import PolicySide
     from diseil_ros.tasks import make_task
 
     cfg = load_config(overrides={**TINY_LIFT, "method": "dropoutdagger"})
     task = make_task("lift")
     data = collect_demonstrations(task, "state", task.heldout_configs()[:2])
-    ctx = RoundContext(1, task, None, "state", 0.0, None, None, dataset=data, fit_seed=3)
+    ctx = PolicySide(task, None, "state", data, 3)
     gate = DropoutDAgger(cfg)
-    gate.prepare(ctx)
+    gate.prepare_round(ctx)
     obs, _ = data.arrays()
     spread = gate._spread(obs[:5])
     assert spread.shape == (5,) and (spread > 0).all()  # dropout makes the samples differ

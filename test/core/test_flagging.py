@@ -63,3 +63,18 @@ def test_threshold_quantile_range(q):
 def test_threshold_needs_losses():
     with pytest.raises(ValueError, match="empty"):
         calibrate_threshold([], 0.9)
+
+
+def test_streaming_rule_fires_where_the_run_completes():
+    """Diff-DAgger's gate reads eq:flag step by step: one isolated spike does not fire,
+    two in a row fire at the second, and the offline t* is that step minus K - 1."""
+    from diseil_ros.core.flagging import StreamingFlag
+
+    losses = [0.1, 0.9, 0.1, 0.8, 0.9, 0.2]
+    rule = StreamingFlag(0.5, 2)
+    assert [rule.update(v) for v in losses] == [False, False, False, False, True, False]
+    assert flag_step(losses, 0.5, 2).t_star == 3
+    rule = StreamingFlag(0.5, 2)
+    assert not any(rule.update(v) for v in [0.1, 0.9, 0.1, 0.9])
+    with pytest.raises(ValueError):
+        StreamingFlag(0.5, 0)

@@ -2,8 +2,9 @@ import numpy as np
 import pytest
 
 from diseil_ros.core.prescribe import (Candidate, Kind, Proposal, ProposalError,
-                                       PrescriptionRequest, RepresentativePrescriber, prescribe,
-                                       verify_candidate)
+                                       PrescriptionRequest, Rejected, RepresentativePrescriber,
+                                       prescribe, verify_candidate)
+from diseil_ros.core.types import Start
 
 from .helpers import failure, mode, partition
 
@@ -51,7 +52,7 @@ def test_select_is_accepted_and_restores_the_anchor():
 
 def test_rejection_reasons_are_fed_back_and_j_max_falls_back():
     prescriber = Scripted(Proposal(Kind.SELECT, (12,)))
-    result = prescribe(prescriber, make_request(), lambda c: ("solved", "already solved"), j_max=5)
+    result = prescribe(prescriber, make_request(), lambda c: Rejected("solved", "already solved"), j_max=5)
     assert prescriber.seen == [0, 1, 2, 3, 4]
     assert [r.attempt for r in result.rejected] == [1, 2, 3, 4, 5]
     assert all(r.check == "solved" and r.reason == "already solved" for r in result.rejected)
@@ -67,7 +68,7 @@ def test_fallback_leaves_the_target_mode_only_when_all_of_it_was_tried():
             return Proposal(Kind.SELECT, (order[len(feedback)],))
     request = make_request()
     request.context = request.failures[:4]
-    result = prescribe(Walker(), request, lambda c: ("solved", "no"), j_max=4)
+    result = prescribe(Walker(), request, lambda c: Rejected("solved", "no"), j_max=4)
     assert result.kind is Kind.FALLBACK and result.cited == (14,)
 
 
@@ -75,14 +76,14 @@ def test_representative_prescriber_walks_the_context_set():
     seen = []
     def verify(candidate):
         seen.append(candidate.cited)
-        return ("solved", "no") if len(seen) < 3 else None
+        return Rejected("solved", "no") if len(seen) < 3 else None
     result = prescribe(RepresentativePrescriber(), make_request(), verify)
     assert seen == [(12,), (11,), (13,)] and result.cited == (13,)
     assert len(result.rejected) == 2
 
 
 def test_representative_prescriber_runs_out_and_says_why():
-    result = prescribe(RepresentativePrescriber(), make_request(), lambda c: ("solved", "no"), j_max=5)
+    result = prescribe(RepresentativePrescriber(), make_request(), lambda c: Rejected("solved", "no"), j_max=5)
     assert [r.check for r in result.rejected] == ["solved"] * 3 + ["parse"] * 2
     assert result.kind is Kind.FALLBACK
 
@@ -127,7 +128,7 @@ def test_bridge_not_offered_is_rejected():
 
 def test_a_rejected_then_revised_proposal():
     prescriber = Scripted(Proposal(Kind.BRIDGE, (12, 13), BRIDGE_CONFIG), Proposal(Kind.SELECT, (11,)))
-    verdicts = iter([("valid_path", "no path"), None])
+    verdicts = iter([Rejected("valid_path", "no path"), None])
     result = prescribe(prescriber, make_request(), lambda c: next(verdicts))
     assert result.kind is Kind.SELECT and result.cited == (11,)
     assert result.rejected[0].check == "valid_path" and result.rejected[0].config == BRIDGE_CONFIG
@@ -138,12 +139,13 @@ def test_j_max_must_be_positive():
         prescribe(RepresentativePrescriber(), make_request(), accept_all, j_max=0)
 
 
-class Refused(Exception):
-    pass
-
-
 def _candidate(from_anchor: bool) -> Candidate:
-    return Candidate(Kind.SELECT, (12,), np.zeros(10), from_anchor, np.ones(3), anchor_step=2)
+    start = Start(np.zeros(10), np.ones(3), 2) if from_anchor else Start(np.zeros(10))
+    return Candidate(Kind.SELECT, (12,), start)
+
+
+def _verdict(v):
+    return None if v is None else (v.check, v.reason)
 
 
 def test_verify_candidate_store_first_then_the_screen():
@@ -154,21 +156,21 @@ def test_verify_candidate_store_first_then_the_screen():
         return candidate.from_anchor
 
     def refuses(candidate):
-        raise Refused("cube inside the table")
+        raise Rejected("simulator", "the simulator refused: cube inside the table")
 
     def out_of_range(config):
         return ("workspace", "x outside [0, 4]")
 
-    assert verify_candidate(_candidate(True), out_of_range, solves, Refused) == \
+    assert _verdict(verify_candidate(_candidate(True), out_of_range, solves)) == \
         ("workspace", "x outside [0, 4]")
     assert rolled == []  # a V_K rejection costs no rollout
-    assert verify_candidate(_candidate(False), None, solves, Refused) is None
-    check, reason = verify_candidate(_candidate(True), accept_all, solves, Refused)
+    assert verify_candidate(_candidate(False), None, solves) is None
+    check, reason = _verdict(verify_candidate(_candidate(True), accept_all, solves))
     assert check == "solved" and "from t*=2" in reason
-    check, reason = verify_candidate(_candidate(False), None, refuses, Refused)
+    check, reason = _verdict(verify_candidate(_candidate(False), None, refuses))
     assert check == "simulator" and "cube inside the table" in reason
-    with pytest.raises(ValueError):  # only the simulator's refusal is a rejection
-        verify_candidate(_candidate(False), None, lambda c: int("x"), Refused)
+    with pytest.raises(ValueError):  # a bug inside a screen is not recorded as a rejection
+        verify_candidate(_candidate(False), None, lambda c: int("x"))
 
 
 def test_a_select_under_a_deterministic_policy_is_not_rolled_out_again():
@@ -179,14 +181,14 @@ def test_a_select_under_a_deterministic_policy_is_not_rolled_out_again():
         return True
 
     select = _candidate(True)
-    bridge = Candidate(Kind.BRIDGE, (12, 13), np.zeros(10), False)
+    bridge = Candidate(Kind.BRIDGE, (12, 13), Start(np.zeros(10)))
     # the recorded failure is the screen's answer: accepted without a rollout
-    assert verify_candidate(select, accept_all, solves, Refused, deterministic_policy=True) is None
+    assert verify_candidate(select, accept_all, solves, deterministic_policy=True) is None
     assert rolled == []
     # the store still decides first
-    assert verify_candidate(select, lambda c: ("workspace", "out"), solves, Refused,
-                            deterministic_policy=True) == ("workspace", "out")
+    assert _verdict(verify_candidate(select, lambda c: ("workspace", "out"), solves,
+                                     deterministic_policy=True)) == ("workspace", "out")
     # a BRIDGE start was never rolled out, and a sampling policy may succeed the second time
-    assert verify_candidate(bridge, accept_all, solves, Refused, deterministic_policy=True)[0] == "solved"
-    assert verify_candidate(select, accept_all, solves, Refused)[0] == "solved"
+    assert verify_candidate(bridge, accept_all, solves, deterministic_policy=True).check == "solved"
+    assert verify_candidate(select, accept_all, solves).check == "solved"
     assert rolled == [Kind.BRIDGE, Kind.SELECT]

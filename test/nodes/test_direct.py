@@ -10,7 +10,7 @@ import rclpy
 from diseil_ros.msg import EpisodeEvents, StepLossBatch
 from diseil_ros.nodes.direct import DirectReader
 from diseil_ros.nodes.runtime import wait_for_subscribers
-from diseil_ros.nodes.sim_bridge import STREAM_QOS
+from diseil_ros.nodes.qos import STREAM_QOS
 from .conftest import ros_env
 
 
@@ -119,7 +119,7 @@ from rclpy.node import Node
 from diseil_ros.msg import StepLossBatch
 from diseil_ros.nodes.direct import DirectReader
 from diseil_ros.nodes.runtime import spin
-from diseil_ros.nodes.sim_bridge import STREAM_QOS
+from diseil_ros.nodes.qos import STREAM_QOS
 
 class FailingNode(Node):
     def __init__(self):

@@ -241,7 +241,7 @@ def nodes_started_by_hand(tmp_path: Path, domain: int, names: list[str]):
 
 def test_attach_to_nodes_started_elsewhere(tmp_path, domain):
     """Nodes started by hand (another terminal, another host) and a coordinator that attaches."""
-    from diseil_ros.nodes.coordinator import CHILDREN
+    from diseil_ros.nodes.children import CHILDREN
 
     with nodes_started_by_hand(tmp_path, domain, CHILDREN) as nodes:
         out = tmp_path / "attached"
@@ -264,7 +264,7 @@ def test_round_zero_starts_before_every_node_is_up_and_a_missing_one_is_named(tm
     """D0 and the first fit need only sim_bridge, policy and expert_relay, so the run starts
     on those; a node that never comes up (here the clusterer) stops the run after round 0
     with its service named, within the start-up timeout."""
-    from diseil_ros.nodes.coordinator import CHILDREN
+    from diseil_ros.nodes.children import CHILDREN
 
     started = [name for name in CHILDREN if name != "clusterer"]
     with nodes_started_by_hand(tmp_path, domain, started):

@@ -18,7 +18,7 @@ def graph(tmp_path_factory):
     """The six nodes as processes, and a client node in this process."""
     import yaml
 
-    from diseil_ros.nodes.coordinator import Children
+    from diseil_ros.nodes.children import Children
     from diseil_ros.nodes.runtime import spinning_node
 
     domain = next(_DOMAINS)
@@ -120,7 +120,7 @@ def test_failure_monitor_rejects_an_unknown_rollout(graph):
 def test_failure_monitor_drops_malformed_stream_messages_and_keeps_serving(graph):
     from diseil_ros.msg import EpisodeEvents, StepLossBatch
     from diseil_ros.nodes.runtime import wait_for_subscribers
-    from diseil_ros.nodes.sim_bridge import STREAM_QOS
+    from diseil_ros.nodes.qos import STREAM_QOS
     from diseil_ros.srv import GetFailures
 
     node, children = graph

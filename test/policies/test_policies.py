@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from diseil_ros.policies import PolicyConfig, make_policy
-from diseil_ros.runner.loop import collect_demonstrations
+from diseil_ros.acquisition.dataset import collect_demonstrations
 
 
 @pytest.fixture(scope="module", params=["state", "image"])
@@ -57,7 +57,7 @@ def test_a_recorded_failure_replays_as_a_failure_so_select_needs_no_screen(fitte
     policy, rolled out again from a failure's anchored state (a batch of one, as the
     screen runs it), fails again, with the actions it took in the recorded batch."""
     from diseil_ros.acquisition.perceive import perceive, policy_acts_deterministically
-    from diseil_ros.runner.rollout import rollout_configs, run_to_outcome
+    from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome
 
     kind, policy, _, _, _, _ = fitted
     assert policy.deterministic and policy_acts_deterministically(gridworld)

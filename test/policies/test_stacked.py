@@ -5,7 +5,7 @@ import torch
 
 from diseil_ros.policies import PolicyConfig, make_policy
 from diseil_ros.policies.stacked import fit_stacked
-from diseil_ros.runner.loop import collect_demonstrations
+from diseil_ros.acquisition.dataset import collect_demonstrations
 
 
 @pytest.fixture(scope="module")

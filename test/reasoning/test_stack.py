@@ -121,7 +121,7 @@ def test_a_valid_run_labels_names_the_mode_and_selects():
               reply(f"Mode is tight.\nSELECT ep{ids[1]}\nCONFIDENCE: 85 - tight mode")]
     request, result, stack, _, fake = run_loop(script)
     assert result.kind is Kind.SELECT and result.cited == (ids[1],) and result.confidence == 85
-    assert request.target.label == "wrong_turn" == mode_name(request.target, request.failures)
+    assert request.target_label == "wrong_turn" == mode_name(request.target, request.failures)
     assert result.from_anchor and result.anchor_step == request.context[1].t_star
     prompt = fake.requests[-1]["messages"][1]["content"]
     assert "PRESELECTED TARGET FAILURE MODE: mode" in prompt and "'wrong_turn'" in prompt

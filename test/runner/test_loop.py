@@ -3,17 +3,12 @@ import json
 import pytest
 
 from diseil_ros.config import load_config
+from diseil_ros.core.records import decisions
 from diseil_ros.runner.loop import run_in_process
 from diseil_ros.runner.summary import write_summary
 from diseil_ros.runner.sweep import sweep_d0
 
 SMALL = {"budget": 3, "rollouts_per_round": 20, "policy": {"train_steps": 120}}
-
-
-def _without_timings(summary):
-    out = {k: v for k, v in summary.items() if "seconds" not in k}
-    out["rounds"] = [{k: v for k, v in r.items() if k != "timings"} for r in summary["rounds"]]
-    return out
 
 
 @pytest.mark.parametrize("obs", ["state", "image"])
@@ -40,9 +35,9 @@ def test_same_seed_same_decisions():
     cfg = load_config(overrides=SMALL)
     a = run_in_process(cfg, progress=False)
     b = run_in_process(cfg, progress=False)
-    assert _without_timings(a) == _without_timings(b)
+    assert decisions(a) == decisions(b)
     c = run_in_process(load_config(overrides={**SMALL, "seed": 1}), progress=False)
-    assert _without_timings(a)["rounds"] != _without_timings(c)["rounds"]
+    assert decisions(a)["rounds"] != decisions(c)["rounds"]
 
 
 def test_each_demonstration_is_expert_controlled_from_the_prescription():

@@ -1,4 +1,9 @@
-"""Batched policy rollouts that record what the failure monitor needs."""
+"""Batched policy rollouts, on the one step loop (``tasks.base.drive``).
+
+``run_policy`` records what the failure monitor needs (actions, per-step losses, the
+privileged state before each step); ``run_to_outcome`` only the outcome; ``run_watched``
+lets a ``RolloutWatch`` read every step where the policy lives (the gates, STAGGER).
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -6,9 +11,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from diseil_ros.tasks.base import Task, TaskState
+from diseil_ros.tasks.base import Task, TaskState, drive
 
 if TYPE_CHECKING:  # the policy module imports torch; rollouts themselves do not need it
+    from diseil_ros.acquisition.base import WatchResult
+    from diseil_ros.acquisition.watch import RolloutWatch
     from diseil_ros.policies import Policy
 
 
@@ -27,17 +34,6 @@ class Episode:
         return len(self.actions)
 
 
-def batch_actions(task: Task, batch: int, live: np.ndarray, actions: np.ndarray) -> np.ndarray:
-    """The live episodes' actions in a full batch (finished episodes get zeros)."""
-    acts = np.asarray(actions)
-    if task.action_kind == "discrete":
-        full = np.zeros(batch, np.int64)
-    else:
-        full = np.zeros((batch, task.action_dim), float)
-    full[live] = acts
-    return full
-
-
 def run_policy(task: Task, policy: "Policy", obs_kind: str, state: TaskState,
                configs: np.ndarray, first_id: int = 0) -> list[Episode]:
     """Step every episode of ``state`` under the policy until all are done."""
@@ -45,15 +41,17 @@ def run_policy(task: Task, policy: "Policy", obs_kind: str, state: TaskState,
     actions: list[list[np.ndarray]] = [[] for _ in range(b)]
     losses: list[list[float]] = [[] for _ in range(b)]
     anchors: list[list[np.ndarray]] = [[] for _ in range(b)]
-    while not state.done.all():
-        live = np.flatnonzero(~state.done)
+
+    def learner(state: TaskState, live: np.ndarray) -> np.ndarray:
         act, loss = policy.act(task.observe(state, obs_kind)[live])
         anchor = task.anchor(state)
         for j, i in enumerate(live):
             actions[i].append(act[j])
             losses[i].append(float(loss[j]))
             anchors[i].append(anchor[i])
-        state = task.step(state, batch_actions(task, b, live, act))
+        return act
+
+    state = drive(task, state, learner)
     final = task.anchor(state)
     dtype = np.int64 if task.action_kind == "discrete" else float
     return [
@@ -74,13 +72,27 @@ def run_to_outcome(task: Task, policy: "Policy", obs_kind: str, state: TaskState
     the outcome is read (held-out evaluation, the solvability screen) no per-step loss is
     computed, which on the diffusion policy is most of a step's network passes. The actions
     are those ``run_policy`` takes from the same state."""
-    while not state.done.all():
-        live = np.flatnonzero(~state.done)
-        act = policy.predict(task.observe(state, obs_kind)[live])
-        state = task.step(state, batch_actions(task, state.batch, live, act))
+    state = drive(task, state, lambda s, live: policy.predict(task.observe(s, obs_kind)[live]))
     return np.asarray(state.success, bool)
 
 
 def success_rate(task: Task, policy: "Policy", obs_kind: str, configs: np.ndarray) -> float:
     """Held-out success over ``configs``."""
     return float(np.mean(run_to_outcome(task, policy, obs_kind, task.reset(configs))))
+
+
+def run_watched(task: Task, policy: "Policy", obs_kind: str, configs: np.ndarray,
+                watch: "RolloutWatch") -> "WatchResult":
+    """Roll the policy out from ``configs`` with ``watch`` reading every step (its
+    episodes are the pool indices); what the watch found."""
+    state = task.reset(configs)
+    watch.begin(state.batch)
+
+    def learner(state: TaskState, live: np.ndarray) -> np.ndarray:
+        obs = task.observe(state, obs_kind)[live]
+        acts, losses = policy.act(obs)
+        watch.step(live, state.t[live], obs, acts, losses, task.anchor(state)[live])
+        return acts
+
+    state = drive(task, state, learner)
+    return watch.end(np.asarray(state.success, bool))

@@ -1,0 +1,246 @@
+"""What a run records: one ``RoundRecord`` per round and the ``RunSummary`` (summary.json).
+
+Both are built here and only here, from the round's core types: the runner builds them
+as it goes (in process or through the graph), and a replay decodes the bags back into the
+same core types and calls the same builders, so the three summaries agree field for field
+apart from timings and run ids. This module is the schema of summary.json.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol, Sequence
+
+from pydantic import BaseModel, ConfigDict
+
+from diseil_ros.core.prescribe import Kind, Prescription
+from diseil_ros.core.types import Allocation, Failure
+
+
+class CallCost(Protocol):
+    """The fields of a model call the summary counts (a CallRecord or its message)."""
+
+    ok: bool
+    prompt_tokens: int
+    completion_tokens: int
+    latency_s: float
+
+
+@dataclass(frozen=True)
+class Query:
+    """What a watched rollout found: a gate's query, or STAGGER's labelled states.
+
+    ``signal`` is the gate's signal at the queried step (STAGGER: the highest entropy);
+    ``pools`` how many pools were rolled out; ``candidates`` the episodes whose gate fired
+    in that pool (STAGGER: the states labelled); ``n_failed`` the failed episodes of it.
+    """
+
+    signal: float
+    pools: int
+    candidates: int
+    n_failed: int
+
+
+class _Record(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class RejectedRecord(_Record):
+    attempt: int
+    check: str
+    reason: str
+    kind: str | None
+    cited: list[int]
+
+
+class ReasoningCost(_Record):
+    calls: int
+    failed_calls: int
+    prompt_tokens: int
+    completion_tokens: int
+    model_seconds: float
+
+
+class RoundTimings(_Record):
+    """Wall seconds of a round: shared by every method (fit + held-out evaluation), the
+    expert's, the screening (or watched) rollouts, and the method's own work."""
+
+    shared_seconds: float
+    fit_seconds: float
+    expert_seconds: float
+    rollout_seconds: float
+    method_seconds: float
+
+
+class RoundRecord(_Record):
+    """One round. Fields a method does not produce are null: the allocation fields are
+    DISEIL's, ``gate_signal`` / ``pools`` / ``queried_episodes`` a gate's, ``queries`` /
+    ``max_entropy`` STAGGER's; ``n_failures`` is null where failures are not flagged."""
+
+    round: int
+    n_failures: int | None
+    n_crossed: int | None
+    k: int | None
+    clustered: bool | None
+    silhouette: float | None
+    mode_sizes: list[int] | None
+    largest_mode_size: int | None
+    target_mode_index: int | None
+    target_mode_size: int | None
+    target_mean_peak_loss: float | None
+    target_adjusted_severity: float | None
+    target_mode_label: str | None
+    context_episode_ids: list[int] | None
+    prescription_kind: str  # SELECT, BRIDGE, FALLBACK, QUERY or STATES
+    prescriber: str
+    cited_episode_ids: list[int]
+    start_config: list[float]
+    anchor_step: int | None
+    confidence: int | None
+    rejected: list[RejectedRecord]
+    reasoning: ReasoningCost | None
+    gate_signal: float | None
+    pools: int | None
+    queried_episodes: int | None
+    queries: int | None
+    max_entropy: float | None
+    eta: float  # the threshold this round's failures were flagged with
+    goodness: float  # mean per-step loss of the round's policy on the new demonstration
+    expert_steps: int
+    expert_success: bool
+    success_rate: float  # held-out success after this round's refit
+    timings: RoundTimings
+
+
+class Fairness(_Record):
+    """What every method of a comparison must share per seed (analysis checks it)."""
+
+    d0_sha: str
+    heldout_sha: str
+    expert: str
+    policy: str
+
+
+class RunStart(_Record):
+    """What a run is, known before its first round (RunInfo in every bag)."""
+
+    run_id: str
+    task: str
+    obs: str
+    method: str
+    seed: int
+    budget: int
+    d0_size: int
+    heldout_size: int
+    fairness: Fairness
+    config: dict[str, Any]
+    versions: dict[str, str]
+
+
+class RunSummary(_Record):
+    task: str
+    obs: str
+    method: str
+    seed: int
+    budget: int
+    d0_size: int
+    initial_success_rate: float
+    final_success_rate: float
+    success_curve: list[float]  # held-out success after 0..n demonstrations
+    demonstrations_used: int
+    expert_steps: list[int]
+    total_expert_steps: int
+    stopped_early: str | None
+    heldout_size: int
+    fairness: Fairness
+    rounds: list[RoundRecord]
+    initial_shared_seconds: float
+    wall_seconds: float
+    config: dict[str, Any]
+    versions: dict[str, str]
+    run_id: str
+
+
+TIMING_FIELDS = ("initial_shared_seconds", "wall_seconds", "run_id")
+"""Summary fields that differ between two runs making the same decisions (with every
+round's ``timings`` and ``reasoning.model_seconds``)."""
+
+
+def reasoning_cost(calls: Sequence[CallCost]) -> ReasoningCost | None:
+    if not calls:
+        return None
+    return ReasoningCost(
+        calls=len(calls), failed_calls=sum(not c.ok for c in calls),
+        prompt_tokens=sum(int(c.prompt_tokens) for c in calls),
+        completion_tokens=sum(int(c.completion_tokens) for c in calls),
+        model_seconds=float(sum(float(c.latency_s) for c in calls)))
+
+
+def round_record(round_index: int, prescription: Prescription, *, eta: float,
+                 goodness: float, expert_steps: int, expert_success: bool,
+                 success_rate: float, timings: RoundTimings,
+                 failures: Sequence[Failure] | None = None,
+                 allocation: Allocation | None = None, calls: Sequence[CallCost] = (),
+                 query: Query | None = None) -> RoundRecord:
+    """The record of one round from what the method decided and what followed."""
+    fields: dict[str, Any] = {name: None for name in RoundRecord.model_fields}
+    if failures is not None:
+        fields.update(n_failures=len(failures), n_crossed=int(sum(f.crossed for f in failures)))
+    if allocation is not None:
+        partition, target = allocation.partition, allocation.target
+        ids = [f.episode_id for f in failures or ()]
+        fields.update(
+            k=partition.k, clustered=partition.clustered, silhouette=partition.silhouette,
+            mode_sizes=[m.size for m in partition.modes],
+            largest_mode_size=allocation.largest.size, target_mode_index=target.index,
+            target_mode_size=target.size, target_mean_peak_loss=float(target.mean_peak_loss),
+            target_adjusted_severity=target.adjusted_severity,
+            target_mode_label=prescription.target_label,
+            context_episode_ids=[ids[i] for i in allocation.context])
+    if query is not None and prescription.kind is Kind.STATES:
+        fields.update(n_failures=query.n_failed, queries=query.candidates,
+                      max_entropy=query.signal)
+    elif query is not None:
+        fields.update(gate_signal=query.signal, pools=query.pools,
+                      queried_episodes=query.candidates)
+    fields.update(
+        round=round_index, prescription_kind=prescription.kind.value,
+        prescriber=prescription.prescriber, cited_episode_ids=[int(c) for c in prescription.cited],
+        start_config=[float(v) for v in prescription.config],
+        anchor_step=int(prescription.anchor_step) if prescription.from_anchor else None,
+        confidence=prescription.confidence,
+        rejected=[RejectedRecord(attempt=r.attempt, check=r.check, reason=r.reason,
+                                 kind=r.kind.value if r.kind else None, cited=list(r.cited))
+                  for r in prescription.rejected],
+        reasoning=reasoning_cost(calls), eta=float(eta), goodness=float(goodness),
+        expert_steps=int(expert_steps), expert_success=bool(expert_success),
+        success_rate=float(success_rate), timings=timings)
+    return RoundRecord(**fields)
+
+
+def run_summary(start: RunStart, rounds: Sequence[RoundRecord], initial_success_rate: float,
+                initial_shared_seconds: float, wall_seconds: float,
+                stopped_early: str | None) -> RunSummary:
+    curve = [float(initial_success_rate)] + [r.success_rate for r in rounds]
+    steps = [r.expert_steps for r in rounds]
+    return RunSummary(
+        task=start.task, obs=start.obs, method=start.method, seed=start.seed,
+        budget=start.budget, d0_size=start.d0_size, initial_success_rate=curve[0],
+        final_success_rate=curve[-1], success_curve=curve, demonstrations_used=len(rounds),
+        expert_steps=steps, total_expert_steps=sum(steps), stopped_early=stopped_early,
+        heldout_size=start.heldout_size, fairness=start.fairness, rounds=list(rounds),
+        initial_shared_seconds=float(initial_shared_seconds), wall_seconds=float(wall_seconds),
+        config=start.config, versions=start.versions, run_id=start.run_id)
+
+
+def decisions(summary: dict[str, Any]) -> dict[str, Any]:
+    """A summary (as JSON data) without its timings and run id: what two runs of the same
+    seed must agree on."""
+    out = {k: v for k, v in summary.items() if k not in TIMING_FIELDS}
+    rounds = []
+    for r in summary["rounds"]:
+        r = {k: v for k, v in r.items() if k != "timings"}
+        if r.get("reasoning"):
+            r["reasoning"] = {k: v for k, v in r["reasoning"].items() if k != "model_seconds"}
+        rounds.append(r)
+    out["rounds"] = rounds
+    return out

@@ -1,0 +1,272 @@
+"""The graph backend of ``runner.loop``: one method per remote call to the node graph
+(the shape of nav2's BasicNavigator), and every round written to its own MCAP bag.
+
+The round's stages go to the nodes that own them: screening to sim_bridge and the failure
+monitor, partition to the clusterer, prescription to the prescriber, a method's watch to
+the policy node; the expert is the expert relay. What the nodes answer is kept as the
+messages they sent, so a round's bag holds exactly what crossed the graph.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import yaml
+
+from diseil_ros.acquisition.base import Acquisition, WatchResult as Found
+from diseil_ros.config import RunConfig, to_ros_parameters
+from diseil_ros.core.prescribe import Prescription
+from diseil_ros.core.records import CallCost, RoundRecord, RunStart
+from diseil_ros.core.types import Allocation, Failure, Start
+from diseil_ros.msg import Demonstration, Evaluation, RoundReport, RunInfo
+from diseil_ros.nodes import topics
+from diseil_ros.nodes.children import Children
+from diseil_ros.nodes.convert import (allocation, failure, prescription, prescription_msg,
+                                      query_msg, rows, start_msg)
+from diseil_ros.nodes.runtime import PeerDied, RunFailed, call
+from diseil_ros.recording.bags import RoundBag, prepare_recording
+from diseil_ros.recording.replay import ReadAhead
+from diseil_ros.srv import (Demonstrate, Fit, GetFailures, Partition, Prescribe, PrepareWatch,
+                            Rollout, TrajectoryLoss, WatchResult)
+from diseil_ros.tasks import make_task
+
+# What each step of the run needs, in the order the run reaches them: the expert's D0
+# demonstrations, then the first fit and held-out evaluation, then the rounds. The run starts
+# on the first set, so the nodes that import torch or scikit-learn come up meanwhile.
+D0_NEEDS = (["rollout", "demonstrate"],
+            [(topics.EXPERT_OBSERVATIONS, "subscribers", 1), (topics.ACTIONS, "publishers", 1),
+             (topics.ACTIONS, "subscribers", 1)])
+FIT_NEEDS = (["fit"], [(topics.OBSERVATIONS, "subscribers", 1), (topics.ACTIONS, "publishers", 2)])
+ROUND_NEEDS = (["loss", "failures", "partition", "prescribe", "prepare_watch", "watch_result"],
+               [(topics.SCREENING_OBSERVATIONS, "subscribers", 2),
+                (topics.STEP_LOSS, "subscribers", 1),
+                (topics.EPISODE_EVENTS, "subscribers", 1)])
+
+
+class GraphBackend:
+    """Backend and Stages over service proxies, driven from a coordinator node."""
+
+    def __init__(self, node: Any, cfg: RunConfig, out: Path, children: Children | None,
+                 timeout: float, startup_timeout: float,
+                 on_nodes_started: Callable[[], None] = lambda: None) -> None:
+        self.node, self.cfg, self.out = node, cfg, out
+        self.children, self.timeout = children, timeout
+        self.on_nodes_started = on_nodes_started
+        self.task = make_task(cfg.task)
+        self.stages = self
+        self.clients = {name: node.create_client(srv, service) for name, (srv, service) in {
+            "rollout": (Rollout, topics.ROLLOUT), "fit": (Fit, topics.FIT),
+            "loss": (TrajectoryLoss, topics.TRAJECTORY_LOSS),
+            "failures": (GetFailures, topics.GET_FAILURES),
+            "partition": (Partition, topics.PARTITION), "prescribe": (Prescribe, topics.PRESCRIBE),
+            "demonstrate": (Demonstrate, topics.DEMONSTRATE),
+            "prepare_watch": (PrepareWatch, topics.PREPARE_WATCH),
+            "watch_result": (WatchResult, topics.WATCH_RESULT)}.items()}
+        self.startup_timeout = startup_timeout
+        self.startup_deadline = time.monotonic() + startup_timeout
+        self.read_ahead = ReadAhead()
+        self.ready: set[str] = set()
+        self.info: RunInfo | None = None
+        self.last_bag: Path | None = None
+        self.round_msgs: dict[str, Any] = {}  # what the nodes sent this round, for its bag
+
+    # plumbing ---------------------------------------------------------------------------
+    def alive(self) -> str | None:
+        return self.children.dead() if self.children is not None else None
+
+    def call(self, name: str, request: Any, meanwhile: Callable[[], None] | None = None) -> Any:
+        response = call(self.clients[name], request, self.deadline(name), self.alive, meanwhile)
+        if not getattr(response, "ok", True):
+            raise RunFailed(f"{self.clients[name].srv_name} refused the request: {response.message}")
+        return response
+
+    def deadline(self, name: str) -> float:
+        """Seconds to wait for a service; a prescription with models may make 2 kappa + J_max
+        calls, each allowed the client's timeout and retries."""
+        if name != "prescribe" or not self.cfg.prescribe.uses_models:
+            return self.timeout
+        r = self.cfg.reasoning
+        calls = 2 * self.cfg.prescribe.kappa + self.cfg.prescribe.j_max
+        return max(self.timeout, self.timeout + calls * r.timeout_s * (r.max_retries + 1))
+
+    def need(self, stage: str, needs: tuple[list[str], list[tuple[str, str, int]]]) -> None:
+        """Wait once per run until ``stage``'s services answer and its streams are matched,
+        within the start-up timeout counted from the run's start."""
+        if stage in self.ready:
+            return
+        services, streams = needs
+        for name in services:
+            client = self.clients[name]
+            self._wait_until(client.service_is_ready, lambda: (
+                f"service {client.srv_name} did not come up within {self.startup_timeout:.0f} s"))
+        for topic, side, count in streams:
+            counter = self.node.count_subscribers if side == "subscribers" else self.node.count_publishers
+            self._wait_until(lambda: counter(topic) >= count,
+                             lambda: f"{topic} has {counter(topic)} {side}, expected {count}")
+        self.ready.add(stage)
+
+    def _wait_until(self, ready: Callable[[], bool], failure: Callable[[], str]) -> None:
+        while not ready():
+            if (message := self.alive()):
+                raise PeerDied(message)
+            if time.monotonic() > self.startup_deadline:
+                raise RunFailed(failure())
+            time.sleep(0.02)
+
+    def serialize(self, msg: Any) -> bytes:
+        from rclpy.serialization import serialize_message
+
+        return serialize_message(msg)
+
+    def rollout(self, rollout_id: int, purpose: str, configs: np.ndarray) -> Any:
+        req = Rollout.Request(rollout_id=rollout_id, purpose=purpose, controller=topics.POLICY,
+                              config_length=configs.shape[1],
+                              configs=np.asarray(configs, float).ravel().tolist())
+        return self.call("rollout", req)
+
+    # the backend ------------------------------------------------------------------------
+    def demonstrate(self, round_index: int, start: Start) -> Demonstration:
+        self.need("d0", D0_NEEDS)
+        req = Demonstrate.Request(round_index=round_index, start=start_msg(start))
+        return self.call("demonstrate", req).demonstration
+
+    def label_states(self, round_index: int, states: np.ndarray) -> Demonstration:
+        req = Demonstrate.Request(round_index=round_index, state_length=states.shape[1],
+                                  label_states=np.asarray(states, float).ravel().tolist())
+        return self.call("demonstrate", req).demonstration
+
+    def goodness(self, demo: Demonstration) -> float:
+        return float(self.call("loss", TrajectoryLoss.Request(trajectory=demo)).mean_loss)
+
+    def fit(self, seed: int, demos: list[Demonstration],
+            new_dataset: bool = False) -> tuple[float, float]:
+        if new_dataset:
+            if self.children is not None and self.children.later:
+                self.children.start_later()
+                self.on_nodes_started()
+            prepare_recording()  # while the policy node is still loading
+            self.need("fit", FIT_NEEDS)
+        last = self.last_bag
+        # the previous round's bag is decoded for the summary while the policy refits
+        fit = self.call("fit", Fit.Request(seed=seed, reset_dataset=new_dataset,
+                                           demonstrations=demos),
+                        meanwhile=(lambda: self.read_ahead.prefetch(last)) if last else None)
+        return float(fit.eta), float(fit.fit_seconds)
+
+    def evaluate(self, round_index: int, configs: np.ndarray) -> float:
+        res = self.rollout(topics.heldout_rollout_id(round_index), topics.HELDOUT, configs)
+        successes = [bool(s) for s in res.successes]
+        self.round_msgs["evaluation"] = Evaluation(
+            round_index=round_index, n_episodes=len(successes), successes=successes,
+            success_rate=float(np.mean(successes)))
+        return self.round_msgs["evaluation"].success_rate
+
+    # the stages -------------------------------------------------------------------------
+    def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float,
+               timings: dict[str, float]) -> list[Failure]:
+        t0 = time.perf_counter()
+        rollout_id = topics.screening_rollout_id(round_index, pool)
+        screened = self.rollout(rollout_id, topics.SCREENING, configs)
+        t1 = time.perf_counter()
+        records = self.call("failures", GetFailures.Request(
+            rollout_id=rollout_id, round_index=round_index, eta=eta,
+            run_length=self.cfg.flag.run_length, episode_ids=list(screened.episode_ids),
+            timeout_s=min(30.0, self.timeout / 2))).failures
+        timings["rollout_seconds"] += t1 - t0
+        timings["method_seconds"] += time.perf_counter() - t1
+        self.round_msgs["failures"] = list(records)
+        return [failure(f) for f in records]
+
+    def allocate(self, round_index: int, failures: list[Failure]) -> Allocation:
+        modes = self.call("partition", Partition.Request(
+            run_id=self.info.run_id if self.info else "", round_index=round_index,
+            failures=self.round_msgs["failures"])).mode_set
+        self.round_msgs["mode_set"] = modes
+        return allocation(modes)
+
+    def prescribe(self, round_index: int, alloc: Allocation, failures: list[Failure]
+                  ) -> tuple[Prescription, Sequence[CallCost]]:
+        res = self.call("prescribe", Prescribe.Request(
+            round_index=round_index, mode_set=self.round_msgs["mode_set"],
+            failures=self.round_msgs["failures"]))
+        return prescription(res.prescription), list(res.calls)
+
+    def prepare_watch(self, round_index: int, fit_seed: int) -> None:
+        self.call("prepare_watch", PrepareWatch.Request(round_index=round_index, fit_seed=fit_seed))
+
+    def watched_rollout(self, round_index: int, pool: int, configs: np.ndarray) -> Found:
+        rollout_id = topics.watched_rollout_id(round_index, pool)
+        rolled = self.rollout(rollout_id, topics.WATCHED_PURPOSE, configs)
+        res = self.call("watch_result", WatchResult.Request(rollout_id=rollout_id,
+                                                            successes=list(rolled.successes)))
+        return Found(res.found, res.episode, res.step, res.signal, res.candidates, res.n_failed,
+                     rows(res.states, res.state_length))
+
+    # recording --------------------------------------------------------------------------
+    def _bag(self, round_index: int, messages: list[tuple[str, Any]]) -> None:
+        with RoundBag(self.out, round_index) as bag:
+            bag.write("/diseil/run_info", self.serialize(self.info))
+            for topic, msg in messages:
+                bag.write(topic, self.serialize(msg))
+        self.last_bag = bag.path
+        self.round_msgs = {}
+
+    def record_start(self, start: RunStart, d0: list[Demonstration], expert_seconds: float,
+                     fit_seconds: float, shared_seconds: float, eta: float,
+                     elapsed: float) -> None:
+        cfg, f = self.cfg, start.fairness
+        self.info = RunInfo(
+            run_id=start.run_id, task=start.task, obs=start.obs, method=start.method,
+            seed=start.seed, budget=start.budget, d0_size=start.d0_size,
+            rollouts_per_round=cfg.rollouts_per_round, heldout_size=start.heldout_size,
+            d0_sha=f.d0_sha, heldout_sha=f.heldout_sha, expert=f.expert, policy=f.policy,
+            config_yaml=yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False),
+            package_names=list(start.versions), package_versions=list(start.versions.values()))
+        evaluation = self.round_msgs["evaluation"]
+        self._bag(0, [*(("/diseil/d0_demonstrations", d) for d in d0),
+                      ("/diseil/evaluation", evaluation),
+                      ("/diseil/round_report", RoundReport(
+                          round_index=0, budget=cfg.budget, eta_after=eta,
+                          success_rate=evaluation.success_rate, expert_seconds=expert_seconds,
+                          fit_seconds=fit_seconds, shared_seconds=shared_seconds,
+                          run_elapsed_seconds=elapsed))])
+        self.node.get_logger().info(f"round 0: held-out SR {evaluation.success_rate:.3f}")
+        self.need("rounds", ROUND_NEEDS)
+
+    def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: Demonstration,
+                     eta_after: float, demonstrations_used: int, elapsed: float) -> None:
+        r, t = record.round, record.timings
+        msgs = self.round_msgs
+        evaluation = msgs["evaluation"]
+        evaluation.demonstrations = demonstrations_used
+        messages: list[tuple[str, Any]] = []
+        if acquisition.failures is not None:
+            messages += [("/diseil/failures", m) for m in msgs["failures"]]
+        if acquisition.allocation is not None:
+            messages.append(("/diseil/mode_set", msgs["mode_set"]))
+        messages += [("/diseil/reasoning_calls", c) for c in acquisition.calls]
+        messages.append(("/diseil/prescription", prescription_msg(acquisition.prescription, r)))
+        if acquisition.query is not None:
+            messages.append(("/diseil/query", query_msg(acquisition.query, r)))
+        messages += [("/diseil/demonstration", demo), ("/diseil/evaluation", evaluation),
+                     ("/diseil/round_report", RoundReport(
+                         round_index=r, demonstrations_used=demonstrations_used,
+                         budget=self.cfg.budget, eta=record.eta, goodness=record.goodness,
+                         eta_after=eta_after, success_rate=record.success_rate,
+                         rollout_seconds=t.rollout_seconds, method_seconds=t.method_seconds,
+                         expert_seconds=t.expert_seconds, fit_seconds=t.fit_seconds,
+                         shared_seconds=t.shared_seconds, run_elapsed_seconds=elapsed))]
+        self._bag(r, messages)
+        self.node.get_logger().info(
+            f"round {r}: {record.n_failures if record.n_failures is not None else '-'} failures, "
+            f"{record.prescription_kind} ep{record.cited_episode_ids}, "
+            f"held-out SR {record.success_rate:.3f}")
+
+    def record_stop(self, round_index: int, demonstrations_used: int, eta: float,
+                    reason: str, elapsed: float) -> None:
+        self._bag(round_index, [("/diseil/round_report", RoundReport(
+            round_index=round_index, demonstrations_used=demonstrations_used,
+            budget=self.cfg.budget, eta=eta, stopped=True, stop_reason=reason,
+            run_elapsed_seconds=elapsed))])

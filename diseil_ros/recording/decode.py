@@ -1,0 +1,115 @@
+"""Messages -> core types, by attribute access only: the same functions decode the live
+messages in the nodes and the messages a replay reads from a bag (mcap_ros2 objects), so
+this module needs no ROS build. ``nodes.convert`` holds the other direction."""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from diseil_ros.core.prescribe import Kind, Prescription, Rejection
+from diseil_ros.core.records import Query
+from diseil_ros.core.types import Allocation, Failure, FailureMode, Partition, Start
+from diseil_ros.tasks.base import ExpertTrajectory
+
+
+def f64(values: Any) -> np.ndarray:
+    return np.asarray(values, dtype=float)
+
+
+def rows(flat: Any, width: int) -> np.ndarray:
+    arr = np.asarray(flat, dtype=float)
+    if width == 0:
+        return arr.reshape(0, 0)
+    if arr.size % width:
+        raise ValueError(f"{arr.size} values do not form rows of {width}")
+    return arr.reshape(-1, width)
+
+
+def image_array(msg: Any) -> np.ndarray:
+    if msg.encoding != "rgb8":
+        raise ValueError(f"expected rgb8 images, got {msg.encoding!r}")
+    hwc = np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(msg.height, msg.width, 3)
+    return hwc.transpose(2, 0, 1).copy()
+
+
+def unpack_observations(source: Any) -> np.ndarray:
+    if source.images:
+        return np.stack([image_array(m) for m in source.images])
+    n = len(source.state) // source.state_dim if source.state_dim else 0
+    return np.asarray(source.state, np.float32).reshape(n, source.state_dim)
+
+
+def unpack_actions(flat: Any, action_dim: int) -> np.ndarray:
+    """The inverse of ``pack_actions``: action_dim 1 is a discrete task's (B,) integers
+    (every continuous task here has 6 or 7 action dimensions), else (B, action_dim)."""
+    acts = np.asarray(flat, float)
+    if action_dim == 1:
+        return acts.astype(np.int64)
+    if action_dim == 0 or len(acts) % action_dim:
+        raise ValueError(f"{len(acts)} action values do not make rows of {action_dim}")
+    return acts.reshape(-1, action_dim)
+
+
+def trajectory(msg: Any) -> ExpertTrajectory:
+    obs = unpack_observations(msg)
+    actions = unpack_actions(msg.actions, msg.action_dim)
+    if len(obs) != len(actions):
+        raise ValueError(f"a demonstration has {len(obs)} observations but {len(actions)} actions")
+    return ExpertTrajectory(obs, actions, bool(msg.success))
+
+
+def failure(msg: Any) -> Failure:
+    if len(msg.loss_trace) == 0 or len(msg.descriptor) == 0:
+        raise ValueError(f"failure record of episode {msg.episode_id} has no loss trace or descriptor")
+    if msg.t_star >= len(msg.loss_trace):
+        raise ValueError(f"episode {msg.episode_id}: t*={msg.t_star} is past its "
+                         f"{len(msg.loss_trace)}-step loss trace")
+    return Failure(episode_id=msg.episode_id, start_config=f64(msg.start_config),
+                   loss_trace=f64(msg.loss_trace), t_star=msg.t_star, crossed=msg.crossed,
+                   anchor_state=f64(msg.anchor_state), descriptor=f64(msg.descriptor),
+                   episode_length=msg.episode_length, root_cause=msg.root_cause or None,
+                   phase=msg.phase or None,
+                   final_state=f64(msg.final_state) if len(msg.final_state) else None)
+
+
+def allocation(msg: Any) -> Allocation:
+    if not msg.modes:
+        raise ValueError("a mode set needs at least one mode")
+    modes = [FailureMode(
+        index=m.mode_index, members=[int(i) for i in m.member_indices], centroid=f64(m.centroid),
+        standardized_centroid=f64(m.standardized_centroid), mean_peak_loss=m.mean_peak_loss,
+        representative=m.representative_index, label=m.label or None,
+        adjusted_severity=None if math.isnan(m.adjusted_severity) else m.adjusted_severity)
+        for m in msg.modes]
+    by_index = {m.index: m for m in modes}
+    if msg.target_mode_index not in by_index or msg.largest_mode_index not in by_index:
+        raise ValueError("the mode set's target or largest mode index names no mode")
+    part = Partition(
+        modes=modes, standardized=rows(msg.standardized, msg.descriptor_dim), mean=f64(msg.mean),
+        scale=f64(msg.scale), k=msg.k, clustered=msg.clustered,
+        silhouette=None if math.isnan(msg.silhouette) else msg.silhouette,
+        silhouette_by_k=dict(zip((int(k) for k in msg.silhouette_k), msg.silhouette_scores)))
+    return Allocation(part, by_index[msg.target_mode_index], by_index[msg.largest_mode_index],
+                      [int(i) for i in msg.context_indices])
+
+
+def start(msg: Any) -> Start:
+    return Start(f64(msg.config), f64(msg.anchor_state) if msg.from_anchor else None,
+                 int(msg.anchor_step))
+
+
+def prescription(msg: Any) -> Prescription:
+    return Prescription(
+        kind=Kind(msg.kind), cited=tuple(int(c) for c in msg.cited_episode_ids),
+        start=start(msg.start), prescriber=msg.prescriber,
+        rejected=[Rejection(r.attempt, r.check, r.reason, Kind(r.kind) if r.kind else None,
+                            tuple(int(c) for c in r.cited_episode_ids),
+                            tuple(r.config) if len(r.config) else None) for r in msg.rejected],
+        confidence=None if msg.confidence < 0 else msg.confidence, rationale=msg.rationale,
+        target_label=msg.target_label or None)
+
+
+def query(msg: Any) -> Query:
+    return Query(float(msg.signal), int(msg.pools), int(msg.candidates), int(msg.n_failed))

@@ -1,0 +1,122 @@
+"""The in-process backend: the task, the policy and D in this process, every stage a call
+into the library (``runner.backend``)."""
+from __future__ import annotations
+
+import time
+from typing import Sequence
+
+import numpy as np
+
+from diseil_ros.acquisition.base import Acquisition, WatchResult
+from diseil_ros.acquisition.dataset import Dataset, fit_policy
+from diseil_ros.acquisition.perceive import (allocate_round, make_prescriber, make_verifier,
+                                             new_memory, perceive, prescription_request)
+from diseil_ros.acquisition.registry import make_watch
+from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome, run_watched, success_rate
+from diseil_ros.acquisition.watch import PolicySide
+from diseil_ros.config import RunConfig
+from diseil_ros.core.prescribe import Candidate, Prescriber, Prescription, Rejected, prescribe
+from diseil_ros.core.records import CallCost, RoundRecord, RunStart
+from diseil_ros.core.types import Allocation, Failure, Start
+from diseil_ros.policies import make_task_policy
+from diseil_ros.runner.loop import needs_cameras
+from diseil_ros.tasks import InvalidConfiguration, make_task
+from diseil_ros.tasks.base import ExpertTrajectory
+
+
+
+
+class InProcess:
+    """Backend and Stages in one object; nothing is recorded beyond the summary."""
+
+    def __init__(self, cfg: RunConfig) -> None:
+        self.cfg = cfg
+        self.task = make_task(cfg.task, cameras=needs_cameras(cfg))
+        if cfg.obs not in self.task.observation_kinds:
+            raise ValueError(f"task {cfg.task} has no {cfg.obs!r} observations")
+        self.obs_kind = cfg.obs
+        self.policy = make_task_policy(self.task, cfg.obs, cfg)
+        self.data = Dataset()
+        self.memory = new_memory(cfg)
+        self.prescriber: Prescriber | None = None
+        self.stack = None
+        self.watch = make_watch(cfg)
+        self.stages = self
+
+    # the backend ------------------------------------------------------------------------
+    def demonstrate(self, round_index: int, start: Start) -> ExpertTrajectory:
+        return self.task.expert_demonstration(self.task.begin(start), self.obs_kind)
+
+    def label_states(self, round_index: int, states: np.ndarray) -> ExpertTrajectory:
+        return self.task.expert_labels(self.task.restore(states), self.obs_kind)
+
+    def goodness(self, demo: ExpertTrajectory) -> float:
+        losses = self.policy.loss(demo.observations, self.policy.targets(demo.actions))
+        return float(np.mean(losses))
+
+    def fit(self, seed: int, demos: Sequence[ExpertTrajectory],
+            new_dataset: bool = False) -> tuple[float, float]:
+        if new_dataset:
+            self.data = Dataset()
+        for demo in demos:
+            self.data.add(demo)
+        return fit_policy(self.policy, self.data, seed, self.cfg.flag.eta_quantile)
+
+    def evaluate(self, round_index: int, configs: np.ndarray) -> float:
+        return success_rate(self.task, self.policy, self.obs_kind, configs)
+
+    def record_start(self, start: RunStart, d0: list, expert_seconds: float,
+                     fit_seconds: float, shared_seconds: float, eta: float,
+                     elapsed: float) -> None:
+        pass
+
+    def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: object,
+                     eta_after: float, demonstrations_used: int, elapsed: float) -> None:
+        pass
+
+    def record_stop(self, round_index: int, demonstrations_used: int, eta: float,
+                    reason: str, elapsed: float) -> None:
+        pass
+
+    # the stages -------------------------------------------------------------------------
+    def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float,
+               timings: dict[str, float]) -> list[Failure]:
+        t0 = time.perf_counter()
+        episodes = rollout_configs(self.task, self.policy, self.obs_kind, configs)
+        t1 = time.perf_counter()
+        failures = perceive(self.task, episodes, eta, self.cfg.flag.run_length)
+        timings["rollout_seconds"] += t1 - t0
+        timings["method_seconds"] += time.perf_counter() - t1
+        return failures
+
+    def allocate(self, round_index: int, failures: list[Failure]) -> Allocation:
+        return allocate_round(self.cfg, failures, self.memory, round_index)
+
+    def _solves(self, candidate: Candidate) -> bool:
+        try:
+            state = self.task.begin(candidate.start)
+        except InvalidConfiguration as err:
+            raise Rejected("simulator", f"the simulator refused this configuration: {err}") from None
+        return bool(run_to_outcome(self.task, self.policy, self.obs_kind, state)[0])
+
+    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure]
+                  ) -> tuple[Prescription, Sequence[CallCost]]:
+        if self.prescriber is None:
+            self.prescriber, self.stack = make_prescriber(self.cfg, self.task)
+        if self.stack is not None:
+            self.stack.begin_round(round_index)
+        request = prescription_request(self.cfg, self.task, round_index, allocation, failures)
+        result = prescribe(self.prescriber, request, make_verifier(self.cfg, self.task, self._solves),
+                           self.cfg.prescribe.j_max)
+        return result, list(self.stack.transcript) if self.stack is not None else []
+
+    def prepare_watch(self, round_index: int, fit_seed: int) -> None:
+        if self.watch is None:
+            raise ValueError(f"{self.cfg.method} reads no watch")
+        self.watch.prepare_round(PolicySide(self.task, self.policy, self.obs_kind, self.data,
+                                            fit_seed))
+
+    def watched_rollout(self, round_index: int, pool: int, configs: np.ndarray) -> WatchResult:
+        if self.watch is None:
+            raise ValueError(f"{self.cfg.method} reads no watch")
+        return run_watched(self.task, self.policy, self.obs_kind, configs, self.watch)
