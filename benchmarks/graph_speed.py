@@ -20,9 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-DECISIONS = ["n_failures", "k", "mode_sizes", "target_mode_index", "context_episode_ids",
-             "prescription_kind", "cited_episode_ids", "start_config", "rejected", "goodness",
-             "expert_steps", "eta", "success_rate"]
+from diseil_ros.core.records import decisions
 
 
 def timed_run(args: list[str], env: dict[str, str]) -> tuple[float, dict]:
@@ -52,9 +50,7 @@ def main() -> None:
                   "--budget", str(args.budget), "--seed", str(seed)]
         local_s, local = timed_run(common + ["--in-process", "--no-progress"], env)
         graph_s, graph = timed_run(common, env)
-        same = graph["success_curve"] == local["success_curve"] and all(
-            {k: g[k] for k in DECISIONS} == {k: l[k] for k in DECISIONS}
-            for g, l in zip(graph["rounds"], local["rounds"], strict=True))
+        same = decisions(graph) == decisions(local)
         rows.append({"seed": seed, "in_process_process_s": local_s, "graph_process_s": graph_s,
                      "in_process_run_s": local["wall_seconds"], "graph_run_s": graph["wall_seconds"],
                      "ratio_process": graph_s / local_s,
@@ -78,9 +74,9 @@ def main() -> None:
     for r in rows:
         lines.append(f"| {r['seed']} | {r['in_process_process_s']:.1f} | {r['graph_process_s']:.1f} | "
                      f"{r['ratio_process']:.2f} | {r['ratio_run']:.2f} | {r['same_decisions']} |")
-    g, l = rows[0]["per_round_graph"], rows[0]["per_round_in_process"]
-    lines += ["", "Per round (seed %d), graph vs in-process, seconds:" % rows[0]["seed"], ""]
-    lines += [f"- {k}: {g[k]:.3f} vs {l[k]:.3f}" for k in g]
+    graph_round, local_round = rows[0]["per_round_graph"], rows[0]["per_round_in_process"]
+    lines += ["", f"Per round (seed {rows[0]['seed']}), graph vs in-process, seconds:", ""]
+    lines += [f"- {k}: {graph_round[k]:.3f} vs {local_round[k]:.3f}" for k in graph_round]
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

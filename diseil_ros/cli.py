@@ -11,7 +11,8 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
+from collections.abc import Sequence
 
 import yaml
 
@@ -89,6 +90,9 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--budget", type=csv(int), default=[20])
     bench.add_argument("--jobs", type=int, default=2)
     bench.add_argument("--out", type=Path, required=True)
+    bench.add_argument("--graph", action="store_true",
+                       help="run every job through the ROS 2 node graph (one domain per "
+                            "running job) instead of in process")
     bench.add_argument("--aggregate-only", action="store_true",
                        help="run nothing; aggregate the runs of the grid that have finished")
     bench.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
@@ -190,7 +194,7 @@ def _bench(args: argparse.Namespace) -> int:
     jobs = [job for t in args.task
             for job in grid([t], args.obs, methods[t], args.seeds, args.budget)]
     run_bench(jobs, args.out, workers=args.jobs, overrides=_settings(args),
-              aggregate_only=args.aggregate_only)
+              aggregate_only=args.aggregate_only, graph=args.graph)
     print(args.out / "table.md")
     return 0
 

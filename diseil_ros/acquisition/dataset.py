@@ -2,7 +2,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
+from collections.abc import Callable
 
 import numpy as np
 
@@ -46,7 +47,7 @@ def collect_demonstrations(task: Task, obs_kind: str, configs: np.ndarray) -> Da
     return data
 
 
-def fit_policy(policy: "Policy", data: Dataset, seed: int, quantile: float) -> tuple[float, float]:
+def fit_policy(policy: Policy, data: Dataset, seed: int, quantile: float) -> tuple[float, float]:
     """Refit from scratch; return (eta, seconds)."""
     obs, acts = data.arrays(policy.targets)
     report = policy.fit(obs, acts, seed)

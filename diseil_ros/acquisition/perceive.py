@@ -2,7 +2,8 @@
 stages and the failure_monitor / prescriber nodes, and free of torch and scikit-learn."""
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
+from collections.abc import Callable
 
 from diseil_ros.acquisition.rollout import Episode
 from diseil_ros.config import RunConfig
@@ -59,7 +60,7 @@ def store_checks_on(cfg: RunConfig) -> bool:
     return cfg.reasoning.use_constraints or not cfg.prescribe.uses_models
 
 
-def make_prescriber(cfg: RunConfig, task: Task) -> tuple[Prescriber, "ReasoningStack | None"]:
+def make_prescriber(cfg: RunConfig, task: Task) -> tuple[Prescriber, ReasoningStack | None]:
     """The configured prescriber, and the reasoning stack behind it when it uses models."""
     if not cfg.prescribe.uses_models:
         if cfg.prescribe.prescriber != "representative":

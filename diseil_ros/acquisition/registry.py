@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 from diseil_ros.acquisition.base import AcquisitionMethod
 from diseil_ros.acquisition.watch import RolloutWatch

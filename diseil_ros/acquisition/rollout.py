@@ -34,7 +34,7 @@ class Episode:
         return len(self.actions)
 
 
-def run_policy(task: Task, policy: "Policy", obs_kind: str, state: TaskState,
+def run_policy(task: Task, policy: Policy, obs_kind: str, state: TaskState,
                configs: np.ndarray, first_id: int = 0) -> list[Episode]:
     """Step every episode of ``state`` under the policy until all are done."""
     b = state.batch
@@ -62,12 +62,12 @@ def run_policy(task: Task, policy: "Policy", obs_kind: str, state: TaskState,
     ]
 
 
-def rollout_configs(task: Task, policy: "Policy", obs_kind: str, configs: np.ndarray,
+def rollout_configs(task: Task, policy: Policy, obs_kind: str, configs: np.ndarray,
                     first_id: int = 0) -> list[Episode]:
     return run_policy(task, policy, obs_kind, task.reset(configs), configs, first_id)
 
 
-def run_to_outcome(task: Task, policy: "Policy", obs_kind: str, state: TaskState) -> np.ndarray:
+def run_to_outcome(task: Task, policy: Policy, obs_kind: str, state: TaskState) -> np.ndarray:
     """Per-episode success (B,) of the policy from ``state``, its actions only: where only
     the outcome is read (held-out evaluation, the solvability screen) no per-step loss is
     computed, which on the diffusion policy is most of a step's network passes. The actions
@@ -76,13 +76,13 @@ def run_to_outcome(task: Task, policy: "Policy", obs_kind: str, state: TaskState
     return np.asarray(state.success, bool)
 
 
-def success_rate(task: Task, policy: "Policy", obs_kind: str, configs: np.ndarray) -> float:
+def success_rate(task: Task, policy: Policy, obs_kind: str, configs: np.ndarray) -> float:
     """Held-out success over ``configs``."""
     return float(np.mean(run_to_outcome(task, policy, obs_kind, task.reset(configs))))
 
 
-def run_watched(task: Task, policy: "Policy", obs_kind: str, configs: np.ndarray,
-                watch: "RolloutWatch") -> "WatchResult":
+def run_watched(task: Task, policy: Policy, obs_kind: str, configs: np.ndarray,
+                watch: RolloutWatch) -> WatchResult:
     """Roll the policy out from ``configs`` with ``watch`` reading every step (its
     episodes are the pool indices); what the watch found."""
     state = task.reset(configs)

@@ -84,7 +84,8 @@ class ThriftyDAgger(GateWatch):
         novelty = total_variation_spread(self.ensemble.probs(observations))
         safety = self.critic.safety(observations, actions)
         fires = (novelty > self.novelty_threshold) | (safety < RISK_THRESHOLD)
-        return fires, np.maximum(novelty / max(self.novelty_threshold, 1e-12), RISK_THRESHOLD / np.maximum(safety, 1e-6))
+        return fires, np.maximum(novelty / max(self.novelty_threshold, 1e-12),
+                                 RISK_THRESHOLD / np.maximum(safety, 1e-6))
 
     def observe_pool(self, ctx, observations, actions, success) -> None:
         """Keep the learner's visited (state, action, outcome) for the next critic."""

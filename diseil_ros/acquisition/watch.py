@@ -29,7 +29,7 @@ class PolicySide:
     """What a watch is prepared from: the round's policy, D, and the fit's seed."""
 
     task: Task
-    policy: "Policy"
+    policy: Policy
     obs_kind: str
     dataset: Dataset
     fit_seed: int

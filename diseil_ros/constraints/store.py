@@ -51,7 +51,7 @@ class ConstraintStore(_Strict):
     implications: dict[str, str]
 
     @model_validator(mode="after")
-    def _consistent(self) -> "ConstraintStore":
+    def _consistent(self) -> ConstraintStore:
         ids = [n.id for n in self.nodes]
         if len(set(ids)) != len(ids):
             raise ValueError(f"node ids must be unique, got {ids}")

@@ -8,7 +8,7 @@ Diff-DAgger's query gate: it fires at the step t* + K - 1 that completes the run
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

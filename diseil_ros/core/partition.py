@@ -8,7 +8,7 @@ each failure is its own mode, because a silhouette on so few points is not relia
 from __future__ import annotations
 
 from collections import Counter
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from sklearn.cluster import AgglomerativeClustering

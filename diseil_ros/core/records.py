@@ -8,7 +8,8 @@ apart from timings and run ids. This module is the schema of summary.json.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol, Sequence
+from typing import Any, Protocol
+from collections.abc import Sequence
 
 from pydantic import BaseModel, ConfigDict
 

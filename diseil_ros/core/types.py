@@ -101,7 +101,7 @@ class Start:
         return self.anchor_state is not None
 
     @staticmethod
-    def at(failure: Failure) -> "Start":
+    def at(failure: Failure) -> Start:
         """The anchored state of a recorded failure at its t*."""
         return Start(np.asarray(failure.start_config, float),
                      np.asarray(failure.anchor_state, float), int(failure.t_star))

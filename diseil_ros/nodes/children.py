@@ -31,7 +31,8 @@ import sys
 import time
 import traceback
 from pathlib import Path
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
+from collections.abc import Callable
 
 from diseil_ros.nodes.runtime import PARENT_ENV
 

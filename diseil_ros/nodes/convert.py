@@ -60,11 +60,11 @@ def pack_actions(actions: np.ndarray) -> tuple[int, array]:
 
 
 # demonstrations -------------------------------------------------------------------------
-def demonstration_msg(traj: ExpertTrajectory, round_index: int, start: Start) -> Demonstration:
+def demonstration_msg(traj: ExpertTrajectory, round_index: int, begin: Start) -> Demonstration:
     action_dim, actions = pack_actions(traj.actions)
     msg = Demonstration(round_index=round_index, length=len(traj.actions), action_dim=action_dim,
                         expert_steps=traj.expert_steps, success=traj.success,
-                        start=start_msg(start), actions=actions)
+                        start=start_msg(begin), actions=actions)
     pack_observations(traj.observations, msg)
     return msg
 

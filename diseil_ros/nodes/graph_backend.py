@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import yaml
@@ -99,12 +100,13 @@ class GraphBackend:
         services, streams = needs
         for name in services:
             client = self.clients[name]
-            self._wait_until(client.service_is_ready, lambda: (
-                f"service {client.srv_name} did not come up within {self.startup_timeout:.0f} s"))
+            self._wait_until(client.service_is_ready, lambda c=client: (
+                f"service {c.srv_name} did not come up within {self.startup_timeout:.0f} s"))
         for topic, side, count in streams:
             counter = self.node.count_subscribers if side == "subscribers" else self.node.count_publishers
-            self._wait_until(lambda: counter(topic) >= count,
-                             lambda: f"{topic} has {counter(topic)} {side}, expected {count}")
+            self._wait_until(lambda f=counter, t=topic, n=count: f(t) >= n,
+                             lambda f=counter, t=topic, s=side, n=count:
+                             f"{t} has {f(t)} {s}, expected {n}")
         self.ready.add(stage)
 
     def _wait_until(self, ready: Callable[[], bool], failure: Callable[[], str]) -> None:

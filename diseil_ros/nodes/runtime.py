@@ -9,7 +9,8 @@ import threading
 import time
 import weakref
 from contextlib import contextmanager
-from typing import Any, Callable, Iterable
+from typing import Any
+from collections.abc import Callable, Iterable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
@@ -296,7 +297,7 @@ PROBE_REPLY = "empty request: taken as a connection probe, nothing done"
 # Seconds a first-contact probe waits for its answer before it is sent again.
 PROBE_RESEND_S = 0.5
 
-_answered_clients: "weakref.WeakSet[Any]" = weakref.WeakSet()
+_answered_clients: weakref.WeakSet[Any] = weakref.WeakSet()
 
 
 def serve(node, srv_type, name: str, handler: Callable[[Any, Any], Any]):

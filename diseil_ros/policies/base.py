@@ -9,7 +9,7 @@ Training is from scratch on every ``fit`` (m = 1), seeded, and deterministic on 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import torch

@@ -9,7 +9,8 @@ and execute the chunk's first action at every step (receding horizon). The per-s
 the denoising loss of the executed (observation, chunk): the mean over ``loss_samples``
 diffusion steps spread evenly over [0, T) (Diff-DAgger cycles through all of them) of
 ||eps - eps_theta(x_t, t, o)||^2 / (H A), with noise drawn from ``loss_seed``, so the same
-observation and chunk always get the same loss. The observation encoder is trained from scratch with the noise predictor:
+observation and chunk always get the same loss. The observation encoder is trained from
+scratch with the noise predictor:
 an MLP for state vectors, a small CNN for 84 x 84 images (pretrained R3M weights cannot be
 downloaded here).
 """

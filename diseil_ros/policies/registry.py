@@ -27,7 +27,7 @@ def make_policy(obs_kind: str, obs_shape: tuple[int, ...], n_actions: int,
     raise ValueError(f"unknown observation kind {obs_kind!r}; use 'state' or 'image'")
 
 
-def make_task_policy(task: "Task", obs_kind: str, cfg: "RunConfig", dropout: float = 0.0) -> Policy:
+def make_task_policy(task: Task, obs_kind: str, cfg: RunConfig, dropout: float = 0.0) -> Policy:
     """The policy class a task trains: MLP / CNN behaviour cloning on discrete actions, the
     diffusion policy (state or image encoder) on continuous ones (the paper's choice)."""
     shape = task.observation_shape(obs_kind)

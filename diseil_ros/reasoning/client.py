@@ -119,11 +119,11 @@ class ModelClient:
                 model=record.model, messages=messages, max_tokens=max_tokens,
                 temperature=self.cfg.temperature, seed=self.cfg.request_seed, **kwargs)
         except openai.APITimeoutError:
-            raise self._failure(record, start, f"no reply within {self.cfg.timeout_s:.0f} s")
+            raise self._failure(record, start, f"no reply within {self.cfg.timeout_s:.0f} s") from None
         except openai.APIStatusError as err:
-            raise self._failure(record, start, f"HTTP {err.status_code}: {str(err)[:300]}")
+            raise self._failure(record, start, f"HTTP {err.status_code}: {str(err)[:300]}") from err
         except openai.APIError as err:
-            raise self._failure(record, start, f"{type(err).__name__}: {str(err)[:300]}")
+            raise self._failure(record, start, f"{type(err).__name__}: {str(err)[:300]}") from err
         record.latency_s = time.perf_counter() - start
         usage = getattr(response, "usage", None)
         if usage is not None:

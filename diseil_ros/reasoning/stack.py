@@ -10,7 +10,7 @@ attempt is rejected with the reason, and after J_max rejections the core falls b
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from diseil_ros.config import PrescribeConfig, ReasoningConfig
 from diseil_ros.constraints.render import render_store

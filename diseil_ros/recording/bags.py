@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import shutil
 import time
-from functools import lru_cache
+from functools import lru_cache, cache
 from pathlib import Path
 
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -46,7 +46,7 @@ def typestore():
     return store
 
 
-@lru_cache(maxsize=None)
+@cache
 def definition(name: str) -> tuple[str, str]:
     """(message definition, RIHS01 hash) of one of our types, computed once per process
     rather than once per connection of every round's bag."""
@@ -104,7 +104,7 @@ class RoundBag:
         self.writer.close()
         shutil.rmtree(self.staging, ignore_errors=True)
 
-    def __enter__(self) -> "RoundBag":
+    def __enter__(self) -> RoundBag:
         return self
 
     def __exit__(self, exc_type, *exc) -> None:

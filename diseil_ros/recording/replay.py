@@ -8,7 +8,8 @@ files, so a replay reproduces the live summary exactly.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import yaml
 from mcap.reader import make_reader

@@ -3,7 +3,7 @@ into the library (``runner.backend``)."""
 from __future__ import annotations
 
 import time
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -81,7 +81,7 @@ class Task(ABC):
         """The most steps one expert demonstration may take."""
         return self.horizon * EXPERT_HORIZON_FACTOR
 
-    def begin(self, starts: "Start | list[Start]") -> TaskState:
+    def begin(self, starts: Start | list[Start]) -> TaskState:
         """A batch state at the given starts: every one a configuration reset, or every one
         an anchored state restored (a batch is never mixed)."""
         batch = [starts] if isinstance(starts, Start) else list(starts)

@@ -1,7 +1,7 @@
 """Task names -> task constructors."""
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 from diseil_ros.constraints import load_store
 from diseil_ros.paths import config_dir

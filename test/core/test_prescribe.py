@@ -83,7 +83,8 @@ def test_representative_prescriber_walks_the_context_set():
 
 
 def test_representative_prescriber_runs_out_and_says_why():
-    result = prescribe(RepresentativePrescriber(), make_request(), lambda c: Rejected("solved", "no"), j_max=5)
+    result = prescribe(RepresentativePrescriber(), make_request(),
+                       lambda c: Rejected("solved", "no"), j_max=5)
     assert [r.check for r in result.rejected] == ["solved"] * 3 + ["parse"] * 2
     assert result.kind is Kind.FALLBACK
 

@@ -5,7 +5,6 @@ Each scenario runs in a fresh interpreter, as a coordinator does: this test proc
 loaded rclpy by the time it collects the node tests, and no process may fork nodes then.
 """
 import json
-import os
 import signal
 import subprocess
 import sys

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from diseil_ros.config import load_config
+from diseil_ros.core.records import decisions
 from diseil_ros.nodes.runtime import TEARDOWN_LIMIT_S
 from diseil_ros.recording.replay import read_bag, round_bags
 from diseil_ros.runner.loop import run_in_process
@@ -17,11 +18,6 @@ from diseil_ros.runner.loop import run_in_process
 from .conftest import VENV_BIN, our_node_processes, our_shm_files, ros_env, run_cli, wait_for
 
 BUDGET = 20  # the README default
-DECISIONS = ["n_failures", "n_crossed", "k", "clustered", "silhouette", "mode_sizes",
-             "largest_mode_size", "target_mode_index", "target_mode_size", "target_mean_peak_loss",
-             "target_adjusted_severity", "context_episode_ids", "prescription_kind",
-             "cited_episode_ids", "start_config", "anchor_step", "rejected", "eta", "goodness",
-             "expert_steps", "expert_success", "success_rate"]
 
 
 @pytest.fixture(scope="module")
@@ -102,10 +98,7 @@ def test_graph_and_in_process_make_the_same_decisions(graph_run):
     out, _, _ = graph_run
     graph = json.loads((out / "summary.json").read_text())
     local = run_in_process(load_config(overrides={"budget": BUDGET, "seed": 0}), progress=False)
-    assert graph["success_curve"] == local["success_curve"]
-    assert graph["expert_steps"] == local["expert_steps"]
-    for g, l in zip(graph["rounds"], local["rounds"], strict=True):
-        assert {k: g[k] for k in DECISIONS} == {k: l[k] for k in DECISIONS}
+    assert decisions(graph) == decisions(local)  # the whole summary but timings and run id
 
 
 def test_replay_reproduces_the_live_summary(graph_run, tmp_path):
@@ -288,6 +281,7 @@ def test_a_screening_rollout_waits_until_the_failure_monitor_is_matched(tmp_path
     machine, a node started by hand) must still read the whole screening rollout."""
     from diseil_ros.nodes import topics
     from diseil_ros.nodes.runtime import call, spinning_node
+    from diseil_ros.msg import Start
     from diseil_ros.srv import Demonstrate, Fit, GetFailures, Rollout
 
     from .test_services import GOOD, _client
@@ -295,7 +289,7 @@ def test_a_screening_rollout_waits_until_the_failure_monitor_is_matched(tmp_path
     with nodes_started_by_hand(tmp_path, domain, ["sim_bridge", "policy", "expert_relay"]), \
             spinning_node("probe", domain_id=domain) as probe:
         demo = call(_client(probe, Demonstrate, topics.DEMONSTRATE),
-                    Demonstrate.Request(config=[float(v) for v in GOOD]), 60)
+                    Demonstrate.Request(start=Start(config=[float(v) for v in GOOD])), 60)
         assert demo.ok, demo.message
         assert call(_client(probe, Fit, topics.FIT),
                     Fit.Request(seed=1, reset_dataset=True, demonstrations=[demo.demonstration]),

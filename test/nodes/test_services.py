@@ -5,6 +5,7 @@ import time
 import pytest
 
 from diseil_ros.config import load_config, to_ros_parameters
+from diseil_ros.msg import Start
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.runtime import call
 
@@ -54,7 +55,7 @@ def _demo(node):
     from diseil_ros.srv import Demonstrate
 
     client = _client(node, Demonstrate, topics.DEMONSTRATE)
-    res = call(client, Demonstrate.Request(config=[float(v) for v in GOOD]), 30)
+    res = call(client, Demonstrate.Request(start=Start(config=[float(v) for v in GOOD])), 30)
     assert res.ok, res.message
     return res.demonstration
 
@@ -71,10 +72,14 @@ def test_sim_bridge_rejects_bad_rollouts_and_keeps_serving(graph):
                                                config_length=10,
                                                configs=[0.0, 0, 4, 4, 0, 1, 1, 0, 3, 3]), 30)
     assert not bad_layout.ok and "no obstacle-free path" in bad_layout.message
-    ragged = call(rollout, Rollout.Request(config_length=10, configs=[0.0] * 7, controller="policy"), 30)
+    ragged = call(rollout, Rollout.Request(config_length=10, configs=[0.0] * 7, controller="policy",
+                                           purpose="heldout"), 30)
     assert not ragged.ok and "rows of 10" in ragged.message
     nobody = call(rollout, Rollout.Request(config_length=10, configs=GOOD, controller="teacher"), 30)
     assert not nobody.ok and "controller" in nobody.message
+    unknown = call(rollout, Rollout.Request(config_length=10, configs=GOOD, controller="policy",
+                                            purpose="practice"), 30)
+    assert not unknown.ok and "purpose must be one of" in unknown.message
     reset = _client(node, ResetToConfig, topics.RESET_TO_CONFIG)
     assert not call(reset, ResetToConfig.Request(config=[1.0, 2.0]), 30).ok
     assert call(reset, ResetToConfig.Request(config=GOOD), 30).ok
@@ -177,9 +182,11 @@ def test_expert_relay_rejects_an_invalid_start(graph):
 
     node, children = graph
     client = _client(node, Demonstrate, topics.DEMONSTRATE)
-    res = call(client, Demonstrate.Request(config=[9.0] * 10), 30)
+    res = call(client, Demonstrate.Request(start=Start(config=[9.0] * 10)), 30)
     assert not res.ok and "outside" in res.message
-    res = call(client, Demonstrate.Request(from_anchor=True, anchor_state=[4.0, 4.0, 3.0, *map(float, GOOD)]), 30)
+    on_goal = Start(config=list(map(float, GOOD)), from_anchor=True,
+                    anchor_state=[4.0, 4.0, 3.0, *map(float, GOOD)])
+    res = call(client, Demonstrate.Request(start=on_goal), 30)
     assert not res.ok and "already on the goal" in res.message
     assert _demo(node).success
     assert children.dead() is None
@@ -196,7 +203,8 @@ def test_every_service_answers_the_probe_without_running_its_handler(graph):
              topics.RESTORE_ANCHOR: srv.RestoreAnchor, topics.FIT: srv.Fit,
              topics.TRAJECTORY_LOSS: srv.TrajectoryLoss, topics.GET_FAILURES: srv.GetFailures,
              topics.PARTITION: srv.Partition, topics.PRESCRIBE: srv.Prescribe,
-             topics.CHECK_CONSTRAINT: srv.CheckConstraint, topics.DEMONSTRATE: srv.Demonstrate}
+             topics.CHECK_CONSTRAINT: srv.CheckConstraint, topics.DEMONSTRATE: srv.Demonstrate,
+             topics.PREPARE_WATCH: srv.PrepareWatch, topics.WATCH_RESULT: srv.WatchResult}
     assert set(types) == {name for names in topics.SERVICES.values() for name in names}
     for name, srv_type in types.items():
         reply = call(_client(node, srv_type, name), srv_type.Request(), 30)
