@@ -12,11 +12,16 @@ alone, and the signal is their mean RMS distance to the mean action.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, cast
+
 import numpy as np
 
 from diseil_ros.acquisition.watch import GateWatch, PolicySide
-from diseil_ros.acquisition.uncertainty import DropoutModel, aux_seed, total_variation_spread
-from diseil_ros.policies import make_task_policy
+from diseil_ros.acquisition.uncertainty import aux_seed, total_variation_spread
+from diseil_ros.policies import DiscretePolicy, make_task_policy
+
+if TYPE_CHECKING:
+    from diseil_ros.policies.diffusion import DiffusionPolicy
 
 RATE, SAMPLES, QUANTILE = 0.25, 16, 0.99
 
@@ -25,30 +30,17 @@ class DropoutDAgger(GateWatch):
     name = "dropoutdagger"
 
     def prepare(self, ctx: PolicySide) -> None:
-        if ctx.task.action_kind == "continuous":
-            self._prepare_continuous(ctx)
-            return
-        self.continuous = False
-        shape = ctx.task.observation_shape(ctx.obs_kind)
-        self.model = DropoutModel(ctx.obs_kind, shape, ctx.task.n_actions, self.cfg.policy,
-                                  RATE, SAMPLES)
-        obs, acts = ctx.dataset.arrays()
-        self.model.fit(obs, acts, aux_seed(ctx.fit_seed, 2))
-        self.seed = aux_seed(ctx.fit_seed, 2, 1)
-        self.threshold = float(np.quantile(self._spread(obs), QUANTILE))
-
-    def _prepare_continuous(self, ctx: PolicySide) -> None:
-        self.continuous = True
         self.model = make_task_policy(ctx.task, ctx.obs_kind, self.cfg, dropout=RATE)
-        obs, chunks = ctx.dataset.arrays(self.model.targets)
-        self.model.fit(obs, chunks, aux_seed(ctx.fit_seed, 2))
+        obs, targets = ctx.dataset.arrays(self.model.targets)
+        self.model.fit(obs, targets, aux_seed(ctx.fit_seed, 2))
         self.seed = aux_seed(ctx.fit_seed, 2, 1)
         self.threshold = float(np.quantile(self._spread(obs), QUANTILE))
 
     def _spread(self, observations: np.ndarray) -> np.ndarray:
-        if not self.continuous:
-            return total_variation_spread(self.model.probs(observations, self.seed))
-        samples = self.model.dropout_samples(observations, SAMPLES, self.seed)
+        if isinstance(self.model, DiscretePolicy):
+            return total_variation_spread(self.model.dropout_probs(observations, SAMPLES, self.seed))
+        samples = cast("DiffusionPolicy", self.model).dropout_samples(observations, SAMPLES,
+                                                                      self.seed)
         return np.sqrt(((samples - samples.mean(axis=0)) ** 2).mean(axis=2)).mean(axis=0)
 
     def gate(self, ctx, observations, actions, losses, episodes):

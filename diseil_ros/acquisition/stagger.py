@@ -12,6 +12,7 @@ expert-steps column of the summary records Q for every round.
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -22,6 +23,9 @@ from diseil_ros.config import RunConfig
 from diseil_ros.core.prescribe import Kind, Prescription
 from diseil_ros.core.records import Query
 from diseil_ros.core.types import Start
+
+if TYPE_CHECKING:
+    from diseil_ros.policies import DiscretePolicy
 
 TIME_INDEX = 2  # GridWorld's anchor is (row, col, t, *xi): a state is scored without its t
 
@@ -44,7 +48,7 @@ class StaggerWatch(RolloutWatch):
         self.scored: dict[tuple[float, ...], tuple[float, np.ndarray, int, int]] = {}
 
     def step(self, episodes, t, observations, actions, losses, anchors) -> None:
-        logp = self.side.policy.log_probs(observations)
+        logp = cast("DiscretePolicy", self.side.policy).log_probs(observations)
         entropy = -(np.exp(logp) * logp).sum(axis=1)
         for j in range(len(episodes)):
             key = tuple(np.delete(anchors[j], TIME_INDEX))

@@ -51,7 +51,7 @@ class SafetyCritic:
     def safety(self, observations: np.ndarray, actions: np.ndarray) -> np.ndarray:
         if self.constant is not None:
             return np.full(len(actions), self.constant)
-        logits = self.model.net(self.model._tensor(observations))
+        logits = self.model.fitted_net()(self.model.tensor(observations))
         picked = logits.gather(1, torch.as_tensor(actions, dtype=torch.long)[:, None]).squeeze(1)
         return torch.sigmoid(picked).numpy()
 

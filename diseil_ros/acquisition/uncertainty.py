@@ -1,13 +1,12 @@
-"""Auxiliary models the query gates read: bootstrap ensembles, Monte-Carlo dropout, and a
-binary classifier, all of the round policy's own class, fitted on D each round.
+"""Auxiliary models the query gates read: bootstrap ensembles and a binary classifier, of
+the round policy's own class, fitted on D each round (Monte-Carlo dropout is the policy's
+own ``dropout`` option).
 
 Shapes: ``probs(obs)`` returns (K, B, A) action distributions for B observations.
 """
 from __future__ import annotations
 
 import numpy as np
-import torch
-from torch import nn
 
 from diseil_ros.config import PolicyConfig
 from diseil_ros.policies import DiscretePolicy, make_policy
@@ -47,45 +46,6 @@ class Ensemble:
 
     def probs(self, observations: np.ndarray) -> np.ndarray:
         return np.stack([np.exp(m.log_probs(observations)) for m in self.members])
-
-
-def with_dropout(net: nn.Module, p: float) -> nn.Module:
-    """Insert Dropout(p) after every ReLU that feeds a Linear layer (the dense head)."""
-    if isinstance(net, nn.Sequential):
-        layers: list[nn.Module] = []
-        children = list(net.children())
-        for i, child in enumerate(children):
-            layers.append(with_dropout(child, p))
-            following = children[i + 1] if i + 1 < len(children) else None
-            if isinstance(child, nn.ReLU) and isinstance(following, nn.Linear):
-                layers.append(nn.Dropout(p))
-        return nn.Sequential(*layers)
-    return net
-
-
-class DropoutModel:
-    """The policy's architecture with dropout in its dense layers, sampled K times (MC dropout)."""
-
-    def __init__(self, obs_kind: str, obs_shape, n_actions: int, config: PolicyConfig,
-                 rate: float, samples: int) -> None:
-        self.policy = make_policy(obs_kind, obs_shape, n_actions, config)
-        base_build = self.policy.build
-        self.policy.build = lambda: with_dropout(base_build(), rate)  # type: ignore[method-assign]
-        self.samples = samples
-
-    def fit(self, observations: np.ndarray, actions: np.ndarray, seed: int) -> None:
-        self.policy.fit(observations, actions, seed)
-
-    @torch.no_grad()
-    def probs(self, observations: np.ndarray, seed: int) -> np.ndarray:
-        net = self.policy._require_fit()
-        x = self.policy._tensor(observations)
-        torch.manual_seed(seed)
-        net.train()  # dropout on
-        try:
-            return np.stack([torch.softmax(net(x), dim=-1).numpy() for _ in range(self.samples)])
-        finally:
-            net.eval()
 
 
 class BinaryClassifier:

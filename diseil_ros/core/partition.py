@@ -43,7 +43,8 @@ def majority_label(labels: Sequence[str | None]) -> str | None:
 
 
 def _ward_labels(x: np.ndarray, k: int) -> np.ndarray:
-    return AgglomerativeClustering(n_clusters=k, linkage="ward").fit_predict(x)
+    labels: np.ndarray = AgglomerativeClustering(n_clusters=k, linkage="ward").fit_predict(x)
+    return labels
 
 
 def _silhouette(x: np.ndarray, labels: np.ndarray) -> float:

@@ -237,19 +237,19 @@ def prescribe(prescriber: Prescriber, request: PrescriptionRequest, verify: Veri
         except ProposalError as err:
             rejected.append(Rejection(attempt, "parse", str(err)))
             continue
-        record = dict(kind=proposal.kind, cited=tuple(proposal.cited),
-                      config=tuple(proposal.config) if proposal.config is not None else None)
+        kind, cited = proposal.kind, tuple(int(c) for c in proposal.cited)
+        config = tuple(proposal.config) if proposal.config is not None else None
         try:
             candidate = decode(proposal, request)
         except Rejected as err:
-            rejected.append(Rejection(attempt, err.check, err.reason, **record))
+            rejected.append(Rejection(attempt, err.check, err.reason, kind, cited, config))
             continue
-        record["config"] = tuple(float(v) for v in candidate.config)
+        config = tuple(float(v) for v in candidate.config)
         if candidate.kind is Kind.SELECT:
             tried.update(candidate.cited)
         verdict = verify(candidate)
         if verdict is not None:
-            rejected.append(Rejection(attempt, verdict.check, verdict.reason, **record))
+            rejected.append(Rejection(attempt, verdict.check, verdict.reason, kind, cited, config))
             continue
         return Prescription(candidate.kind, candidate.cited, candidate.start, prescriber.name,
                             rejected, proposal.confidence, proposal.rationale,

@@ -115,8 +115,9 @@ class ForkedNode:
         deadline = None if timeout is None else time.monotonic() + timeout
         while self.poll() is None:
             if deadline is not None and time.monotonic() >= deadline:
-                raise subprocess.TimeoutExpired(f"node {self.pid}", timeout)
+                raise subprocess.TimeoutExpired(f"node {self.pid}", timeout or 0.0)
             time.sleep(0.01)
+        assert self.returncode is not None
         return self.returncode
 
     def send_signal(self, sig: int) -> None:
@@ -252,6 +253,7 @@ class Children:
                  fork: bool | None = None) -> None:
         """``fork``: fork the nodes (None: wherever ``can_fork`` allows)."""
         self.procs: dict[str, NodeProcess] = {}
+        self.held: dict[str, ForkedNode] = {}  # forked and waiting for start_later
         self.forked = can_fork() if fork is None else fork
         if self.forked and not can_fork():
             raise RuntimeError("this process has loaded rclpy and can no longer fork nodes")
@@ -262,8 +264,11 @@ class Children:
         self.interrupted = False
         for name in CHILDREN:
             if self.forked:
-                self.procs[name] = ForkedNode(name, node_command(name, self.ros_args),
-                                              log_dir / f"{name}.log", held=name in self.later)
+                node = ForkedNode(name, node_command(name, self.ros_args),
+                                  log_dir / f"{name}.log", held=name in self.later)
+                self.procs[name] = node
+                if name in self.later:
+                    self.held[name] = node
             elif name not in self.later:
                 self._start(name)
 
@@ -275,8 +280,8 @@ class Children:
 
     def start_later(self) -> None:
         for name in self.later:
-            if self.forked:
-                self.procs[name].release()
+            if name in self.held:
+                self.held.pop(name).release()
             else:
                 self._start(name)
         self.later = []
@@ -296,8 +301,8 @@ class Children:
     def interrupt(self) -> None:
         """Tell every node to stop (SIGINT, once), without waiting for it."""
         for name in self.later:
-            if self.forked:
-                self.procs[name].release(start=False)
+            if name in self.held:
+                self.held.pop(name).release(start=False)
         self.later = []
         if not self.interrupted:
             self.interrupted = True

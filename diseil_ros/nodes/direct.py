@@ -36,7 +36,7 @@ class DirectReader:
         self.node = Node(name, context=context)
         self._subscriptions: list[tuple[Any, Callback | None]] = []
         self._wake = self.node.create_guard_condition(_unused)
-        self._wait_set = None
+        self._wait_set: Any = None  # rclpy's WaitSet, made on the first take
         self._stopped = threading.Event()
         self._thread: threading.Thread | None = None
         self.error: Exception | None = None

@@ -66,9 +66,9 @@ class ExpertRelay(Node):
                 rollout.max_steps = 1
             else:
                 begin = start(req.start)
-                if begin.from_anchor:
-                    rollout.anchor_length = len(begin.anchor_state)
-                    rollout.anchors = f64(begin.anchor_state).tolist()
+                if begin.anchor_state is not None:
+                    anchor = f64(begin.anchor_state)
+                    rollout.anchor_length, rollout.anchors = len(anchor), anchor.tolist()
                 else:
                     rollout.config_length, rollout.configs = len(begin.config), f64(begin.config).tolist()
             out = call(self.rollout, rollout, self.timeout)

@@ -95,7 +95,7 @@ class FailureMonitor(Node):
             n = len(msg.episode_ids)
             configs = rows(msg.configs, msg.config_length)
             ended = msg.event == EpisodeEvents.END
-            finals = rows(msg.final_states, msg.state_length) if ended else None
+            finals = rows(msg.final_states, msg.state_length) if ended else np.zeros((0, 0))
             if len(configs) != n or (ended and not len(finals) == len(msg.success)
                                      == len(msg.lengths) == n):
                 raise ValueError(f"rollout {msg.rollout_id}: the events of {n} episodes do not "
@@ -141,6 +141,7 @@ class FailureMonitor(Node):
     @staticmethod
     def _episode(episode_id: int, trace: EpisodeTrace) -> Episode:
         steps = range(trace.length)
+        assert trace.config is not None  # a complete trace has its configuration
         return Episode(episode_id, trace.config, np.zeros(trace.length, np.int64),
                        np.array([trace.losses[t] for t in steps], float),
                        np.stack([trace.anchors[t] for t in steps]), trace.success,

@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import yaml
 
-from diseil_ros.acquisition.base import Acquisition, WatchResult as Found
+from diseil_ros.acquisition.base import Acquisition, Stages, WatchResult as Found
 from diseil_ros.config import RunConfig, to_ros_parameters
 from diseil_ros.core.prescribe import Prescription
 from diseil_ros.core.records import CallCost, RoundRecord, RunStart
@@ -56,7 +56,7 @@ class GraphBackend:
         self.children, self.timeout = children, timeout
         self.on_nodes_started = on_nodes_started
         self.task = make_task(cfg.task)
-        self.stages = self
+        self.stages: Stages = self
         self.clients = {name: node.create_client(srv, service) for name, (srv, service) in {
             "rollout": (Rollout, topics.ROLLOUT), "fit": (Fit, topics.FIT),
             "loss": (TrajectoryLoss, topics.TRAJECTORY_LOSS),
@@ -99,15 +99,19 @@ class GraphBackend:
             return
         services, streams = needs
         for name in services:
-            client = self.clients[name]
-            self._wait_until(client.service_is_ready, lambda c=client: (
-                f"service {c.srv_name} did not come up within {self.startup_timeout:.0f} s"))
+            self._wait_for_service(self.clients[name])
         for topic, side, count in streams:
-            counter = self.node.count_subscribers if side == "subscribers" else self.node.count_publishers
-            self._wait_until(lambda f=counter, t=topic, n=count: f(t) >= n,
-                             lambda f=counter, t=topic, s=side, n=count:
-                             f"{t} has {f(t)} {s}, expected {n}")
+            self._wait_for_stream(topic, side, count)
         self.ready.add(stage)
+
+    def _wait_for_service(self, client: Any) -> None:
+        self._wait_until(client.service_is_ready, lambda: (
+            f"service {client.srv_name} did not come up within {self.startup_timeout:.0f} s"))
+
+    def _wait_for_stream(self, topic: str, side: str, count: int) -> None:
+        counter = self.node.count_subscribers if side == "subscribers" else self.node.count_publishers
+        self._wait_until(lambda: counter(topic) >= count,
+                         lambda: f"{topic} has {counter(topic)} {side}, expected {count}")
 
     def _wait_until(self, ready: Callable[[], bool], failure: Callable[[], str]) -> None:
         while not ready():
@@ -188,7 +192,7 @@ class GraphBackend:
         self.round_msgs["mode_set"] = modes
         return allocation(modes)
 
-    def prescribe(self, round_index: int, alloc: Allocation, failures: list[Failure]
+    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure]
                   ) -> tuple[Prescription, Sequence[CallCost]]:
         res = self.call("prescribe", Prescribe.Request(
             round_index=round_index, mode_set=self.round_msgs["mode_set"],

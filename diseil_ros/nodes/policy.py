@@ -79,7 +79,7 @@ class PolicyNode(Node):
             first_loss = losses is not None and key not in self._answered
             if first_loss:
                 self._answered.add(key)
-                if msg.purpose == topics.WATCHED_PURPOSE:
+                if msg.purpose == topics.WATCHED_PURPOSE and losses is not None:
                     self._watch_step(msg, observations, actions, losses)
                     first_loss = False  # nobody reads a watched rollout's losses
         ids = list(msg.episode_ids)

@@ -43,8 +43,9 @@ class PrescriberNode(Node):
         a start sim_bridge refuses is a ``simulator`` rejection."""
         req = Rollout.Request(rollout_id=next(self._ids), purpose=topics.SOLVABILITY,
                               controller=topics.POLICY)
-        if candidate.from_anchor:
-            req.anchor_length, req.anchors = len(candidate.anchor_state), f64(candidate.anchor_state).tolist()
+        if candidate.anchor_state is not None:
+            anchor = f64(candidate.anchor_state)
+            req.anchor_length, req.anchors = len(anchor), anchor.tolist()
         else:
             req.config_length, req.configs = len(candidate.config), f64(candidate.config).tolist()
         res = call(self.rollout, req, self.timeout)

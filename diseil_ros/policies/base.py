@@ -43,17 +43,21 @@ class DiscretePolicy:
     # rolled out again from a recorded state repeats itself (see core.prescribe).
     deterministic = True
 
-    def __init__(self, obs_shape: tuple[int, ...], n_actions: int, config: PolicyConfig) -> None:
+    def __init__(self, obs_shape: tuple[int, ...], n_actions: int, config: PolicyConfig,
+                 dropout: float = 0.0) -> None:
+        """``dropout`` > 0 puts Dropout(p) after every ReLU that feeds a Linear layer."""
         self.obs_shape = tuple(obs_shape)
         self.n_actions = n_actions
         self.config = config
+        self.dropout = dropout
         self.net: nn.Module | None = None
         torch.set_num_threads(config.threads)
 
     def build(self) -> nn.Module:
         raise NotImplementedError
 
-    def _tensor(self, observations: np.ndarray) -> torch.Tensor:
+    def tensor(self, observations: np.ndarray) -> torch.Tensor:
+        """Observations (B, *obs_shape) as the network's float32 input."""
         return observation_tensor(observations, self.obs_shape)
 
     def fit(self, observations: np.ndarray, actions: np.ndarray, seed: int) -> FitReport:
@@ -83,7 +87,7 @@ class DiscretePolicy:
 
     def training_tensors(self, observations: np.ndarray, actions: np.ndarray
                          ) -> tuple[torch.Tensor, torch.Tensor]:
-        x = self._tensor(observations)
+        x = self.tensor(observations)
         y = torch.as_tensor(np.asarray(actions), dtype=torch.long)
         if len(x) != len(y) or len(x) == 0:
             raise ValueError(f"fit needs matching non-empty data, got {len(x)} obs, {len(y)} actions")
@@ -93,7 +97,8 @@ class DiscretePolicy:
         """A fresh network initialised from ``seed`` and the minibatch stream of that seed."""
         torch.manual_seed(seed)
         generator = torch.Generator().manual_seed(seed)
-        return self.build(), generator
+        net = self.build()
+        return (with_dropout(net, self.dropout) if self.dropout else net), generator
 
     def optimizer(self, parameters) -> torch.optim.Optimizer:
         """AdamW in its fused CPU kernel: one pass over each parameter instead of a dozen
@@ -114,15 +119,15 @@ class DiscretePolicy:
         losses = self.loss(observations, actions)
         return FitReport(losses, time.perf_counter() - start, len(losses))
 
-    def _require_fit(self) -> nn.Module:
+    def fitted_net(self) -> nn.Module:
         if self.net is None:
             raise RuntimeError("the policy has not been fitted")
         return self.net
 
     @torch.no_grad()
     def log_probs(self, observations: np.ndarray) -> np.ndarray:
-        net = self._require_fit()
-        return torch.log_softmax(net(self._tensor(observations)), dim=-1).numpy()
+        net = self.fitted_net()
+        return torch.log_softmax(net(self.tensor(observations)), dim=-1).numpy()
 
     def targets(self, actions: np.ndarray) -> np.ndarray:
         """What one trajectory's actions train this policy on: the actions themselves."""
@@ -138,6 +143,19 @@ class DiscretePolicy:
         actions = logp.argmax(axis=1)
         return actions, -logp[np.arange(len(actions)), actions]
 
+    @torch.no_grad()
+    def dropout_probs(self, observations: np.ndarray, samples: int, seed: int) -> np.ndarray:
+        """(K, B, A) action distributions of K forward passes with dropout on (MC dropout),
+        from ``seed``: the spread DropoutDAgger reads."""
+        net = self.fitted_net()
+        x = self.tensor(observations)
+        torch.manual_seed(seed)
+        net.train()  # dropout on
+        try:
+            return np.stack([torch.softmax(net(x), dim=-1).numpy() for _ in range(samples)])
+        finally:
+            net.eval()
+
     def loss(self, observations: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Per-step NLL (B,) of the given actions."""
         acts = np.asarray(actions, dtype=np.int64)
@@ -145,3 +163,17 @@ class DiscretePolicy:
         if acts.shape != (len(logp),):
             raise ValueError(f"expected {len(logp)} actions, got shape {acts.shape}")
         return -logp[np.arange(len(acts)), acts]
+
+
+def with_dropout(net: nn.Module, p: float) -> nn.Module:
+    """Insert Dropout(p) after every ReLU that feeds a Linear layer (the dense head)."""
+    if isinstance(net, nn.Sequential):
+        layers: list[nn.Module] = []
+        children = list(net.children())
+        for i, child in enumerate(children):
+            layers.append(with_dropout(child, p))
+            following = children[i + 1] if i + 1 < len(children) else None
+            if isinstance(child, nn.ReLU) and isinstance(following, nn.Linear):
+                layers.append(nn.Dropout(p))
+        return nn.Sequential(*layers)
+    return net

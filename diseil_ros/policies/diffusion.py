@@ -224,11 +224,11 @@ class DiffusionPolicy:
         t = ((k + 0.5) * cfg.diffusion_steps / cfg.loss_samples).long()  # stratified over T
         eps = torch.randn((cfg.loss_samples, cfg.chunk, self.action_dim), generator=generator)
         total = torch.zeros(len(obs))
-        for k in range(cfg.loss_samples):
-            ab = self.abar[t[k]]
-            noisy = ab.sqrt() * y + (1 - ab).sqrt() * eps[k]
-            pred = net(noisy, t[k].repeat(len(obs)), obs)
-            total += ((pred - eps[k]) ** 2).mean(dim=(1, 2))
+        for s in range(cfg.loss_samples):
+            ab = self.abar[t[s]]
+            noisy = ab.sqrt() * y + (1 - ab).sqrt() * eps[s]
+            pred = net(noisy, t[s].repeat(len(obs)), obs)
+            total += ((pred - eps[s]) ** 2).mean(dim=(1, 2))
         return (total / cfg.loss_samples).numpy()
 
     def predict(self, observations: np.ndarray, seed: int | None = None) -> np.ndarray:

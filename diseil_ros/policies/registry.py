@@ -1,29 +1,28 @@
 """(task action space, observation kind) -> policy class."""
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Union
+from typing import TYPE_CHECKING
 
 from diseil_ros.policies.base import DiscretePolicy, PolicyConfig
+from diseil_ros.policies.protocol import Policy
 
 if TYPE_CHECKING:
     from diseil_ros.config import RunConfig
-    from diseil_ros.policies.diffusion import DiffusionPolicy
     from diseil_ros.tasks.base import Task
-
-Policy = Union[DiscretePolicy, "DiffusionPolicy"]
 
 
 def make_policy(obs_kind: str, obs_shape: tuple[int, ...], n_actions: int,
-                config: PolicyConfig) -> DiscretePolicy:
-    """MLP for state observations, CNN for images (the paper's GridWorld policies)."""
+                config: PolicyConfig, dropout: float = 0.0) -> DiscretePolicy:
+    """MLP for state observations, CNN for images (the paper's GridWorld policies);
+    ``dropout`` > 0 adds dropout to the dense head (DropoutDAgger's Monte-Carlo copy)."""
     if obs_kind == "state":
         from diseil_ros.policies.mlp import MLPPolicy
 
-        return MLPPolicy(obs_shape, n_actions, config)
+        return MLPPolicy(obs_shape, n_actions, config, dropout)
     if obs_kind == "image":
         from diseil_ros.policies.cnn import CNNPolicy
 
-        return CNNPolicy(obs_shape, n_actions, config)
+        return CNNPolicy(obs_shape, n_actions, config, dropout)
     raise ValueError(f"unknown observation kind {obs_kind!r}; use 'state' or 'image'")
 
 
@@ -35,6 +34,4 @@ def make_task_policy(task: Task, obs_kind: str, cfg: RunConfig, dropout: float =
         from diseil_ros.policies.diffusion import DiffusionPolicy
 
         return DiffusionPolicy(shape, task.action_dim, cfg.diffusion, dropout)
-    if dropout:
-        raise ValueError("dropout copies of the discrete policies come from acquisition.uncertainty")
-    return make_policy(obs_kind, shape, task.n_actions, cfg.policy)
+    return make_policy(obs_kind, shape, task.n_actions, cfg.policy, dropout)

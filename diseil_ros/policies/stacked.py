@@ -18,17 +18,19 @@ from __future__ import annotations
 
 import copy
 import time
+from collections.abc import Sequence
 
 import numpy as np
 import torch
 from torch import nn
 from torch.func import functional_call, stack_module_state, vmap
 
-from diseil_ros.policies.registry import Policy
+from diseil_ros.policies.base import DiscretePolicy
+from diseil_ros.policies.protocol import FitResult, Policy
 
 
-def fit_stacked(members: list[Policy], datasets: list[tuple[np.ndarray, np.ndarray]],
-                seeds: list[int]) -> list:
+def fit_stacked(members: Sequence[Policy], datasets: list[tuple[np.ndarray, np.ndarray]],
+                seeds: list[int]) -> list[FitResult]:
     """Fit ``members[k]`` on ``datasets[k]`` from ``seeds[k]``, all K in one training loop;
     return their fit reports.
 
@@ -41,14 +43,16 @@ def fit_stacked(members: list[Policy], datasets: list[tuple[np.ndarray, np.ndarr
                          f"members, {len(datasets)} datasets, {len(seeds)} seeds")
     if not members:
         return []
-    first = members[0]
-
-    def one_by_one() -> list:
+    def one_by_one() -> list[FitResult]:
         return [m.fit(o, a, s) for m, (o, a), s in zip(members, datasets, seeds)]
 
-    if len(members) == 1 or not first.stackable:
+    if len(members) == 1 or not members[0].stackable:
         return one_by_one()
-    for member in members[1:]:
+    stack = [m for m in members if isinstance(m, DiscretePolicy)]
+    if len(stack) != len(members):
+        raise ValueError("only discrete policies are stackable")
+    first = stack[0]
+    for member in stack[1:]:
         if (type(member), member.obs_shape, member.n_actions, member.config) != (
                 type(first), first.obs_shape, first.n_actions, first.config):
             raise ValueError("stacked members must share their class, shapes and config")
@@ -56,9 +60,9 @@ def fit_stacked(members: list[Policy], datasets: list[tuple[np.ndarray, np.ndarr
     if len(batches) != 1:
         return one_by_one()
     start = time.perf_counter()
-    tensors = [m.training_tensors(o, a) for m, (o, a) in zip(members, datasets)]
+    tensors = [m.training_tensors(o, a) for m, (o, a) in zip(stack, datasets)]
     batch = batches.pop()
-    nets, generators = zip(*(m.initialise(s) for m, s in zip(members, seeds)))
+    nets, generators = zip(*(m.initialise(s) for m, s in zip(stack, seeds)))
     params, buffers = stack_module_state(list(nets))
     skeleton = copy.deepcopy(nets[0]).to("meta")
     skeleton.train()
@@ -80,8 +84,8 @@ def fit_stacked(members: list[Policy], datasets: list[tuple[np.ndarray, np.ndarr
                                                  reduction="none").reshape(k, batch).mean(dim=1)
         per_member.sum().backward()
         optimizer.step()
-    reports = []
-    for index, (member, net, (obs, acts)) in enumerate(zip(members, nets, datasets)):
+    reports: list[FitResult] = []
+    for index, (member, net, (obs, acts)) in enumerate(zip(stack, nets, datasets)):
         with torch.no_grad():
             net.load_state_dict({name: value[index].detach().clone()
                                  for name, value in {**params, **buffers}.items()})

@@ -14,6 +14,7 @@ import os
 import time
 from dataclasses import dataclass, field
 from typing import Any
+from collections.abc import Sequence
 
 from diseil_ros.config import ReasoningConfig
 
@@ -99,7 +100,7 @@ class ModelClient:
             kwargs["extra_body"] = extra
         return kwargs, kind, constraint
 
-    def complete(self, record: CallRecord, max_tokens: int, images: list[bytes] = (),
+    def complete(self, record: CallRecord, max_tokens: int, images: Sequence[bytes] = (),
                  structured: Structured | None = None) -> str:
         """Send the call described by ``record``, fill in its reply fields, return the text.
 
@@ -116,7 +117,8 @@ class ModelClient:
         start = time.perf_counter()
         try:
             response = self.client.chat.completions.create(
-                model=record.model, messages=messages, max_tokens=max_tokens,
+                model=record.model, messages=messages,  # type: ignore[arg-type]
+                max_tokens=max_tokens,
                 temperature=self.cfg.temperature, seed=self.cfg.request_seed, **kwargs)
         except openai.APITimeoutError:
             raise self._failure(record, start, f"no reply within {self.cfg.timeout_s:.0f} s") from None

@@ -10,6 +10,7 @@ import shutil
 import time
 from functools import lru_cache, cache
 from pathlib import Path
+from typing import Any
 
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
@@ -80,7 +81,7 @@ class RoundBag:
         self.staging.parent.mkdir(parents=True, exist_ok=True)
         self.writer = Writer(self.staging, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
-        self.connections: dict[str, object] = {}
+        self.connections: dict[str, Any] = {}  # rosbags Connection per topic
 
     def write(self, topic: str, data: bytes, stamp_ns: int | None = None) -> None:
         if topic not in TOPICS:

@@ -7,7 +7,7 @@ records every round to its bag. Each also serves the round's ``Stages``
 """
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 import numpy as np
 
@@ -27,32 +27,35 @@ class Demo(Protocol):
     def success(self) -> bool: ...
 
 
-class Backend(Protocol):
+DemoT = TypeVar("DemoT", bound=Demo)
+
+
+class Backend(Protocol[DemoT]):
     task: Task  # samples configurations and names the held-out set; never steps here
     stages: Stages
 
-    def demonstrate(self, round_index: int, start: Start) -> Demo:
+    def demonstrate(self, round_index: int, start: Start) -> DemoT:
         """The expert's demonstration from ``start`` to the end of the episode."""
 
-    def label_states(self, round_index: int, states: np.ndarray) -> Demo:
+    def label_states(self, round_index: int, states: np.ndarray) -> DemoT:
         """The expert's actions at single privileged states (Q, P), no rollout (STAGGER)."""
 
-    def goodness(self, demo: Demo) -> float:
+    def goodness(self, demo: DemoT) -> float:
         """Mean per-step loss of the current policy on ``demo``, before it is trained on."""
 
-    def fit(self, seed: int, demos: list[Demo], new_dataset: bool = False) -> tuple[float, float]:
+    def fit(self, seed: int, demos: list[DemoT], new_dataset: bool = False) -> tuple[float, float]:
         """Add ``demos`` to D (a new D first with ``new_dataset``), refit from scratch with
         ``seed``; (eta, fit seconds)."""
 
     def evaluate(self, round_index: int, configs: np.ndarray) -> float:
         """Held-out success of the current policy from ``configs``."""
 
-    def record_start(self, start: RunStart, d0: list[Demo], expert_seconds: float,
+    def record_start(self, start: RunStart, d0: list[DemoT], expert_seconds: float,
                      fit_seconds: float, shared_seconds: float, eta: float,
                      elapsed: float) -> None:
         """Round 0 is done: D0 collected, the first fit and held-out evaluation."""
 
-    def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: Demo,
+    def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: DemoT,
                      eta_after: float, demonstrations_used: int, elapsed: float) -> None:
         """A round is done (its bag is written here, for the graph)."""
 

@@ -37,6 +37,7 @@ def perturbed_anchors(task: Task, configs: np.ndarray, rng: np.random.Generator,
             anchors[i] = task.anchor(state)[i]
         if step == stop.max():
             break
+        noise: np.ndarray
         if task.action_kind == "discrete":
             noise = rng.integers(0, task.n_actions, len(configs))
         else:

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from diseil_ros.acquisition.base import Acquisition, WatchResult
+from diseil_ros.acquisition.base import Acquisition, Stages, WatchResult
 from diseil_ros.acquisition.dataset import Dataset, fit_policy
 from diseil_ros.acquisition.perceive import (allocate_round, make_prescriber, make_verifier,
                                              new_memory, perceive, prescription_request)
@@ -22,6 +23,9 @@ from diseil_ros.policies import make_task_policy
 from diseil_ros.runner.loop import needs_cameras
 from diseil_ros.tasks import InvalidConfiguration, make_task
 from diseil_ros.tasks.base import ExpertTrajectory
+
+if TYPE_CHECKING:
+    from diseil_ros.reasoning.stack import ReasoningStack
 
 
 
@@ -39,9 +43,9 @@ class InProcess:
         self.data = Dataset()
         self.memory = new_memory(cfg)
         self.prescriber: Prescriber | None = None
-        self.stack = None
+        self.stack: ReasoningStack | None = None
         self.watch = make_watch(cfg)
-        self.stages = self
+        self.stages: Stages = self
 
     # the backend ------------------------------------------------------------------------
     def demonstrate(self, round_index: int, start: Start) -> ExpertTrajectory:
@@ -54,7 +58,7 @@ class InProcess:
         losses = self.policy.loss(demo.observations, self.policy.targets(demo.actions))
         return float(np.mean(losses))
 
-    def fit(self, seed: int, demos: Sequence[ExpertTrajectory],
+    def fit(self, seed: int, demos: list[ExpertTrajectory],
             new_dataset: bool = False) -> tuple[float, float]:
         if new_dataset:
             self.data = Dataset()
@@ -65,12 +69,12 @@ class InProcess:
     def evaluate(self, round_index: int, configs: np.ndarray) -> float:
         return success_rate(self.task, self.policy, self.obs_kind, configs)
 
-    def record_start(self, start: RunStart, d0: list, expert_seconds: float,
+    def record_start(self, start: RunStart, d0: list[ExpertTrajectory], expert_seconds: float,
                      fit_seconds: float, shared_seconds: float, eta: float,
                      elapsed: float) -> None:
         pass
 
-    def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: object,
+    def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: ExpertTrajectory,
                      eta_after: float, demonstrations_used: int, elapsed: float) -> None:
         pass
 

@@ -57,7 +57,7 @@ def new_run_id(cfg: RunConfig) -> str:
             f"{time.strftime('%Y%m%d-%H%M%S')}-{uuid.uuid4().hex[:6]}")
 
 
-def run_loop(cfg: RunConfig, backend: Backend, run_id: str | None = None,
+def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
              progress: bool = False) -> RunSummary:
     """Run Algorithm 1 for ``cfg.method`` over ``backend``; the run's summary."""
     wall0 = time.perf_counter()

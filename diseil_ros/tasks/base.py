@@ -12,6 +12,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 import numpy as np
 
@@ -22,7 +23,7 @@ from diseil_ros.core.types import Start
 # this many times the horizon, so a broken expert cannot loop forever.
 EXPERT_HORIZON_FACTOR = 4
 
-Controller = Callable[["TaskState", np.ndarray], np.ndarray]
+Controller = Callable[[Any, np.ndarray], np.ndarray]
 """(batch state, indices of the live episodes) -> the live episodes' actions."""
 
 
@@ -56,10 +57,13 @@ class ExpertTrajectory:
         return len(self.actions)
 
 
-class Task(ABC):
+StateT = TypeVar("StateT", bound=TaskState)
+
+
+class Task(ABC, Generic[StateT]):
     name: str
     horizon: int
-    n_actions: int  # discrete tasks; continuous ones give action_dim
+    n_actions: int  # discrete tasks; continuous ones give action_dim (a property there)
     action_kind: str = "discrete"
     observation_kinds: tuple[str, ...] = ("state", "image")
 
@@ -76,12 +80,16 @@ class Task(ABC):
         """Values per action in a message row: 1 for a discrete action, else action_dim."""
         return 1 if self.action_kind == "discrete" else self.action_dim
 
+    if TYPE_CHECKING:
+        @property
+        def action_dim(self) -> int: ...
+
     @property
     def expert_step_limit(self) -> int:
         """The most steps one expert demonstration may take."""
         return self.horizon * EXPERT_HORIZON_FACTOR
 
-    def begin(self, starts: Start | list[Start]) -> TaskState:
+    def begin(self, starts: Start | list[Start]) -> StateT:
         """A batch state at the given starts: every one a configuration reset, or every one
         an anchored state restored (a batch is never mixed)."""
         batch = [starts] if isinstance(starts, Start) else list(starts)
@@ -127,30 +135,34 @@ class Task(ABC):
     def heldout_configs(self) -> np.ndarray: ...
 
     @abstractmethod
-    def reset(self, configs: np.ndarray) -> TaskState: ...
+    def observation_shape(self, kind: str) -> tuple[int, ...]:
+        """The shape of one observation of ``kind`` (state or image)."""
 
     @abstractmethod
-    def step(self, state: TaskState, actions: np.ndarray,
-             ignore_horizon: bool = False) -> TaskState: ...
+    def reset(self, configs: np.ndarray) -> StateT: ...
 
     @abstractmethod
-    def observe(self, state: TaskState, kind: str) -> np.ndarray: ...
+    def step(self, state: StateT, actions: np.ndarray,
+             ignore_horizon: bool = False) -> StateT: ...
 
     @abstractmethod
-    def anchor(self, state: TaskState) -> np.ndarray: ...
+    def observe(self, state: StateT, kind: str) -> np.ndarray: ...
 
     @abstractmethod
-    def restore(self, anchors: np.ndarray) -> TaskState: ...
+    def anchor(self, state: StateT) -> np.ndarray: ...
 
     @abstractmethod
-    def configs_of(self, state: TaskState) -> np.ndarray:
+    def restore(self, anchors: np.ndarray) -> StateT: ...
+
+    @abstractmethod
+    def configs_of(self, state: StateT) -> np.ndarray:
         """(B, L): the configuration each episode of ``state`` was reset to."""
 
     @abstractmethod
     def descriptor(self, anchor: np.ndarray, t_star: int, episode_length: int) -> np.ndarray: ...
 
     @abstractmethod
-    def expert_actions(self, state: TaskState) -> np.ndarray: ...
+    def expert_actions(self, state: StateT) -> np.ndarray: ...
 
     @abstractmethod
     def render_frames(self, anchors: np.ndarray) -> np.ndarray:
@@ -165,18 +177,18 @@ class Task(ABC):
         demonstration may run past the horizon, where ``restore`` would refuse them."""
         return self.expert_actions(self.restore(anchors))
 
-    def expert_labels(self, states: TaskState, kind: str) -> ExpertTrajectory:
+    def expert_labels(self, states: StateT, kind: str) -> ExpertTrajectory:
         """The expert's action at each of a batch of single states (no rollout)."""
         return ExpertTrajectory(self.observe(states, kind), self.expert_actions(states), True)
 
-    def expert_demonstration(self, state: TaskState, kind: str) -> ExpertTrajectory:
+    def expert_demonstration(self, state: StateT, kind: str) -> ExpertTrajectory:
         """Let the expert control a batch-of-one state until the episode ends."""
         if state.batch != 1:
             raise ValueError("an expert demonstration runs one episode")
         observations: list[np.ndarray] = []
         actions: list[np.ndarray] = []
 
-        def expert(state: TaskState, live: np.ndarray) -> np.ndarray:
+        def expert(state: StateT, live: np.ndarray) -> np.ndarray:
             observations.append(self.observe(state, kind)[0])
             action = self.expert_actions(state)
             actions.append(action[0])
@@ -190,7 +202,7 @@ class Task(ABC):
                                 bool(state.success[0]))
 
 
-def batch_actions(task: Task, batch: int, live: np.ndarray, actions: np.ndarray) -> np.ndarray:
+def batch_actions(task: Task[Any], batch: int, live: np.ndarray, actions: np.ndarray) -> np.ndarray:
     """The live episodes' actions in a full batch (finished episodes get zeros)."""
     acts = np.asarray(actions)
     if task.action_kind == "discrete":
@@ -201,8 +213,8 @@ def batch_actions(task: Task, batch: int, live: np.ndarray, actions: np.ndarray)
     return full
 
 
-def drive(task: Task, state: TaskState, controller: Controller, *, expert: bool = False,
-          max_steps: int | None = None) -> TaskState:
+def drive(task: Task[Any], state: StateT, controller: Controller, *, expert: bool = False,
+          max_steps: int | None = None) -> StateT:
     """The one step loop: every rollout, gate, expert and stream steps through here.
 
     Each step the controller is asked for the live episodes' actions (it may observe,

@@ -40,7 +40,7 @@ class GridState(TaskState):
     obstacles: np.ndarray  # (B, n_obstacles, 2) int
 
 
-class GridWorld(Task):
+class GridWorld(Task[GridState]):
     name = "gridworld"
     n_actions = 4
 
@@ -222,7 +222,7 @@ class GridWorld(Task):
         """The first move of a BFS shortest path (up, down, left, right expansion order)."""
         actions = np.zeros(state.batch, np.int64)
         for i in range(state.batch):
-            blocked = {tuple(int(v) for v in cell) for cell in state.obstacles[i]}
+            blocked = {(int(cell[0]), int(cell[1])) for cell in state.obstacles[i]}
             start = (int(state.agent[i, 0]), int(state.agent[i, 1]))
             goal = (int(state.goal[i, 0]), int(state.goal[i, 1]))
             path = bfs_path(self.rows, self.cols, blocked, start, goal)

@@ -63,7 +63,7 @@ class RobotState(TaskState):
     sim: np.ndarray  # (B, S) flattened MuJoCo state
 
 
-class RobosuiteTask(Task):
+class RobosuiteTask(Task[RobotState]):
     """Subclasses name the environment and implement placement, observation, descriptor
     and expert on one simulator state at a time."""
 

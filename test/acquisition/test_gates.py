@@ -5,7 +5,8 @@ import pytest
 from diseil_ros.acquisition.base import RoundContext
 from diseil_ros.acquisition.dataset import collect_demonstrations, fit_policy
 from diseil_ros.acquisition.gated import GatedQuery
-from diseil_ros.acquisition.uncertainty import discrepancy, total_variation_spread, with_dropout
+from diseil_ros.acquisition.uncertainty import discrepancy, total_variation_spread
+from diseil_ros.policies.base import with_dropout
 from diseil_ros.acquisition.watch import GateWatch, PolicySide
 from diseil_ros.config import load_config
 from diseil_ros.policies import make_policy

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from diseil_ros.config import PrescribeConfig, ReasoningConfig
-from diseil_ros.core.prescribe import Kind, prescribe
+from diseil_ros.core.prescribe import Kind, prescribe, verify_candidate
 from diseil_ros.reasoning.replies import parse_label, parse_prescription
 from diseil_ros.reasoning.stack import make_reasoning_prescriber
 
@@ -22,7 +22,8 @@ def test_labelling_and_prescription_through_a_real_server(small_model_config):
         TASK, PrescribeConfig(prescriber="language_model"), cfg)
     request = round_request()
     stack.begin_round(request.round_index)
-    result = prescribe(prescriber, request, lambda c: TASK.checker.check(c.config), j_max=5)
+    result = prescribe(prescriber, request,
+                       lambda c: verify_candidate(c, TASK.checker.check, lambda _: False), j_max=5)
     labelling = [c for c in stack.transcript if c.call == "labelling"]
     attempts = [c for c in stack.transcript if c.call == "prescription"]
     assert len(labelling) == len(request.context) and attempts
@@ -37,7 +38,7 @@ def test_labelling_and_prescription_through_a_real_server(small_model_config):
         if call.ok:
             parsed = parse_prescription(call.reply)
             assert call.parsed.startswith(parsed.decision_line)
-    assert request.target.label in md.root_causes
+    assert request.target_label in md.root_causes
     assert result.kind in (Kind.SELECT, Kind.BRIDGE, Kind.FALLBACK)
     if result.kind is not Kind.FALLBACK:
         assert TASK.checker.check(result.config) is None

@@ -11,7 +11,7 @@ from hypothesis import given, settings, strategies as st
 
 from diseil_ros.config import PrescribeConfig, ReasoningConfig
 from diseil_ros.core.allocate import allocate
-from diseil_ros.core.prescribe import Kind, PrescriptionRequest, prescribe
+from diseil_ros.core.prescribe import Kind, PrescriptionRequest, Rejected, prescribe
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.types import Failure
 from diseil_ros.reasoning.client import ModelClient
@@ -85,7 +85,8 @@ def run_loop(script, use_vlm=False, bridging=True):
         verdict = TASK.checker.check(candidate.config)
         if verdict is None:
             verified.append(candidate)
-        return verdict
+            return None
+        return Rejected(*verdict)
 
     stack.begin_round(request.round_index)
     return request, prescribe(prescriber, request, verify, j_max=5), stack, verified, fake
