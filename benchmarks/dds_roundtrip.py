@@ -9,7 +9,7 @@ loopback, Fast DDS shared memory, synchronous publication, UDP with a second sub
 that only reads the observations (as failure_monitor does on screening rollouts), each
 with both ends read by one SingleThreadedExecutor per node on its own thread and a
 threading event between the callback and the waiting thread; and UDP with both ends taking
-the messages from their own wait set (nodes.direct.DirectReader, what the nodes use). It checks whether rclpy's EventsExecutor runs at
+the messages from their own wait set (nodes.workarounds.direct.DirectReader, what the nodes use). It checks whether rclpy's EventsExecutor runs at
 all here, and counts the batched steps of a GridWorld state run at B = 20 in process: the
 exchanges that run makes through the graph, each at least one round trip.
 
@@ -43,8 +43,8 @@ VARIANTS = [("UDPv4", UDP, 1, False),
 
 def echo(direct: bool) -> None:
     from diseil_ros.msg import ActionBatch, ObservationBatch
-    from diseil_ros.nodes.direct import DirectReader
-    from diseil_ros.nodes.runtime import spin
+    from diseil_ros.nodes.workarounds.direct import DirectReader
+    from diseil_ros.nodes.lifecycle import spin
     from diseil_ros.nodes.qos import STREAM_QOS
     from rclpy.node import Node
 
@@ -71,8 +71,8 @@ def echo(direct: bool) -> None:
 def passive(direct: bool) -> None:
     """A second reader of the observations that does nothing with them."""
     from diseil_ros.msg import ObservationBatch
-    from diseil_ros.nodes.direct import DirectReader
-    from diseil_ros.nodes.runtime import spin
+    from diseil_ros.nodes.workarounds.direct import DirectReader
+    from diseil_ros.nodes.lifecycle import spin
     from diseil_ros.nodes.qos import STREAM_QOS
     from rclpy.node import Node
 
@@ -135,8 +135,8 @@ def observation(kind: str, batch: int, step: int):
 
 def measure(steps: int, readers: int = 1, direct: bool = False) -> list[dict]:
     from diseil_ros.msg import ActionBatch, ObservationBatch
-    from diseil_ros.nodes.direct import DirectReader
-    from diseil_ros.nodes.runtime import spinning_node
+    from diseil_ros.nodes.workarounds.direct import DirectReader
+    from diseil_ros.nodes.lifecycle import spinning_node
     from diseil_ros.nodes.qos import STREAM_QOS
 
     rows = []
@@ -195,7 +195,7 @@ def lockstep_count(seed: int, budget: int) -> tuple[int, float]:
 
 
 def main() -> None:
-    from diseil_ros.nodes.shm import clean_orphaned_segments
+    from diseil_ros.nodes.workarounds.shm import clean_orphaned_segments
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--steps", type=int, default=300)

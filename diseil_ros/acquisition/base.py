@@ -12,6 +12,7 @@ the graph backend calls the nodes that own them. A method is written once agains
 """
 from __future__ import annotations
 
+import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -108,6 +109,27 @@ class AcquisitionMethod(ABC):
     @abstractmethod
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
         """Choose this round's demonstration, or None when no failure remains."""
+
+
+class ScreeningMethod(AcquisitionMethod):
+    """A method that corrects one of the flagged failures of a round's screening pools
+    (DISEIL, the controls): ``decide`` sees the failures of the first pool that has any."""
+
+    def acquire(self, ctx: RoundContext) -> Acquisition | None:
+        timings: dict[str, float] = {}
+        failures = screen_pools(ctx, timings)
+        if not failures:
+            self.stop_reason = no_failure_reason(ctx.rollouts_per_pool)
+            return None
+        t0 = time.perf_counter()
+        acquisition = self.decide(ctx, failures)
+        timings["method_seconds"] += time.perf_counter() - t0
+        acquisition.timings = timings
+        return acquisition
+
+    @abstractmethod
+    def decide(self, ctx: RoundContext, failures: list[Failure]) -> Acquisition:
+        """This round's demonstration, from the round's flagged failures."""
 
 
 def screen_pools(ctx: RoundContext, timings: dict[str, float]) -> list[Failure]:

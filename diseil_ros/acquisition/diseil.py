@@ -8,25 +8,16 @@ constraint store's checks pass and the current policy does not already solve it
 """
 from __future__ import annotations
 
-import time
-
-from diseil_ros.acquisition.base import (Acquisition, AcquisitionMethod, RoundContext,
-                                          no_failure_reason, screen_pools)
+from diseil_ros.acquisition.base import Acquisition, RoundContext, ScreeningMethod
+from diseil_ros.core.types import Failure
 
 
-class Diseil(AcquisitionMethod):
+class Diseil(ScreeningMethod):
     def __init__(self, name: str = "diseil") -> None:
         self.name = name
 
-    def acquire(self, ctx: RoundContext) -> Acquisition | None:
-        timings: dict[str, float] = {}
-        failures = screen_pools(ctx, timings)
-        if not failures:
-            self.stop_reason = no_failure_reason(ctx.rollouts_per_pool)
-            return None
-        t1 = time.perf_counter()
+    def decide(self, ctx: RoundContext, failures: list[Failure]) -> Acquisition:
         allocation = ctx.stages.allocate(ctx.round_index, failures)
         prescription, calls = ctx.stages.prescribe(ctx.round_index, allocation, failures)
-        timings["method_seconds"] += time.perf_counter() - t1
         return Acquisition(prescription, failures=failures, allocation=allocation,
-                           calls=list(calls), timings=timings)
+                           calls=list(calls))

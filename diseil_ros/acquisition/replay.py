@@ -6,17 +6,15 @@ subclass choose one failure; there is no prescription loop and no constraint che
 """
 from __future__ import annotations
 
-import time
 from abc import abstractmethod
 
-from diseil_ros.acquisition.base import (Acquisition, AcquisitionMethod, RoundContext,
-                                          no_failure_reason, screen_pools)
+from diseil_ros.acquisition.base import Acquisition, RoundContext, ScreeningMethod
 from diseil_ros.config import RunConfig
 from diseil_ros.core.prescribe import Kind, Prescription
 from diseil_ros.core.types import Failure, Start
 
 
-class FailureReplay(AcquisitionMethod):
+class FailureReplay(ScreeningMethod):
     def __init__(self, cfg: RunConfig) -> None:
         self.cfg = cfg
 
@@ -24,14 +22,7 @@ class FailureReplay(AcquisitionMethod):
     def choose(self, failures: list[Failure], ctx: RoundContext) -> Failure:
         """The failure this round corrects."""
 
-    def acquire(self, ctx: RoundContext) -> Acquisition | None:
-        timings: dict[str, float] = {}
-        failures = screen_pools(ctx, timings)
-        if not failures:
-            self.stop_reason = no_failure_reason(ctx.rollouts_per_pool)
-            return None
-        t1 = time.perf_counter()
+    def decide(self, ctx: RoundContext, failures: list[Failure]) -> Acquisition:
         chosen = self.choose(failures, ctx)
         prescription = Prescription(Kind.SELECT, (chosen.episode_id,), Start.at(chosen), self.name)
-        timings["method_seconds"] += time.perf_counter() - t1
-        return Acquisition(prescription, failures=failures, timings=timings)
+        return Acquisition(prescription, failures=failures)

@@ -137,13 +137,9 @@ class RunStart(_Record):
     versions: dict[str, str]
 
 
-class RunSummary(_Record):
-    task: str
-    obs: str
-    method: str
-    seed: int
-    budget: int
-    d0_size: int
+class RunSummary(RunStart):
+    """summary.json: what the run is, then what it did."""
+
     initial_success_rate: float
     final_success_rate: float
     success_curve: list[float]  # held-out success after 0..n demonstrations
@@ -151,14 +147,9 @@ class RunSummary(_Record):
     expert_steps: list[int]
     total_expert_steps: int
     stopped_early: str | None
-    heldout_size: int
-    fairness: Fairness
     rounds: list[RoundRecord]
     initial_shared_seconds: float
     wall_seconds: float
-    config: dict[str, Any]
-    versions: dict[str, str]
-    run_id: str
 
 
 TIMING_FIELDS = ("initial_shared_seconds", "wall_seconds", "run_id")
@@ -224,13 +215,10 @@ def run_summary(start: RunStart, rounds: Sequence[RoundRecord], initial_success_
     curve = [float(initial_success_rate)] + [r.success_rate for r in rounds]
     steps = [r.expert_steps for r in rounds]
     return RunSummary(
-        task=start.task, obs=start.obs, method=start.method, seed=start.seed,
-        budget=start.budget, d0_size=start.d0_size, initial_success_rate=curve[0],
-        final_success_rate=curve[-1], success_curve=curve, demonstrations_used=len(rounds),
-        expert_steps=steps, total_expert_steps=sum(steps), stopped_early=stopped_early,
-        heldout_size=start.heldout_size, fairness=start.fairness, rounds=list(rounds),
-        initial_shared_seconds=float(initial_shared_seconds), wall_seconds=float(wall_seconds),
-        config=start.config, versions=start.versions, run_id=start.run_id)
+        **dict(start), initial_success_rate=curve[0], final_success_rate=curve[-1],
+        success_curve=curve, demonstrations_used=len(rounds), expert_steps=steps,
+        total_expert_steps=sum(steps), stopped_early=stopped_early, rounds=list(rounds),
+        initial_shared_seconds=float(initial_shared_seconds), wall_seconds=float(wall_seconds))
 
 
 def decisions(summary: dict[str, Any]) -> dict[str, Any]:

@@ -8,7 +8,9 @@ from rclpy.node import Node
 from diseil_ros.acquisition.perceive import allocate_round, new_memory
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure, mode_set_msg
-from diseil_ros.nodes.runtime import declare_run_config, serve, spin
+from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.services import serve
+from diseil_ros.nodes.lifecycle import spin
 from diseil_ros.srv import Partition
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from array import array
+from typing import Any
 
 import numpy as np
 
@@ -21,16 +22,18 @@ from diseil_ros.tasks.base import ExpertTrajectory
 from sensor_msgs.msg import Image
 
 
-def f64_field(values) -> array:
+def f64_field(values: Any) -> array:
     """A float64[] field value without a Python-level loop (rosidl takes array('d') as is)."""
-    out = array("d")
-    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
-    return out
+    return _packed(values, "d", np.float64)
 
 
-def f32_field(values) -> array:
-    out = array("f")
-    out.frombytes(np.ascontiguousarray(values, dtype=np.float32).tobytes())
+def f32_field(values: Any) -> array:
+    return _packed(values, "f", np.float32)
+
+
+def _packed(values: Any, typecode: str, dtype: Any) -> array:
+    out = array(typecode)
+    out.frombytes(np.ascontiguousarray(values, dtype=dtype).tobytes())
     return out
 
 

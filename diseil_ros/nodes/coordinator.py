@@ -20,10 +20,13 @@ from typing import Any
 import yaml
 
 from diseil_ros.config import RunConfig, to_ros_parameters
-from diseil_ros.nodes.children import Children, can_fork, read_in_child
-from diseil_ros.nodes.runtime import (PeerDied, RunFailed, ServiceTimeout, declare_run_config,
-                                      ros_environment, spinning_node)
-from diseil_ros.nodes.shm import clean_orphaned_segments
+from diseil_ros.nodes.children import Children
+from diseil_ros.nodes.workarounds.fork import can_fork, read_in_child
+from diseil_ros.nodes.services import PeerDied, RunFailed, ServiceTimeout
+from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.workarounds.discovery import ros_environment
+from diseil_ros.nodes.lifecycle import spinning_node
+from diseil_ros.nodes.workarounds.shm import clean_orphaned_segments
 from diseil_ros.paths import default_run_dir
 
 # The nodes only the rounds need start once D0 is collected: by then sim_bridge and

@@ -14,9 +14,10 @@ from rclpy.node import Node
 from diseil_ros.msg import ActionBatch, ObservationBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64, f64_field, rows, start
-from diseil_ros.nodes.direct import DirectReader
-from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config, serve,
-                                      spin)
+from diseil_ros.nodes.workarounds.direct import DirectReader
+from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
+from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.lifecycle import spin
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.srv import Demonstrate, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task

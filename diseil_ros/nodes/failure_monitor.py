@@ -18,8 +18,10 @@ from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.msg import EpisodeEvents, FailureRecord, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure_msg, rows
-from diseil_ros.nodes.direct import DirectReader
-from diseil_ros.nodes.runtime import declare_run_config, serve, shutting_down, spin
+from diseil_ros.nodes.workarounds.direct import DirectReader
+from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.services import serve
+from diseil_ros.nodes.lifecycle import shutting_down, spin
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.acquisition.rollout import Episode
 from diseil_ros.srv import GetFailures

@@ -26,7 +26,7 @@ from diseil_ros.nodes import topics
 from diseil_ros.nodes.children import Children
 from diseil_ros.nodes.convert import (allocation, failure, prescription, prescription_msg,
                                       query_msg, rows, start_msg)
-from diseil_ros.nodes.runtime import PeerDied, RunFailed, call
+from diseil_ros.nodes.services import PeerDied, RunFailed, call
 from diseil_ros.recording.bags import RoundBag, prepare_recording
 from diseil_ros.recording.replay import ReadAhead
 from diseil_ros.srv import (Demonstrate, Fit, GetFailures, Partition, Prescribe, PrepareWatch,

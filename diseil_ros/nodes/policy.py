@@ -3,7 +3,7 @@
 Answers every ObservationBatch addressed to the policy with an ActionBatch and, on the
 rollouts whose failures are watched, the per-step loss of the actions it took
 (StepLossBatch); the observations are read on a thread of their own, straight from their
-wait set (nodes.direct). Services: fit (add demonstrations, refit from scratch,
+wait set (nodes.workarounds.direct). Services: fit (add demonstrations, refit from scratch,
 recalibrate eta), trajectory loss (goodness), and the run's watch (a query gate's models
 or STAGGER's scoring, ``acquisition.watch``), which reads every step of a watched rollout
 here, beside the policy: prepare watch, and watch result once the rollout has ended.
@@ -23,8 +23,10 @@ from diseil_ros.config import RunConfig
 from diseil_ros.msg import ActionBatch, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64_field, rows, trajectory, unpack_observations
-from diseil_ros.nodes.direct import DirectReader
-from diseil_ros.nodes.runtime import declare_run_config, serve, spin, wait_for_subscribers
+from diseil_ros.nodes.workarounds.direct import DirectReader
+from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.services import serve
+from diseil_ros.nodes.lifecycle import spin, wait_for_subscribers
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.nodes.topics import OUTCOME_ONLY
 from diseil_ros.policies import make_task_policy

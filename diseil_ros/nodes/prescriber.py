@@ -16,8 +16,9 @@ from diseil_ros.core.prescribe import Candidate, Rejected, prescribe
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (allocation, f64, failure, prescription_msg,
                                       reasoning_call_msg)
-from diseil_ros.nodes.runtime import (PeerDied, ServiceTimeout, call, declare_run_config, serve,
-                                      spin)
+from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
+from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.lifecycle import spin
 from diseil_ros.srv import CheckConstraint, Prescribe, Rollout
 from diseil_ros.tasks import make_task
 

@@ -3,7 +3,7 @@
 Each step it publishes one ObservationBatch (observations and privileged state of every
 live episode) and waits for the ActionBatch of the controller named in the request (the
 policy node or the expert relay), as fast as the simulator allows: the rollout service
-takes the actions itself, straight from the subscription's wait set (nodes.direct).
+takes the actions itself, straight from the subscription's wait set (nodes.workarounds.direct).
 The episodes' starts and ends go out as one EpisodeEvents message each. Services:
 rollout, reset to a configuration, restore an anchor.
 """
@@ -19,9 +19,10 @@ from diseil_ros.msg import ActionBatch, EpisodeEvents, ObservationBatch
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import (demonstration_msg, f64, f64_field, pack_observations, rows,
                                      unpack_actions)
-from diseil_ros.nodes.direct import DirectReader
-from diseil_ros.nodes.runtime import (declare_run_config, serve, shutting_down, spin,
-                                      wait_for_subscribers)
+from diseil_ros.nodes.workarounds.direct import DirectReader
+from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.services import serve
+from diseil_ros.nodes.lifecycle import shutting_down, spin, wait_for_subscribers
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.srv import ResetToConfig, RestoreAnchor, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
@@ -191,17 +192,16 @@ class SimBridge(Node):
             res.trajectory = demonstration_msg(traj, 0, starts[0])
 
     def _reset(self, req: ResetToConfig.Request, res: ResetToConfig.Response):
-        try:
-            state = self.task.reset(f64(req.config)[None, :])
-            res.ok, res.privileged = True, self.task.anchor(state)[0].tolist()
-        except (InvalidConfiguration, ValueError) as err:
-            res.ok, res.message = False, str(err)
-        return res
+        return self._privileged_at(Start(f64(req.config)), res)
 
     def _restore(self, req: RestoreAnchor.Request, res: RestoreAnchor.Response):
+        anchor = f64(req.anchor)
+        return self._privileged_at(Start(np.zeros(0), anchor), res)
+
+    def _privileged_at(self, start: Start, res):
+        """The privileged state at ``start`` (a reset or a restore), or the reason why not."""
         try:
-            state = self.task.restore(f64(req.anchor)[None, :])
-            res.ok, res.privileged = True, self.task.anchor(state)[0].tolist()
+            res.ok, res.privileged = True, self.task.anchor(self.task.begin(start))[0].tolist()
         except (InvalidConfiguration, ValueError) as err:
             res.ok, res.message = False, str(err)
         return res

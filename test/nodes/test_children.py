@@ -35,7 +35,7 @@ PRELUDE = textwrap.dedent("""
     import json, os, signal, sys, time
     from pathlib import Path
     sys.path.insert(0, sys.argv[1])
-    from diseil_ros.nodes.children import ForkedNode, can_fork, read_in_child
+    from diseil_ros.nodes.workarounds.fork import ForkedNode, can_fork, read_in_child
     TMP = Path(sys.argv[1])
     assert can_fork()
 
@@ -153,7 +153,7 @@ def test_read_in_child_hands_back_the_result_and_reports_a_child_that_failed(tmp
 
 
 def test_rclpy_loaded_means_no_more_forking():
-    script = ("from diseil_ros.nodes.children import can_fork; assert can_fork(); "
+    script = ("from diseil_ros.nodes.workarounds.fork import can_fork; assert can_fork(); "
               "import rclpy; assert not can_fork()")
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                             timeout=60)

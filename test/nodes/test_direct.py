@@ -8,8 +8,8 @@ import pytest
 import rclpy
 
 from diseil_ros.msg import EpisodeEvents, StepLossBatch
-from diseil_ros.nodes.direct import DirectReader
-from diseil_ros.nodes.runtime import wait_for_subscribers
+from diseil_ros.nodes.workarounds.direct import DirectReader
+from diseil_ros.nodes.lifecycle import wait_for_subscribers
 from diseil_ros.nodes.qos import STREAM_QOS
 from .conftest import ros_env
 
@@ -117,8 +117,8 @@ def test_a_message_its_callback_refuses_is_dropped_and_the_next_one_handed_on(co
 FAILING_NODE = """
 from rclpy.node import Node
 from diseil_ros.msg import StepLossBatch
-from diseil_ros.nodes.direct import DirectReader
-from diseil_ros.nodes.runtime import spin
+from diseil_ros.nodes.workarounds.direct import DirectReader
+from diseil_ros.nodes.lifecycle import spin
 from diseil_ros.nodes.qos import STREAM_QOS
 
 class FailingNode(Node):

@@ -11,7 +11,7 @@ import pytest
 
 from diseil_ros.config import load_config
 from diseil_ros.core.records import decisions
-from diseil_ros.nodes.runtime import TEARDOWN_LIMIT_S
+from diseil_ros.nodes.workarounds.teardown import TEARDOWN_LIMIT_S
 from diseil_ros.recording.replay import read_bag, round_bags
 from diseil_ros.runner.loop import run_in_process
 
@@ -280,7 +280,8 @@ def test_a_screening_rollout_waits_until_the_failure_monitor_is_matched(tmp_path
     nodes matches on its own schedule: a failure monitor that comes up late (a loaded
     machine, a node started by hand) must still read the whole screening rollout."""
     from diseil_ros.nodes import topics
-    from diseil_ros.nodes.runtime import call, spinning_node
+    from diseil_ros.nodes.services import call
+    from diseil_ros.nodes.lifecycle import spinning_node
     from diseil_ros.msg import Start
     from diseil_ros.srv import Demonstrate, Fit, GetFailures, Rollout
 

@@ -7,13 +7,13 @@ import sys
 import time
 from pathlib import Path
 
-from diseil_ros.nodes.runtime import PARENT_ENV, TEARDOWN_LIMIT_S
-from diseil_ros.nodes.shm import clean_orphaned_segments
+from diseil_ros.nodes.workarounds.teardown import PARENT_ENV, TEARDOWN_LIMIT_S
+from diseil_ros.nodes.workarounds.shm import clean_orphaned_segments
 from .conftest import ros_env
 
 SCRIPT = """
 import time
-from diseil_ros.nodes.runtime import bounded_teardown
+from diseil_ros.nodes.workarounds.teardown import bounded_teardown
 with bounded_teardown(1):
     {body}
 time.sleep(1.5)  # past the limit: the alarm must have been cancelled
@@ -43,7 +43,7 @@ def test_a_teardown_that_finishes_cancels_the_alarm():
 STUCK_NODE = """
 import sys, time
 from rclpy.node import Node
-from diseil_ros.nodes.runtime import spin
+from diseil_ros.nodes.lifecycle import spin
 
 class StuckNode(Node):
     def __init__(self):
@@ -101,7 +101,9 @@ def test_an_orphaned_node_stuck_in_a_callback_still_exits(tmp_path, domain):
 def test_a_first_call_is_sent_once_its_probe_is_answered(domain):
     """The first probe's reply never arrives (here: late, as when Fast DDS drops it); call
     probes again and sends the real request once, when a probe has been answered."""
-    from diseil_ros.nodes.runtime import PROBE_RESEND_S, call, spinning_node
+    from diseil_ros.nodes.workarounds.probe import PROBE_RESEND_S
+    from diseil_ros.nodes.services import call
+    from diseil_ros.nodes.lifecycle import spinning_node
     from diseil_ros.srv import ResetToConfig
 
     seen = {"probes": 0, "real": 0}

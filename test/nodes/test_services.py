@@ -7,7 +7,7 @@ import pytest
 from diseil_ros.config import load_config, to_ros_parameters
 from diseil_ros.msg import Start
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.runtime import call
+from diseil_ros.nodes.services import call
 
 from .conftest import _DOMAINS, our_node_processes
 
@@ -20,7 +20,7 @@ def graph(tmp_path_factory):
     import yaml
 
     from diseil_ros.nodes.children import Children
-    from diseil_ros.nodes.runtime import spinning_node
+    from diseil_ros.nodes.lifecycle import spinning_node
 
     domain = next(_DOMAINS)
     tmp = tmp_path_factory.mktemp("services")
@@ -124,7 +124,7 @@ def test_failure_monitor_rejects_an_unknown_rollout(graph):
 
 def test_failure_monitor_drops_malformed_stream_messages_and_keeps_serving(graph):
     from diseil_ros.msg import EpisodeEvents, StepLossBatch
-    from diseil_ros.nodes.runtime import wait_for_subscribers
+    from diseil_ros.nodes.lifecycle import wait_for_subscribers
     from diseil_ros.nodes.qos import STREAM_QOS
     from diseil_ros.srv import GetFailures
 
@@ -196,7 +196,7 @@ def test_every_service_answers_the_probe_without_running_its_handler(graph):
     """``call`` opens every client with an all-empty request; each service must answer it
     at once and do nothing (the clusterer would otherwise start a new cluster memory)."""
     from diseil_ros import srv
-    from diseil_ros.nodes.runtime import PROBE_REPLY
+    from diseil_ros.nodes.workarounds.probe import PROBE_REPLY
 
     node, children = graph
     types = {topics.ROLLOUT: srv.Rollout, topics.RESET_TO_CONFIG: srv.ResetToConfig,

@@ -1,4 +1,5 @@
-"""Subscriptions read straight from a wait set of their own, outside every executor.
+"""Subscriptions read straight from a wait set of their own, outside every executor
+(rclpy 7.1.6; its SingleThreadedExecutor and MultiThreadedExecutor of that version).
 
 rclpy's SingleThreadedExecutor rebuilds its wait set in Python from every entity of its
 node at each wake-up and hands the message to a callback through a task; on the lock-step
@@ -11,6 +12,9 @@ A DirectReader owns a node that no executor spins, so nothing else ever takes it
 messages. Either one thread calls ``take`` (sim_bridge waiting for a step's actions inside
 its rollout service), or ``start`` runs a thread that hands every message of every
 subscription to its callback (the policy, the expert relay, the failure monitor).
+
+Remove when an executor's round trip on these streams is as short as a direct take
+(rclpy's EventsExecutor, once it runs here: ``benchmarks/dds_roundtrip.py`` checks).
 """
 from __future__ import annotations
 

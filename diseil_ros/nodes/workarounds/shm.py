@@ -1,10 +1,13 @@
-"""Remove Fast DDS shared-memory files that no live process has open.
+"""Remove Fast DDS shared-memory files that no live process has open (Fast DDS 2.14.5).
 
 Fast DDS keeps segment and port files (and their ``sem.*_mutex`` semaphores) in /dev/shm
 for every participant. A clean exit removes them, but a killed participant leaves its own
 and can keep others' port files from being removed. A file counts as orphaned when no
 live process maps it or holds it open (read from /proc), so the files of other runs on
 the machine are never touched.
+
+Remove when a killed participant leaves no files in /dev/shm (nodes still map
+/dev/shm/fastrtps_* files with FASTDDS_BUILTIN_TRANSPORTS=UDPv4 set: notes/platform.md).
 """
 from __future__ import annotations
 
