@@ -2,7 +2,7 @@
 
 The conv has kernel = stride = ``patch``, so it is one matrix product over the image's
 non-overlapping patches. The policy cuts (and scales to [0, 1]) the patches once per
-call to ``_tensor`` (once per fit for the whole training set) instead of convolving every
+call to ``tensor`` (once per fit for the whole training set) instead of convolving every
 minibatch: the same function with the same parameters and initialisation as
 ``nn.Conv2d``, and a quarter cheaper per fit here (with index_select minibatches). The
 members of the gates' ensembles are still fitted one after another: the step is bound by
@@ -45,7 +45,7 @@ class CNNPolicy(DiscretePolicy):
 
     patch = 3
 
-    def _tensor(self, observations: np.ndarray) -> torch.Tensor:
+    def tensor(self, observations: np.ndarray) -> torch.Tensor:
         images = observation_tensor(observations, self.obs_shape)
         return cut_patches(images / 255.0, self.patch)
 

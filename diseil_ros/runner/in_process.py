@@ -45,6 +45,8 @@ class InProcess:
         self.prescriber: Prescriber | None = None
         self.stack: ReasoningStack | None = None
         self.watch = make_watch(cfg)
+        if self.watch is None:  # screening methods partition: load scikit-learn now, not
+            import diseil_ros.core.allocate  # noqa: F401  inside round 1's method seconds
         self.stages: Stages = self
 
     # the backend ------------------------------------------------------------------------

@@ -76,3 +76,15 @@ def test_the_sampling_policy_is_screened_again():
 
     assert not DiffusionPolicy.deterministic
     assert not policy_acts_deterministically(SimpleNamespace(action_kind="continuous"))
+
+
+def test_the_cnn_reads_its_input_scaled_and_cut_into_patches(gridworld):
+    """What the CNN trains and acts on: pixels in [0, 1], one row per 3 x 3 cell patch."""
+    import torch
+
+    from diseil_ros.policies.cnn import cut_patches
+
+    policy = make_policy("image", gridworld.observation_shape("image"), 4, PolicyConfig())
+    images = gridworld.observe(gridworld.reset(gridworld.heldout_configs()[:2]), "image")
+    expected = cut_patches(torch.as_tensor(images, dtype=torch.float32) / 255.0, policy.patch)
+    assert torch.equal(policy.tensor(images), expected)
