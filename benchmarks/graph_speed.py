@@ -5,7 +5,12 @@ the six nodes) as separate processes, one after the other on an idle machine, an
 the process wall time, the run's own wall time (from the first node answering to the last
 bag closed), the per-round split, and whether both made the same decisions.
 
-    .venv/bin/python benchmarks/graph_speed.py [--seeds 0 1 2] [--budget 20]
+    .venv/bin/python benchmarks/graph_speed.py [--seeds 0 1 2] [--budget 20] [--baseline DIR]
+
+With ``--baseline DIR`` (a checkout of another commit, set up with its own .venv) each seed
+also runs that checkout's in-process and graph runs, interleaved with this one's, so that
+the two are compared on the same machine at the same time (its timing drifts by tens of
+per cent over an hour).
 """
 from __future__ import annotations
 
@@ -23,11 +28,16 @@ import numpy as np
 from diseil_ros.core.records import decisions
 
 
-def timed_run(args: list[str], env: dict[str, str]) -> tuple[float, dict]:
+def timed_run(args: list[str], env: dict[str, str], checkout: Path | None = None
+              ) -> tuple[float, dict]:
     out = Path(tempfile.mkdtemp(prefix="diseil-speed-")) / "run"
+    python = str(checkout / ".venv" / "bin" / "python") if checkout else sys.executable
+    if checkout is not None:  # the ROS wheels' bootstrapper sets these for this venv's libraries
+        env = {k: v for k, v in env.items()
+               if k not in ("LD_LIBRARY_PATH", "_ROS_WHEELS_BOOTSTRAP_COMPLETE")}
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "diseil_ros.cli", "run", *args, "--out", str(out)],
-                   env=env, check=True, capture_output=True, text=True)
+    subprocess.run([python, "-m", "diseil_ros.cli", "run", *args, "--out", str(out)],
+                   env=env, check=True, capture_output=True, text=True, cwd=checkout)
     return time.perf_counter() - start, json.loads((out / "summary.json").read_text())
 
 
@@ -41,6 +51,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--budget", type=int, default=20)
     parser.add_argument("--out", default="results/graph_speed")
+    parser.add_argument("--baseline", type=Path, default=None,
+                        help="a checkout of another commit, with its own .venv, run interleaved")
     args = parser.parse_args()
     env = os.environ.copy()
     env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(180 + os.getpid() % 40))
@@ -57,9 +69,19 @@ def main() -> None:
                      "ratio_run": graph["wall_seconds"] / local["wall_seconds"],
                      "same_decisions": same,
                      "per_round_in_process": per_round(local), "per_round_graph": per_round(graph)})
+        if args.baseline is not None:
+            base_local_s, base_local = timed_run(common + ["--in-process", "--no-progress"], env,
+                                                 args.baseline.resolve())
+            base_graph_s, base_graph = timed_run(common, env, args.baseline.resolve())
+            rows[-1].update(baseline_in_process_process_s=base_local_s,
+                            baseline_graph_process_s=base_graph_s,
+                            baseline_ratio_process=base_graph_s / base_local_s,
+                            baseline_same_curve=base_graph["success_curve"] == graph["success_curve"]
+                            and base_local["success_curve"] == local["success_curve"])
         print(json.dumps(rows[-1]), flush=True)
+    baseline = f" --baseline {args.baseline}" if args.baseline else ""
     result = {"command": f"python benchmarks/graph_speed.py --seeds {' '.join(map(str, args.seeds))} "
-                         f"--budget {args.budget}",
+                         f"--budget {args.budget}{baseline}",
               "budget": args.budget, "runs": rows,
               "mean_ratio_process": float(np.mean([r["ratio_process"] for r in rows])),
               "mean_graph_process_s": float(np.mean([r["graph_process_s"] for r in rows])),
@@ -74,6 +96,13 @@ def main() -> None:
     for r in rows:
         lines.append(f"| {r['seed']} | {r['in_process_process_s']:.1f} | {r['graph_process_s']:.1f} | "
                      f"{r['ratio_process']:.2f} | {r['ratio_run']:.2f} | {r['same_decisions']} |")
+    if args.baseline is not None:
+        lines += ["", f"Baseline `{args.baseline}`, run interleaved with the rows above:", "",
+                  "| seed | in-process (s) | graph (s) | ratio | same curves as above |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {r['seed']} | {r['baseline_in_process_process_s']:.1f} | "
+                  f"{r['baseline_graph_process_s']:.1f} | {r['baseline_ratio_process']:.2f} | "
+                  f"{r['baseline_same_curve']} |" for r in rows]
     graph_round, local_round = rows[0]["per_round_graph"], rows[0]["per_round_in_process"]
     lines += ["", f"Per round (seed {rows[0]['seed']}), graph vs in-process, seconds:", ""]
     lines += [f"- {k}: {graph_round[k]:.3f} vs {local_round[k]:.3f}" for k in graph_round]

@@ -5,6 +5,7 @@ import threading
 
 from rclpy.node import Node
 
+import diseil_ros.core.allocate  # noqa: F401  scikit-learn loads at start-up, not in round 1
 from diseil_ros.acquisition.perceive import allocate_round, new_memory
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import failure, mode_set_msg

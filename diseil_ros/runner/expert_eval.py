@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from diseil_ros.tasks.base import Task
+from diseil_ros.tasks.base import Task, drive
 
 
 @dataclass
@@ -67,9 +67,8 @@ def evaluate_expert(task: Task, episodes: int, takeover: bool = False,
     else:
         state = task.reset(configs[:episodes])
     start_t = state.t.copy()
-    while not state.done.all():
-        # a takeover gets a full horizon from its anchor, as a SELECT demonstration does
-        state = task.step(state, task.expert_actions(state), ignore_horizon=True)
-        state.done |= state.t - start_t >= task.horizon
+    # a takeover gets a full horizon from its anchor, as a SELECT demonstration does
+    state = drive(task, state, lambda s, live: task.expert_actions(s)[live], expert=True,
+                  max_steps=task.horizon)
     return ExpertEvaluation(state.batch, int(state.success.sum()),
                             float(np.mean(state.t - start_t)), takeover)
