@@ -51,6 +51,6 @@ def test_cnn_initialises_to_the_conv_network(gridworld):
     pixels = np.random.default_rng(0).integers(0, 256, (6, *policy.obs_shape), dtype=np.uint8)
     with torch.no_grad():
         expected = reference(torch.as_tensor(pixels, dtype=torch.float32) / 255.0)
-        got = ours(policy._tensor(pixels))
+        got = ours(policy.tensor(pixels))
     assert torch.allclose(got, expected, atol=1e-5)
     assert torch.equal(ours[0][0].weight, reference[0].weight)
