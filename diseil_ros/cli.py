@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import json
 import sys
 from pathlib import Path
@@ -45,7 +46,32 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
             node = node.setdefault(part, {})
             if not isinstance(node, dict):
                 raise ConfigError(f"--set {key}: {part} is not a section")
-        node[leaf] = yaml.safe_load(text) if text else ""
+        try:
+            node[leaf] = yaml.safe_load(text) if text else ""
+        except yaml.YAMLError as err:
+            problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+            raise ConfigError(f"--set {key}: {text!r} is not a YAML value ({problem})") from None
+    return out
+
+
+def writable_run_dir(out: Path) -> Path:
+    """Check before any work that ``out`` can hold this run: a folder (made if missing)
+    this process may write, and not the folder of an earlier run."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file, not a folder")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError(f"--out {out}: {parent} is a file, not a folder")
+            break
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError(f"--out {out} cannot be created: {err.strerror}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ConfigError(f"--out {out} is not writable")
+    if (out / "summary.json").exists() or any(out.glob("round_*")):
+        raise ConfigError(f"{out} already holds a run; choose a new output folder")
     return out
 
 
@@ -121,7 +147,7 @@ def _parser() -> argparse.ArgumentParser:
 def _run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config, task=args.task,
                       overrides=_overrides(args, ["obs", "method", "budget", "seed"]))
-    out = args.out or default_run_dir(cfg)
+    out = writable_run_dir(Path(args.out or default_run_dir(cfg)))
     if args.in_process:
         from diseil_ros.runner.loop import run_in_process  # torch: not for the graph's coordinator
         from diseil_ros.runner.summary import write_summary

@@ -31,3 +31,41 @@ def test_console_script_is_installed():
     assert script.exists() or shutil.which("diseil")
     result = subprocess.run([str(script), "--help"], capture_output=True, text=True, check=True)
     assert "sweep-d0" in result.stdout
+
+
+# hostile command lines (issue 19): one-line errors, before any work -----------------------
+def _cli(args, tmp_path):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "diseil_ros.cli", *args], capture_output=True,
+                          text=True, timeout=120, cwd=tmp_path)
+
+
+def test_a_set_value_that_is_not_yaml_is_a_one_line_error(tmp_path):
+    result = _cli(["run", "--in-process", "--set", "seed=: :", "--out", str(tmp_path / "r")],
+                  tmp_path)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "--set seed" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_an_out_that_cannot_hold_a_run_is_refused_before_any_work(tmp_path):
+    import os
+
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    os.chmod(locked, 0o500)
+    earlier = tmp_path / "earlier"
+    earlier.mkdir()
+    (earlier / "summary.json").write_text("{}")
+    cases = {str(a_file): "is a file", str(a_file / "run"): "is a file",
+             str(earlier): "already holds a run"}
+    if os.geteuid() != 0:  # root may write anywhere
+        cases[str(locked / "run")] = "cannot be created"
+    for out, reason in cases.items():
+        result = _cli(["run", "--in-process", "--budget", "1", "--out", out], tmp_path)
+        assert result.returncode == 2 and reason in result.stderr, (out, result.stderr)
+        assert "Traceback" not in result.stderr
+    assert (earlier / "summary.json").read_text() == "{}"

@@ -7,8 +7,8 @@ from rclpy.node import Node
 
 import diseil_ros.core.allocate  # noqa: F401  scikit-learn loads at start-up, not in round 1
 from diseil_ros.acquisition.perceive import allocate_round, new_memory
-from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import failure, mode_set_msg
+from diseil_ros.nodes import topics, validate
+from diseil_ros.nodes.convert import mode_set_msg
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.services import serve
 from diseil_ros.nodes.lifecycle import spin
@@ -27,7 +27,7 @@ class Clusterer(Node):
 
     def _partition(self, req: Partition.Request, res: Partition.Response):
         try:
-            failures = [failure(f) for f in req.failures]
+            failures = validate.failure_records(req.failures)
             with self.lock:
                 if req.run_id != self.run_id:
                     self.run_id, self.memory = req.run_id, new_memory(self.cfg)

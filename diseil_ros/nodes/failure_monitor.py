@@ -6,6 +6,7 @@ describes it at t* (eq:desc), publishing one FailureRecord per failure.
 """
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections import defaultdict
@@ -16,7 +17,7 @@ from rclpy.node import Node
 
 from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.msg import EpisodeEvents, FailureRecord, ObservationBatch, StepLossBatch
-from diseil_ros.nodes import topics
+from diseil_ros.nodes import topics, validate
 from diseil_ros.nodes.convert import failure_msg, rows
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.params import declare_run_config
@@ -110,7 +111,16 @@ class FailureMonitor(Node):
                     trace.length, trace.final_state = int(msg.lengths[i]), finals[i]
 
     def _get(self, req: GetFailures.Request, res: GetFailures.Response):
-        deadline = time.monotonic() + (req.timeout_s or 10.0)
+        try:
+            timeout = validate.wait_seconds(req.timeout_s, "timeout_s", 10.0)
+            if not math.isfinite(req.eta):
+                raise ValueError(f"eta must be finite, got {req.eta}")
+            if len(set(req.episode_ids)) != len(req.episode_ids):
+                raise ValueError("episode_ids repeat")
+        except ValueError as err:
+            res.ok, res.message = False, str(err)
+            return res
+        deadline = time.monotonic() + timeout
         wanted = list(req.episode_ids)
         while True:
             with self.lock:
@@ -126,7 +136,7 @@ class FailureMonitor(Node):
             if time.monotonic() > deadline:
                 res.ok = False
                 res.message = (f"rollout {req.rollout_id}: episodes {missing[:10]} incomplete "
-                               f"after {req.timeout_s or 10.0:.0f} s (unknown rollout or lost stream)")
+                               f"after {timeout:.0f} s (unknown rollout or lost stream)")
                 return res
             time.sleep(0.002)
         try:

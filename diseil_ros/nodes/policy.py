@@ -21,8 +21,8 @@ from diseil_ros.acquisition.registry import make_watch
 from diseil_ros.acquisition.watch import PolicySide
 from diseil_ros.config import RunConfig
 from diseil_ros.msg import ActionBatch, ObservationBatch, StepLossBatch
-from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import f64_field, rows, trajectory, unpack_observations
+from diseil_ros.nodes import topics, validate
+from diseil_ros.nodes.convert import f64_field, rows, unpack_observations
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.services import serve
@@ -146,7 +146,7 @@ class PolicyNode(Node):
 
     def _fit(self, req: Fit.Request, res: Fit.Response) -> Fit.Response:
         try:
-            demos = [trajectory(d) for d in req.demonstrations]
+            demos = [validate.demonstration(d, self.task, self.cfg.obs) for d in req.demonstrations]
             with self.lock:
                 if req.reset_dataset:  # a new run: a new D and a new watch
                     self.data = Dataset()
@@ -167,7 +167,7 @@ class PolicyNode(Node):
 
     def _loss(self, req: TrajectoryLoss.Request, res: TrajectoryLoss.Response):
         try:
-            traj = trajectory(req.trajectory)
+            traj = validate.demonstration(req.trajectory, self.task, self.cfg.obs)
             with self.lock:
                 losses = self.policy.loss(traj.observations, self.policy.targets(traj.actions))
             res.ok, res.losses, res.mean_loss = True, losses.tolist(), float(np.mean(losses))

@@ -13,8 +13,8 @@ from rclpy.node import Node
 
 from diseil_ros.acquisition.perceive import make_prescriber, make_verifier, prescription_request
 from diseil_ros.core.prescribe import Candidate, Rejected, prescribe
-from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import (allocation, f64, failure, prescription_msg,
+from diseil_ros.nodes import topics, validate
+from diseil_ros.nodes.convert import (f64, prescription_msg,
                                       reasoning_call_msg)
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
 from diseil_ros.nodes.params import declare_run_config
@@ -56,9 +56,9 @@ class PrescriberNode(Node):
 
     def _prescribe(self, req: Prescribe.Request, res: Prescribe.Response):
         try:
-            failures = [failure(f) for f in req.failures]
+            failures = validate.failure_records(req.failures, self.task)
             request = prescription_request(self.cfg, self.task, req.round_index,
-                                           allocation(req.mode_set), failures)
+                                           validate.mode_set(req.mode_set, failures), failures)
             if self.stack is not None:
                 self.stack.begin_round(req.round_index)
             result = prescribe(self.prescriber, request, self.verify, self.cfg.prescribe.j_max)

@@ -27,15 +27,27 @@ class PeerDied(RuntimeError):
 def serve(node: Any, srv_type: Any, name: str, handler: Callable[[Any, Any], Any]) -> Any:
     """``node.create_service`` for every service of ours: the default (all-empty) request
     is the probe that ``call`` sends first; it is answered at once and changes nothing.
-    No real request of ours is all-empty."""
+    No real request of ours is all-empty. An exception the handler does not turn into a
+    refusal itself is one too (``ok: false``, its type and text, and a log line with the
+    traceback): a bad request never ends the node."""
     empty = srv_type.Request()
 
-    def callback(request, response):
+    def callback(request: Any, response: Any) -> Any:
         if request == empty:
             if hasattr(response, "message"):
                 response.ok, response.message = False, PROBE_REPLY
             return response
-        return handler(request, response)
+        try:
+            return handler(request, response)
+        except Exception as err:  # noqa: BLE001 - the node must go on serving
+            import traceback
+
+            node.get_logger().error(f"{name}: request failed: {traceback.format_exc()}")
+            response = srv_type.Response()
+            if hasattr(response, "message"):
+                response.ok = False
+                response.message = f"{name} failed on this request: {type(err).__name__}: {err}"[:2000]
+            return response
 
     return node.create_service(srv_type, name, callback)
 

@@ -17,6 +17,7 @@ from typing import Any
 from collections.abc import Sequence
 
 from diseil_ros.config import ReasoningConfig
+from diseil_ros.reasoning.replies import clean_text
 
 
 class ModelError(RuntimeError):
@@ -136,7 +137,7 @@ class ModelClient:
             raise self._failure(record, None, "the server returned no choices")
         choice = choices[0]
         record.finish_reason = str(getattr(choice, "finish_reason", "") or "")
-        record.reply = str(getattr(choice.message, "content", "") or "")
+        record.reply = clean_text(str(getattr(choice.message, "content", "") or ""))
         if record.finish_reason != "stop":
             raise self._failure(record, None, f"finish_reason={record.finish_reason or 'missing'}: "
                               "the reply did not finish (truncated or refused)")

@@ -19,6 +19,51 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from diseil_ros.core.prescribe import Kind, Proposal
 
 MAX_RATIONALE = 300
+MAX_REPLY_CHARS = 20_000  # a reply longer than this is refused before it is parsed
+MAX_JSON_DEPTH = 8  # a labelling reply is one flat object
+
+
+def clean_text(text: str) -> str:
+    """A reply as it may be stored, logged and sent in a ROS message: lone surrogates and
+    control characters (but newline and tab) written as escapes, so that no later encoding
+    step can fail on them."""
+    escaped = text.encode("utf-8", "backslashreplace").decode("utf-8")
+    return "".join(ch if ch in "\n\t" or ch.isprintable() or ord(ch) > 0x9f
+                   else f"\\x{ord(ch):02x}" for ch in escaped)
+
+
+def _check_size(text: str, what: str) -> None:
+    if len(text) > MAX_REPLY_CHARS:
+        raise ReplyError(f"the {what} reply has {len(text)} characters, more than the "
+                         f"{MAX_REPLY_CHARS} allowed")
+
+
+def _json_depth(text: str) -> int:
+    """How deeply ``text``'s JSON arrays and objects nest (strings are skipped)."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            escaped = not escaped and ch == "\\"
+            if ch == '"' and not escaped:
+                in_string = False
+            continue
+        if ch == '"':
+            in_string, escaped = True, False
+        elif ch in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif ch in "]}":
+            depth -= 1
+    return deepest
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    keys = [k for k, _ in pairs]
+    repeated = sorted({k for k in keys if keys.count(k) > 1})
+    if repeated:
+        raise ReplyError(f"the labelling reply repeats the key(s) {repeated}")
+    return dict(pairs)
 
 
 class ReplyError(ValueError):
@@ -49,12 +94,15 @@ def label_schema(root_causes: list[str], phases: list[str]) -> dict[str, Any]:
 def parse_label(text: str, root_causes: list[str], phases: list[str]) -> FailureLabel:
     if not text or not text.strip():
         raise ReplyError("the labelling reply is empty")
+    _check_size(text, "labelling")
     body = text.strip()
     fence = re.fullmatch(r"```(?:json)?\s*(.*?)\s*```", body, re.S)
     if fence:  # tolerated, though the prompt forbids it: the content is still checked
         body = fence.group(1)
+    if _json_depth(body) > MAX_JSON_DEPTH:
+        raise ReplyError(f"the labelling reply nests deeper than {MAX_JSON_DEPTH} levels")
     try:
-        data = json.loads(body)
+        data = json.loads(body, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as err:
         raise ReplyError(f"the labelling reply is not JSON ({err.msg} at {err.pos})") from None
     if not isinstance(data, dict):
@@ -68,10 +116,13 @@ def parse_label(text: str, root_causes: list[str], phases: list[str]) -> Failure
 
 
 # prescription ------------------------------------------------------------------------
-_NUMBER = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
-_SELECT = re.compile(r"SELECT\s+ep(\d+)")
-_BRIDGE = re.compile(r"BRIDGE\s+(ep\d+(?:\s*,\s*ep\d+)*)(?:\s+CONFIG\s*=\s*\[([^\]]*)\])?")
-_CONFIDENCE = re.compile(r"CONFIDENCE:\s*(-?\d+)\s*[-\u2013\u2014:]\s*(.+)")
+# ASCII digits only, and no more of them than an episode id (uint32) or a confidence needs
+_NUMBER = r"[-+]?(?:[0-9]{1,30}(?:\.[0-9]{0,30})?|\.[0-9]{1,30})(?:[eE][-+]?[0-9]{1,3})?"
+_ID = r"ep([0-9]{1,10})"
+_SELECT = re.compile(rf"SELECT\s+{_ID}", re.ASCII)
+_BRIDGE = re.compile(r"BRIDGE\s+((?:ep[0-9]{1,10})(?:\s*,\s*ep[0-9]{1,10})*)"
+                     r"(?:\s+CONFIG\s*=\s*\[([^\]]*)\])?", re.ASCII)
+_CONFIDENCE = re.compile(r"CONFIDENCE:\s*(-?[0-9]{1,3})\s*[-\u2013\u2014:]\s*(.+)")
 
 
 @dataclass(frozen=True)
@@ -85,6 +136,7 @@ def parse_prescription(text: str) -> ParsedPrescription:
     """Read the two closing lines: the decision and ``CONFIDENCE: <0-100> - <rationale>``."""
     if not text or not text.strip():
         raise ReplyError("the prescription reply is empty")
+    _check_size(text, "prescription")
     lines = [line.strip().strip("*`").strip() for line in text.strip().splitlines()]
     lines = [line for line in lines if line]
     if len(lines) < 2:
@@ -109,7 +161,7 @@ def parse_prescription(text: str) -> ParsedPrescription:
         config = None
         if bridge.group(2) is not None:
             values = [v.strip() for v in bridge.group(2).split(",") if v.strip()]
-            bad = [v for v in values if not re.fullmatch(_NUMBER, v)]
+            bad = [v for v in values if not re.fullmatch(_NUMBER, v, re.ASCII)]
             if bad:
                 raise ReplyError(f"CONFIG holds values that are not numbers: {bad[:5]}")
             config = tuple(float(v) for v in values)

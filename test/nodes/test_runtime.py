@@ -126,3 +126,25 @@ def test_a_first_call_is_sent_once_its_probe_is_answered(domain):
         assert call(client, ResetToConfig.Request(config=[1.0]), 30).ok
         assert call(client, ResetToConfig.Request(config=[2.0]), 30).ok  # no probe now
     assert seen["probes"] >= 2 and seen["real"] == 2
+
+
+def test_a_handler_that_raises_is_an_error_reply_and_the_service_goes_on(domain):
+    """Any exception a handler does not turn into a refusal itself (an IndexError deep in a
+    library, say) becomes ``ok: false`` naming it, and the next request is served."""
+    from diseil_ros.nodes.lifecycle import spinning_node
+    from diseil_ros.nodes.services import call, serve
+    from diseil_ros.srv import ResetToConfig
+
+    def handler(request, response):
+        if request.config[0] < 0:
+            raise IndexError("target -1 is out of bounds")
+        response.ok = True
+        return response
+
+    with spinning_node("server", domain_id=domain) as server, \
+            spinning_node("client", domain_id=domain) as client_node:
+        serve(server, ResetToConfig, "/raising_test", handler)
+        client = client_node.create_client(ResetToConfig, "/raising_test")
+        bad = call(client, ResetToConfig.Request(config=[-1.0]), 30)
+        assert not bad.ok and "IndexError: target -1 is out of bounds" in bad.message
+        assert call(client, ResetToConfig.Request(config=[1.0]), 30).ok

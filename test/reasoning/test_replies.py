@@ -97,3 +97,43 @@ def test_decision_regex_accepts_the_formats_it_offers():
     select_only = decision_constraint([12, 31], bridging=False, config_length=10, integer_config=True)
     assert "BRIDGE" not in select_only.regex and "BRIDGE" not in select_only.grammar
     assert "root ::=" in c.grammar and '"BRIDGE ep"' in c.grammar
+
+
+# hostile replies (issue 19): each became a crash or a misread at 46b87cb -------------------
+HOSTILE_ROOTS, HOSTILE_PHASES = ["wrong_turn", "timeout"], ["navigation"]
+
+
+@pytest.mark.parametrize("text, reason", [
+    ("[" * 1000 + "]" * 1000, "nests deeper"),
+    ('{"root_cause": "wrong_turn", "root_cause": "timeout", "phase": "navigation", '
+     '"rationale": "x"}', "repeats the key"),
+    ('{"rationale": "' + "x" * 30_000 + '"}', "characters, more than"),
+])
+def test_hostile_labelling_replies_are_refused(text, reason):
+    from diseil_ros.reasoning.replies import ReplyError, parse_label
+
+    with pytest.raises(ReplyError, match=reason):
+        parse_label(text, HOSTILE_ROOTS, HOSTILE_PHASES)
+
+
+@pytest.mark.parametrize("text", [
+    "SELECT ep\u0663\nCONFIDENCE: 50 - arabic-indic digit",
+    "SELECT ep3\nCONFIDENCE: \u0665\u0660 - arabic-indic digits",
+    "SELECT ep" + "9" * 5000 + "\nCONFIDENCE: 50 - past the int-digit limit",
+    "SELECT ep3\nCONFIDENCE: " + "1" * 5000 + " - past the int-digit limit",
+    "BRIDGE ep1,ep2 CONFIG=[" + "1" * 5000 + ",0]\nCONFIDENCE: 50 - a huge number",
+])
+def test_hostile_prescription_replies_are_refused_not_raised(text):
+    from diseil_ros.reasoning.replies import ReplyError, parse_prescription
+
+    with pytest.raises(ReplyError):
+        parse_prescription(text)
+
+
+def test_a_reply_is_cleaned_before_anything_stores_or_sends_it():
+    from diseil_ros.reasoning.replies import clean_text, parse_prescription
+
+    cleaned = clean_text("SELECT ep3\nCONFIDENCE: 50 - lone \ud800 surrogate and a bell \x07")
+    cleaned.encode("utf-8")  # would raise UnicodeEncodeError on the raw text
+    assert "\\ud800" in cleaned and "\\x07" in cleaned
+    assert parse_prescription(cleaned).proposal.cited == (3,)

@@ -1,0 +1,102 @@
+"""What a node accepts at its service boundary, one function per message type.
+
+Each function decodes a request's message into core types and refuses, with a
+``ValueError`` that names the field, what would otherwise poison a node or crash it: array
+lengths that do not match their dims, values that are not finite, actions outside the
+task's action space, demonstrations longer than an expert may run, episode ids that
+repeat, configurations the task cannot take, indices outside the round, unbounded waits.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from diseil_ros.core.types import Allocation, Failure
+from diseil_ros.recording.decode import allocation, failure, trajectory
+from diseil_ros.tasks.base import ExpertTrajectory, Task
+
+MAX_WAIT_S = 600.0
+"""The longest a request may ask a node to wait for anything."""
+
+
+def wait_seconds(value: float, field: str, default: float) -> float:
+    """A requested timeout: 0 takes ``default``; otherwise finite, positive, bounded."""
+    if value == 0:
+        return default
+    if not math.isfinite(value) or not 0 < value <= MAX_WAIT_S:
+        raise ValueError(f"{field} must be a number of seconds in (0, {MAX_WAIT_S:.0f}], "
+                         f"got {value}")
+    return float(value)
+
+
+def demonstration(msg: Any, task: Task[Any], obs_kind: str) -> ExpertTrajectory:
+    """A Demonstration a policy may be trained on, or scored on."""
+    if msg.length == 0:
+        raise ValueError("demonstration.length is 0: a demonstration has at least one step")
+    if msg.length > task.expert_step_limit:
+        raise ValueError(f"demonstration.length {msg.length} exceeds the {task.expert_step_limit} "
+                         f"steps an expert may take on {task.name}")
+    if msg.action_dim != task.action_width:
+        raise ValueError(f"demonstration.action_dim is {msg.action_dim}; {task.name} actions "
+                         f"have {task.action_width}")
+    if len(msg.actions) != msg.length * msg.action_dim:
+        raise ValueError(f"demonstration.actions holds {len(msg.actions)} values, not length x "
+                         f"action_dim = {msg.length * msg.action_dim}")
+    actions = np.asarray(msg.actions, float)
+    if not np.all(np.isfinite(actions)):
+        raise ValueError("demonstration.actions holds values that are not finite")
+    if task.action_kind == "discrete" and (
+            np.any(actions != np.round(actions)) or actions.min() < 0
+            or actions.max() >= task.n_actions):
+        raise ValueError(f"demonstration.actions must be whole numbers in [0, {task.n_actions})")
+    traj = trajectory(msg)
+    shape = (int(msg.length), *task.observation_shape(obs_kind))
+    if traj.observations.shape != shape:
+        raise ValueError(f"demonstration observations have shape {traj.observations.shape}; "
+                         f"{task.name} {obs_kind} observations of {msg.length} steps are {shape}")
+    if traj.observations.dtype.kind == "f" and not np.all(np.isfinite(traj.observations)):
+        raise ValueError("demonstration.state holds values that are not finite")
+    return traj
+
+
+def failure_records(msgs: Sequence[Any], task: Task[Any] | None = None) -> list[Failure]:
+    """A round's FailureRecords: decoded, finite, unique, and (given the task) from starts
+    the task takes."""
+    failures = [failure(m) for m in msgs]
+    ids = [f.episode_id for f in failures]
+    if len(set(ids)) != len(ids):
+        raise ValueError(f"failures name episode ids more than once: {sorted(ids)}")
+    for f in failures:
+        for field in ("start_config", "anchor_state", "descriptor", "loss_trace"):
+            if not np.all(np.isfinite(getattr(f, field))):
+                raise ValueError(f"failure of episode {f.episode_id}: {field} is not finite")
+        if task is not None:  # InvalidConfiguration (a ValueError) names the check
+            task.validate(f.start_config)
+    return failures
+
+
+def mode_set(msg: Any, failures: Sequence[Failure]) -> Allocation:
+    """A ModeSet that fits the failures it came with."""
+    alloc = allocation(msg)
+    n, part = len(failures), alloc.partition
+    for field in ("standardized", "mean", "scale"):
+        if not np.all(np.isfinite(getattr(part, field))):
+            raise ValueError(f"mode_set.{field} is not finite")
+    if np.any(part.scale <= 0):
+        raise ValueError("mode_set.scale must be positive")
+    for mode in part.modes:
+        if not mode.members or any(not 0 <= i < n for i in mode.members):
+            raise ValueError(f"mode {mode.index} names members outside the {n} failures")
+        if mode.representative not in mode.members:
+            raise ValueError(f"mode {mode.index}: representative_index {mode.representative} "
+                             "is not one of its members")
+        if not (np.all(np.isfinite(mode.centroid)) and np.all(np.isfinite(mode.standardized_centroid))):
+            raise ValueError(f"mode {mode.index}: centroid is not finite")
+    if not alloc.context:
+        raise ValueError("mode_set.context_indices is empty: the prescriber needs a context set")
+    if any(not 0 <= i < n for i in alloc.context) or len(set(alloc.context)) != len(alloc.context):
+        raise ValueError("mode_set.context_indices must be distinct failures of the request")
+    return alloc

@@ -1,0 +1,138 @@
+"""Hostile service requests (issue 19): each is refused with ``ok: false`` naming what is
+wrong, and the node answers a valid request afterwards. Each of these crashed, hung or
+poisoned a node at 46b87cb."""
+import copy
+import math
+
+import pytest
+
+from diseil_ros.msg import FailureRecord
+from diseil_ros.nodes import topics
+from diseil_ros.nodes.services import call
+
+from .test_services import GOOD, _client, _demo, graph  # noqa: F401  (the module's graph)
+
+NAN, INF = math.nan, math.inf
+
+
+def _with(demo, **fields):
+    out = copy.deepcopy(demo)
+    for name, value in fields.items():
+        setattr(out, name, value)
+    return out
+
+
+@pytest.mark.parametrize("action", [99.0, -1.0, NAN, INF])
+def test_the_policy_refuses_actions_outside_the_action_space(graph, action):  # noqa: F811
+    from diseil_ros.srv import Fit, TrajectoryLoss
+
+    node, children = graph
+    demo = _demo(node)
+    bad = _with(demo, actions=[action] + list(demo.actions)[1:])
+    fit = _client(node, Fit, topics.FIT)
+    res = call(fit, Fit.Request(seed=1, reset_dataset=False, demonstrations=[bad]), 30)
+    assert not res.ok and "actions" in res.message
+    res = call(_client(node, TrajectoryLoss, topics.TRAJECTORY_LOSS),
+               TrajectoryLoss.Request(trajectory=bad), 30)
+    assert not res.ok and "actions" in res.message
+    assert call(fit, Fit.Request(seed=1, reset_dataset=True, demonstrations=[demo]), 60).ok
+    assert children.dead() is None
+
+
+def test_the_policy_refuses_poisoned_empty_or_oversized_demonstrations(graph):  # noqa: F811
+    from diseil_ros.srv import Fit
+
+    node, children = graph
+    demo = _demo(node)
+    fit = _client(node, Fit, topics.FIT)
+    assert call(fit, Fit.Request(seed=1, reset_dataset=True, demonstrations=[demo]), 60).ok
+    poisoned = _with(demo, state=[NAN] * len(demo.state))
+    res = call(fit, Fit.Request(seed=1, reset_dataset=False, demonstrations=[poisoned]), 30)
+    assert not res.ok and "not finite" in res.message
+    empty = _with(demo, length=0, state=[], actions=[], expert_steps=0)
+    res = call(fit, Fit.Request(seed=1, reset_dataset=False, demonstrations=[empty]), 30)
+    assert not res.ok and "at least one step" in res.message
+    steps = 10**6 // demo.state_dim
+    huge = _with(demo, length=steps, state=[0.0] * (steps * demo.state_dim),
+                 actions=[0.0] * steps, expert_steps=steps)
+    res = call(fit, Fit.Request(seed=1, reset_dataset=False, demonstrations=[huge]), 60)
+    assert not res.ok and "exceeds" in res.message
+    good = call(fit, Fit.Request(seed=2, reset_dataset=False, demonstrations=[demo]), 60)
+    assert good.ok and math.isfinite(good.eta) and good.dataset_demonstrations == 2
+    assert children.dead() is None
+
+
+@pytest.mark.parametrize("timeout", [NAN, INF, 1e9, -1.0])
+def test_the_failure_monitor_refuses_unbounded_waits(graph, timeout):  # noqa: F811
+    from diseil_ros.srv import GetFailures
+
+    node, children = graph
+    client = _client(node, GetFailures, topics.GET_FAILURES)
+    res = call(client, GetFailures.Request(rollout_id=5, eta=0.1, run_length=2,
+                                           episode_ids=[0], timeout_s=timeout), 10)
+    assert not res.ok and "timeout_s" in res.message
+    res = call(client, GetFailures.Request(rollout_id=5, eta=0.1, run_length=2,
+                                           episode_ids=[0], timeout_s=0.2), 10)
+    assert not res.ok and "incomplete" in res.message  # still serving
+    assert children.dead() is None
+
+
+def test_sim_bridge_refuses_episode_ids_past_uint32(graph):  # noqa: F811
+    from diseil_ros.srv import Rollout
+
+    node, children = graph
+    rollout = _client(node, Rollout, topics.ROLLOUT)
+    res = call(rollout, Rollout.Request(rollout_id=11, purpose="heldout", controller="policy",
+                                        first_episode_id=2**32 - 1, config_length=10,
+                                        configs=[float(v) for v in GOOD] * 2), 30)
+    assert not res.ok and "overflow" in res.message
+    assert children.dead() is None
+
+
+def _round(node):
+    from diseil_ros.srv import Partition
+
+    failures = [FailureRecord(episode_id=i, t_star=0, descriptor=[float(i)] * 6,
+                              loss_trace=[0.5, 0.1], anchor_state=[0.0, 0.0, 0.0, *map(float, GOOD)],
+                              start_config=list(map(float, GOOD)), episode_length=2)
+                for i in range(3)]
+    modes = call(_client(node, Partition, topics.PARTITION),
+                 Partition.Request(run_id="hostile", round_index=1, failures=failures), 30)
+    assert modes.ok
+    return failures, modes.mode_set
+
+
+def _bad_mode_sets(modes):
+    out_of_range = copy.deepcopy(modes)
+    out_of_range.modes[0].representative_index = 99
+    no_context = copy.deepcopy(modes)
+    no_context.context_indices, no_context.context_episode_ids = [], []
+    nan_scale = copy.deepcopy(modes)
+    nan_scale.scale = [NAN] * len(nan_scale.scale)
+    nan_centroid = copy.deepcopy(modes)
+    nan_centroid.modes[0].centroid = [NAN] * len(nan_centroid.modes[0].centroid)
+    return {"representative_index": out_of_range, "context_indices": no_context,
+            "scale": nan_scale, "centroid": nan_centroid}
+
+
+def test_the_prescriber_refuses_malformed_rounds(graph):  # noqa: F811
+    from diseil_ros.srv import Prescribe
+
+    node, children = graph
+    failures, modes = _round(node)
+    prescribe = _client(node, Prescribe, topics.PRESCRIBE)
+    for field, bad in _bad_mode_sets(modes).items():
+        res = call(prescribe, Prescribe.Request(round_index=1, mode_set=bad, failures=failures), 30)
+        assert not res.ok and field in res.message, (field, res.message)
+    nan_anchor = copy.deepcopy(failures)
+    nan_anchor[0].anchor_state = [NAN] * len(nan_anchor[0].anchor_state)
+    outside = copy.deepcopy(failures)
+    outside[1].start_config = [9.0] * 10
+    repeated = copy.deepcopy(failures)
+    repeated[1].episode_id = repeated[0].episode_id
+    for field, bad in {"anchor_state": nan_anchor, "outside": outside, "more than once": repeated}.items():
+        res = call(prescribe, Prescribe.Request(round_index=1, mode_set=modes, failures=bad), 30)
+        assert not res.ok and field in res.message, (field, res.message)
+    good = call(prescribe, Prescribe.Request(round_index=1, mode_set=modes, failures=failures), 60)
+    assert good.ok and good.prescription.kind in ("SELECT", "FALLBACK")
+    assert children.dead() is None
