@@ -223,8 +223,13 @@ def load_config(path: str | Path | None = None, task: str = "gridworld",
     path = Path(path) if path is not None else config_dir() / f"{task}.yaml"
     try:
         data = yaml.safe_load(path.read_text()) or {}
-    except (OSError, yaml.YAMLError) as err:
-        raise ConfigError(f"cannot read config {path}: {err}") from err
+    except OSError as err:
+        raise ConfigError(f"cannot read config {path}: {err.strerror}") from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(err, "problem", None) or "not YAML"
+        raise ConfigError(f"config {path} is not valid YAML{where}: {problem}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"config {path} must be a mapping, got {type(data).__name__}")
     data = unwrap_ros_parameters(data)

@@ -37,3 +37,14 @@ def test_out_of_range_values_name_the_field(override, field):
 def test_unreadable_config(tmp_path):
     with pytest.raises(ConfigError, match="cannot read"):
         load_config(tmp_path / "missing.yaml")
+
+
+def test_a_yaml_syntax_error_is_one_line_with_its_place(tmp_path):
+    from diseil_ros.config import ConfigError
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("a: [1, 2\nb: 3\n")
+    with pytest.raises(ConfigError) as err:
+        load_config(bad)
+    message = str(err.value)
+    assert "\n" not in message and "line 2, column 2" in message

@@ -159,10 +159,29 @@ class CoordinatorNode:
         return cfg, extra
 
 
+USAGE = """usage: coordinator [--help] --ros-args [-p NAME:=VALUE ...] [--params-file FILE]
+
+Runs Algorithm 1 through the node graph. Parameters: every run-config field (task, obs,
+method, budget, seed, policy.*, ...: config/<task>.yaml), and out (the run folder, default
+bags/<run_id>), attach (use nodes already running on this ROS domain), run_id,
+service_timeout_s, startup_timeout_s. Example:
+
+    coordinator --ros-args -p task:=gridworld -p obs:=state -p budget:=3 -p seed:=0 -p out:=DIR
+"""
+
+
 def main(args: list[str] | None = None) -> int:
+    argv = sys.argv if args is None else args
+    own = argv[1:argv.index("--ros-args")] if "--ros-args" in argv else argv[1:]
+    if {"-h", "--help"} & set(own):
+        print(USAGE, end="")
+        return 0
+    if own:
+        print(f"coordinator: unknown arguments {own} (parameters go after --ros-args)\n{USAGE}",
+              file=sys.stderr, end="")
+        return 2
     ros_environment()
     pick_domain_id()
-    argv = sys.argv if args is None else args
     try:
         cfg, extra = CoordinatorNode.read(argv)
         out = Path(extra["out"]) if extra["out"] else default_run_dir(cfg)

@@ -309,3 +309,14 @@ def test_a_screening_rollout_waits_until_the_failure_monitor_is_matched(tmp_path
                                                 episode_ids=list(rollout.result().episode_ids),
                                                 timeout_s=10.0), 60)
             assert failures.ok, failures.message
+
+
+def test_coordinator_help_prints_usage_and_runs_nothing(tmp_path, domain):
+    exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
+    result = subprocess.run([str(exe), "--help"], env=ros_env(domain), capture_output=True,
+                            text=True, timeout=60, cwd=tmp_path)
+    assert result.returncode == 0 and result.stdout.startswith("usage: coordinator")
+    assert not (tmp_path / "bags").exists()  # no run was started
+    bogus = subprocess.run([str(exe), "--bogus"], env=ros_env(domain), capture_output=True,
+                           text=True, timeout=60, cwd=tmp_path)
+    assert bogus.returncode == 2 and "--bogus" in bogus.stderr
