@@ -1,5 +1,5 @@
-"""Core types -> messages (and, re-exported from ``recording.decode``, back). No
-decisions are made here."""
+"""Core types -> messages (``recording.decode`` is the other direction). No decisions are
+made here."""
 from __future__ import annotations
 
 import math
@@ -15,9 +15,7 @@ from diseil_ros.msg import (Demonstration, FailureMode as FailureModeMsg, Failur
                             Prescription as PrescriptionMsg, Query as QueryMsg,
                             ReasoningCall as ReasoningCallMsg, RejectedAttempt, Start as StartMsg)
 from diseil_ros.reasoning.client import CallRecord
-from diseil_ros.recording.decode import (allocation, f64, failure, image_array, prescription,  # noqa: F401
-                                         query, rows, start, trajectory, unpack_actions,
-                                         unpack_observations)
+from diseil_ros.recording.decode import f64
 from diseil_ros.tasks.base import ExpertTrajectory
 from sensor_msgs.msg import Image
 

@@ -13,7 +13,8 @@ from rclpy.node import Node
 
 from diseil_ros.msg import ActionBatch, ObservationBatch
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import f64, f64_field, rows, start
+from diseil_ros.nodes.convert import f64_field
+from diseil_ros.recording.decode import f64, rows, start
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
 from diseil_ros.nodes.params import declare_run_config

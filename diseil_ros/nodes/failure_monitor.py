@@ -18,7 +18,8 @@ from rclpy.node import Node
 from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.msg import EpisodeEvents, FailureRecord, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics, validate
-from diseil_ros.nodes.convert import failure_msg, rows
+from diseil_ros.nodes.convert import failure_msg
+from diseil_ros.recording.decode import rows
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.services import serve

@@ -24,10 +24,10 @@ from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.msg import Demonstration, Evaluation, RoundReport, RunInfo
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.children import Children
-from diseil_ros.nodes.convert import (allocation, failure, prescription, prescription_msg,
-                                      query_msg, rows, start_msg)
+from diseil_ros.nodes.convert import prescription_msg, query_msg, start_msg
 from diseil_ros.nodes.services import PeerDied, RunFailed, call
 from diseil_ros.recording.bags import RoundBag, prepare_recording
+from diseil_ros.recording.decode import allocation, failure, prescription, rows
 from diseil_ros.recording.replay import ReadAhead
 from diseil_ros.srv import (Demonstrate, Fit, GetFailures, Partition, Prescribe, PrepareWatch,
                             Rollout, TrajectoryLoss, WatchResult)

@@ -14,8 +14,8 @@ from rclpy.node import Node
 from diseil_ros.acquisition.perceive import make_prescriber, make_verifier, prescription_request
 from diseil_ros.core.prescribe import Candidate, Rejected, prescribe
 from diseil_ros.nodes import topics, validate
-from diseil_ros.nodes.convert import (f64, prescription_msg,
-                                      reasoning_call_msg)
+from diseil_ros.nodes.convert import prescription_msg, reasoning_call_msg
+from diseil_ros.recording.decode import f64
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.lifecycle import spin

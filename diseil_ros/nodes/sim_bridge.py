@@ -17,8 +17,8 @@ from rclpy.node import Node
 from diseil_ros.core.types import Start
 from diseil_ros.msg import ActionBatch, EpisodeEvents, ObservationBatch
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import (demonstration_msg, f64, f64_field, pack_observations, rows,
-                                     unpack_actions)
+from diseil_ros.nodes.convert import demonstration_msg, f64_field, pack_observations
+from diseil_ros.recording.decode import f64, rows, unpack_actions
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.services import serve
