@@ -90,15 +90,8 @@ def new_memory(cfg: RunConfig) -> ClusterMemory:
 
 def prescription_request(cfg: RunConfig, task: Task, round_index: int, alloc: Allocation,
                          failures: list[Failure]) -> PrescriptionRequest:
-    """What the prescriber sees this round; refuses a mode set that does not fit the
-    failures it came with."""
-    n = len(failures)
-    if alloc.partition.standardized.shape[0] != n:
-        raise ValueError(f"the mode set covers {alloc.partition.standardized.shape[0]} "
-                         f"failures but {n} were sent")
-    if any(not 0 <= i < n for m in alloc.partition.modes for i in m.members) or \
-            any(not 0 <= i < n for i in alloc.context):
-        raise ValueError("the mode set names a failure index outside the request")
+    """What the prescriber sees this round (a mode set that came over the graph is checked
+    against its failures first: ``nodes.validate.mode_set``)."""
     return PrescriptionRequest(round_index, alloc.target, [failures[i] for i in alloc.context],
                                failures, alloc.partition, task.config_length,
                                bridging_allowed=bridging_allowed(cfg, task))

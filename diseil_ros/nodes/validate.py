@@ -82,6 +82,9 @@ def mode_set(msg: Any, failures: Sequence[Failure]) -> Allocation:
     """A ModeSet that fits the failures it came with."""
     alloc = allocation(msg)
     n, part = len(failures), alloc.partition
+    if part.standardized.shape[0] != n:
+        raise ValueError(f"the mode set covers {part.standardized.shape[0]} failures but {n} "
+                         "were sent")
     for field in ("standardized", "mean", "scale"):
         if not np.all(np.isfinite(getattr(part, field))):
             raise ValueError(f"mode_set.{field} is not finite")
