@@ -27,7 +27,6 @@ class Children:
                  fork: bool | None = None) -> None:
         """``fork``: fork the nodes (None: wherever ``can_fork`` allows)."""
         self.procs: dict[str, NodeProcess] = {}
-        self.held: dict[str, ForkedNode] = {}  # forked and waiting for start_later
         self.forked = can_fork() if fork is None else fork
         if self.forked and not can_fork():
             raise RuntimeError("this process has loaded rclpy and can no longer fork nodes")
@@ -38,11 +37,8 @@ class Children:
         self.interrupted = False
         for name in CHILDREN:
             if self.forked:
-                node = ForkedNode(name, node_command(name, self.ros_args),
-                                  log_dir / f"{name}.log", held=name in self.later)
-                self.procs[name] = node
-                if name in self.later:
-                    self.held[name] = node
+                self.procs[name] = ForkedNode(name, node_command(name, self.ros_args),
+                                              log_dir / f"{name}.log", held=name in self.later)
             elif name not in self.later:
                 self._start(name)
 
@@ -54,8 +50,8 @@ class Children:
 
     def start_later(self) -> None:
         for name in self.later:
-            if name in self.held:
-                self.held.pop(name).release()
+            if isinstance(held := self.procs.get(name), ForkedNode):
+                held.release()
             else:
                 self._start(name)
         self.later = []
@@ -75,8 +71,8 @@ class Children:
     def interrupt(self) -> None:
         """Tell every node to stop (SIGINT, once), without waiting for it."""
         for name in self.later:
-            if name in self.held:
-                self.held.pop(name).release(start=False)
+            if isinstance(held := self.procs.get(name), ForkedNode):
+                held.release(start=False)
         self.later = []
         if not self.interrupted:
             self.interrupted = True

@@ -6,7 +6,6 @@ describes it at t* (eq:desc), publishing one FailureRecord per failure.
 """
 from __future__ import annotations
 
-import math
 import threading
 import time
 from collections import defaultdict
@@ -113,11 +112,7 @@ class FailureMonitor(Node):
 
     def _get(self, req: GetFailures.Request, res: GetFailures.Response):
         try:
-            timeout = validate.wait_seconds(req.timeout_s, "timeout_s", 10.0)
-            if not math.isfinite(req.eta):
-                raise ValueError(f"eta must be finite, got {req.eta}")
-            if len(set(req.episode_ids)) != len(req.episode_ids):
-                raise ValueError("episode_ids repeat")
+            timeout = validate.get_failures(req)
         except ValueError as err:
             res.ok, res.message = False, str(err)
             return res

@@ -32,6 +32,15 @@ def wait_seconds(value: float, field: str, default: float) -> float:
     return float(value)
 
 
+def get_failures(req: Any) -> float:
+    """A GetFailures request: a finite eta, distinct episode ids; its wait in seconds."""
+    if not math.isfinite(req.eta):
+        raise ValueError(f"eta must be finite, got {req.eta}")
+    if len(set(req.episode_ids)) != len(req.episode_ids):
+        raise ValueError("episode_ids repeat")
+    return wait_seconds(req.timeout_s, "timeout_s", 10.0)
+
+
 def demonstration(msg: Any, task: Task[Any], obs_kind: str) -> ExpertTrajectory:
     """A Demonstration a policy may be trained on, or scored on."""
     if msg.length == 0:
