@@ -99,6 +99,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true")
     run.add_argument("--attach", action="store_true",
                      help="use nodes already running on this ROS domain instead of starting them")
+    run.add_argument("--resume", type=Path, default=None, metavar="DIR",
+                     help="continue the interrupted or crashed run in DIR from its bags, with "
+                          "its own config and seed (every other option is ignored)")
 
     replay = sub.add_parser("replay", help="rebuild a run's summary.json from its bags alone")
     replay.add_argument("run_dir", type=Path)
@@ -145,6 +148,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.resume is not None:
+        return _resume(args)
     cfg = load_config(args.config, task=args.task,
                       overrides=_overrides(args, ["obs", "method", "budget", "seed"]))
     out = writable_run_dir(Path(args.out or default_run_dir(cfg)))
@@ -158,11 +163,29 @@ def _run(args: argparse.Namespace) -> int:
         from diseil_ros.nodes.coordinator import run_graph
 
         summary = run_graph(cfg, out, attach=args.attach)
+    _print_result(summary, out)
+    return 0
+
+
+def _resume(args: argparse.Namespace) -> int:
+    from diseil_ros.nodes.coordinator import run_graph
+
+    if args.in_process:
+        raise ConfigError("--resume continues a run from its round bags, which only the graph "
+                          "writes; an --in-process run keeps only its summary.json")
+    if not args.resume.is_dir():
+        raise ConfigError(f"--resume {args.resume}: no such run folder")
+    summary = run_graph(load_config(args.config, task=args.task), args.resume, attach=args.attach,
+                        resume=True)
+    _print_result(summary, args.resume)
+    return 0
+
+
+def _print_result(summary: dict[str, Any], out: Path) -> None:
     print(f"initial SR {summary['initial_success_rate']:.3f} -> final SR "
           f"{summary['final_success_rate']:.3f} after {summary['demonstrations_used']} "
           f"demonstrations in {summary['wall_seconds']:.1f} s")
     print(out)
-    return 0
 
 
 def _sweep(args: argparse.Namespace) -> int:

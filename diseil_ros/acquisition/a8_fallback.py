@@ -35,3 +35,10 @@ class FallbackRuleOnly(FailureReplay):
         chosen = failures[min(pool, key=lambda i: (distance[i], i))]
         self.corrected.append(np.asarray(chosen.descriptor, float))
         return chosen
+
+    def state(self) -> np.ndarray:
+        """The descriptors of the failures corrected so far, one row each."""
+        return np.stack(self.corrected) if self.corrected else np.zeros((0, 0))
+
+    def restore(self, rows: np.ndarray) -> None:
+        self.corrected = [np.asarray(r, float) for r in rows]

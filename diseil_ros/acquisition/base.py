@@ -21,6 +21,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from diseil_ros.core.prescribe import Prescription
+from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import CallCost, Query
 from diseil_ros.core.types import Allocation, Failure, Start
 
@@ -59,8 +60,10 @@ class Stages(Protocol):
         adds the rollout's seconds to ``rollout_seconds`` and the flagging's to
         ``method_seconds`` of ``timings``."""
 
-    def allocate(self, round_index: int, failures: list[Failure]) -> Allocation:
-        """Partition, prioritise with the cluster memory, and build the context set."""
+    def allocate(self, round_index: int, failures: list[Failure],
+                 memory: ClusterMemory) -> Allocation:
+        """Partition, prioritise with the cluster memory ``memory`` (the run's, which the
+        loop carries from round to round), add the target to it, build the context set."""
 
     def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure]
                   ) -> tuple[Prescription, Sequence[CallCost]]:
@@ -82,6 +85,7 @@ class RoundContext:
     sample_resets: Callable[[int], np.ndarray]  # n -> (n, L) fresh collection configurations
     rng: np.random.Generator  # the method's own seeded stream
     rollouts_per_pool: int = 1
+    memory: ClusterMemory = field(default_factory=ClusterMemory)  # M, the run's
 
 
 @dataclass
@@ -109,6 +113,15 @@ class AcquisitionMethod(ABC):
     @abstractmethod
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
         """Choose this round's demonstration, or None when no failure remains."""
+
+    def state(self) -> np.ndarray:
+        """What the method carries from one round to the next, as (n, w) rows, so a
+        resumed run continues it (``restore``); most methods carry nothing."""
+        return np.zeros((0, 0))
+
+    def restore(self, rows: np.ndarray) -> None:
+        if len(rows):
+            raise ValueError(f"{self.name} carries no state between rounds; got {len(rows)} rows")
 
 
 class ScreeningMethod(AcquisitionMethod):

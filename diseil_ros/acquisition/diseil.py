@@ -17,7 +17,7 @@ class Diseil(ScreeningMethod):
         self.name = name
 
     def decide(self, ctx: RoundContext, failures: list[Failure]) -> Acquisition:
-        allocation = ctx.stages.allocate(ctx.round_index, failures)
+        allocation = ctx.stages.allocate(ctx.round_index, failures, ctx.memory)
         prescription, calls = ctx.stages.prescribe(ctx.round_index, allocation, failures)
         return Acquisition(prescription, failures=failures, allocation=allocation,
                            calls=list(calls))

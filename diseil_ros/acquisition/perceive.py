@@ -3,14 +3,14 @@ stages and the failure_monitor / prescriber nodes, and free of torch and scikit-
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 from diseil_ros.acquisition.rollout import Episode
 from diseil_ros.config import RunConfig
 from diseil_ros.core.flagging import flag_step
 from diseil_ros.core.prescribe import (Candidate, Prescriber, PrescriptionRequest,
                                        RepresentativePrescriber, Verifier, verify_candidate)
-from diseil_ros.core.prioritize import ClusterMemory
+from diseil_ros.core.prioritize import ClusterMemory, MemoryEntry
 from diseil_ros.core.types import Allocation, Failure
 from diseil_ros.tasks.base import Task
 
@@ -83,9 +83,11 @@ def allocate_round(cfg: RunConfig, failures: list[Failure], memory: ClusterMemor
                     context_rule=cfg.prescribe.context_rule, seed=cfg.seed)
 
 
-def new_memory(cfg: RunConfig) -> ClusterMemory:
+def new_memory(cfg: RunConfig, entries: Sequence[MemoryEntry] = ()) -> ClusterMemory:
+    """The run's cluster memory M with ``cfg``'s weights, holding ``entries`` (a resumed
+    run's, or the coordinator's copy sent to a clusterer)."""
     m = cfg.memory
-    return ClusterMemory(m.weight, m.recency, m.bandwidth)
+    return ClusterMemory(m.weight, m.recency, m.bandwidth, list(entries))
 
 
 def prescription_request(cfg: RunConfig, task: Task, round_index: int, alloc: Allocation,

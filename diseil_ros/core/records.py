@@ -8,12 +8,14 @@ apart from timings and run ids. This module is the schema of summary.json.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Literal, Protocol
 from collections.abc import Sequence
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from diseil_ros.core.prescribe import Kind, Prescription
+from diseil_ros.core.prioritize import MemoryEntry
 from diseil_ros.core.types import Allocation, Failure
 
 
@@ -24,6 +26,21 @@ class CallCost(Protocol):
     prompt_tokens: int
     completion_tokens: int
     latency_s: float
+
+
+@dataclass
+class Checkpoint:
+    """What the round loop carries from a finished round into the next beyond D and the
+    round records: with it a resumed run continues exactly where it stopped (Checkpoint.msg,
+    one in every round's bag)."""
+
+    rounds_done: int
+    demonstrations_used: int
+    eta: float  # the threshold the next round flags with
+    resets_rng: dict[str, Any]  # numpy bit_generator.state of the fresh-reset stream
+    method_rng: dict[str, Any]  # ... of the method's stream
+    memory: list[MemoryEntry]  # the cluster memory M
+    method_state: np.ndarray  # (n, w): what the method carries (AcquisitionMethod.state)
 
 
 @dataclass(frozen=True)
@@ -137,6 +154,16 @@ class RunStart(_Record):
     versions: dict[str, str]
 
 
+class RunEnd(_Record):
+    """How a run ended. ``round`` is the round it ended in: the last round for a completed
+    run, the round that found nothing to correct for one stopped early, and the round in
+    progress (whose bag is missing) for one interrupted (Ctrl-C, SIGTERM) or crashed."""
+
+    status: Literal["completed", "stopped_early", "interrupted", "crashed"]
+    round: int
+    reason: str | None = None
+
+
 class RunSummary(RunStart):
     """summary.json: what the run is, then what it did."""
 
@@ -147,6 +174,7 @@ class RunSummary(RunStart):
     expert_steps: list[int]
     total_expert_steps: int
     stopped_early: str | None
+    ended: RunEnd | None = None  # None in summaries written before it was recorded
     rounds: list[RoundRecord]
     initial_shared_seconds: float
     wall_seconds: float
@@ -211,13 +239,19 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
 
 def run_summary(start: RunStart, rounds: Sequence[RoundRecord], initial_success_rate: float,
                 initial_shared_seconds: float, wall_seconds: float,
-                stopped_early: str | None) -> RunSummary:
+                stopped_early: str | None, ended: RunEnd | None = None) -> RunSummary:
+    """The summary; ``ended`` defaults to a run that finished its rounds (completed, or
+    stopped early when ``stopped_early`` says why)."""
     curve = [float(initial_success_rate)] + [r.success_rate for r in rounds]
     steps = [r.expert_steps for r in rounds]
+    if ended is None:
+        ended = (RunEnd(status="stopped_early", round=len(rounds) + 1, reason=stopped_early)
+                 if stopped_early else RunEnd(status="completed", round=len(rounds)))
     return RunSummary(
         **dict(start), initial_success_rate=curve[0], final_success_rate=curve[-1],
         success_curve=curve, demonstrations_used=len(rounds), expert_steps=steps,
-        total_expert_steps=sum(steps), stopped_early=stopped_early, rounds=list(rounds),
+        total_expert_steps=sum(steps), stopped_early=stopped_early, ended=ended,
+        rounds=list(rounds),
         initial_shared_seconds=float(initial_shared_seconds), wall_seconds=float(wall_seconds))
 
 

@@ -42,8 +42,8 @@ class Children:
             elif name not in self.later:
                 self._start(name)
 
-    def _start(self, name: str) -> None:
-        with open(self.log_dir / f"{name}.log", "wb") as log:
+    def _start(self, name: str, mode: str = "wb") -> None:
+        with open(self.log_dir / f"{name}.log", mode) as log:
             self.procs[name] = subprocess.Popen(
                 node_command(name, self.ros_args), stdout=log, stderr=subprocess.STDOUT,
                 env={**os.environ, PARENT_ENV: str(os.getpid())})
@@ -57,13 +57,25 @@ class Children:
         self.later = []
 
     def dead(self) -> str | None:
-        for name, proc in self.procs.items():
-            code = proc.poll()
-            if code is not None:
-                log = self.log_dir / f"{name}.log"
-                tail = log.read_text(errors="replace")[-800:] if log.exists() else "(no log)"
-                return f"node {name} (pid {proc.pid}) exited with code {code}; its log ends:\n{tail}"
+        for name in self.dead_names():
+            proc = self.procs[name]
+            log = self.log_dir / f"{name}.log"
+            tail = log.read_text(errors="replace")[-800:] if log.exists() else "(no log)"
+            return f"node {name} (pid {proc.pid}) exited with code {proc.poll()}; its log ends:\n{tail}"
         return None
+
+    def dead_names(self) -> list[str]:
+        return [name for name, proc in self.procs.items() if proc.poll() is not None]
+
+    def restart(self, name: str) -> int | None:
+        """Start a node that died again, as a new interpreter (this process runs ROS by
+        now), its log continued; the dead one's exit code."""
+        code = self.procs[name].poll()
+        with open(self.log_dir / f"{name}.log", "ab") as log:
+            log.write(f"\n--- {name} exited with code {code}; restarted by the coordinator ---\n"
+                      .encode())
+        self._start(name, "ab")
+        return code
 
     def pids(self) -> dict[str, int]:
         return {name: proc.pid for name, proc in self.procs.items()}

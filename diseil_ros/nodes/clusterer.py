@@ -1,4 +1,8 @@
-"""clusterer: partition, cluster memory, target choice and context set (one service)."""
+"""clusterer: partition, cluster memory, target choice and context set (one service).
+
+It keeps no state between requests: the cluster memory comes with each request, as the
+coordinator holds it (recorded in every round's bag), and goes back with the round's
+target added, so a restarted clusterer, or a resumed run, loses nothing."""
 from __future__ import annotations
 
 import threading
@@ -8,7 +12,7 @@ from rclpy.node import Node
 import diseil_ros.core.allocate  # noqa: F401  scikit-learn loads at start-up, not in round 1
 from diseil_ros.acquisition.perceive import allocate_round, new_memory
 from diseil_ros.nodes import topics, validate
-from diseil_ros.nodes.convert import mode_set_msg
+from diseil_ros.nodes.convert import memory_msgs, mode_set_msg
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.services import serve
 from diseil_ros.nodes.lifecycle import spin
@@ -20,19 +24,17 @@ class Clusterer(Node):
         super().__init__("clusterer")
         self.cfg = declare_run_config(self, ["seed", "partition.", "memory.", "prescribe.kappa",
                                              "prescribe.context_rule"])
-        self.run_id: str | None = None
-        self.memory = new_memory(self.cfg)
         self.lock = threading.Lock()
         serve(self, Partition, topics.PARTITION, self._partition)
 
     def _partition(self, req: Partition.Request, res: Partition.Response):
         try:
             failures = validate.failure_records(req.failures)
+            memory = new_memory(self.cfg, validate.memory_entries(req.memory, req.round_index))
             with self.lock:
-                if req.run_id != self.run_id:
-                    self.run_id, self.memory = req.run_id, new_memory(self.cfg)
-                alloc = allocate_round(self.cfg, failures, self.memory, req.round_index)
+                alloc = allocate_round(self.cfg, failures, memory, req.round_index)
             res.mode_set = mode_set_msg(alloc, failures, req.round_index)
+            res.memory = memory_msgs(memory.entries)
             res.ok = True
         except ValueError as err:
             res.ok, res.message = False, str(err)

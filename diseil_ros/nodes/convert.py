@@ -9,11 +9,15 @@ from typing import Any
 import numpy as np
 
 from diseil_ros.core.prescribe import Prescription
-from diseil_ros.core.records import Query
+from diseil_ros.core.prioritize import MemoryEntry
+from diseil_ros.core.records import Checkpoint, Query
 from diseil_ros.core.types import Allocation, Failure, Start
-from diseil_ros.msg import (Demonstration, FailureMode as FailureModeMsg, FailureRecord, ModeSet,
+from diseil_ros.msg import (Checkpoint as CheckpointMsg, Demonstration,
+                            FailureMode as FailureModeMsg, FailureRecord,
+                            MemoryEntry as MemoryEntryMsg, ModeSet,
                             Prescription as PrescriptionMsg, Query as QueryMsg,
-                            ReasoningCall as ReasoningCallMsg, RejectedAttempt, Start as StartMsg)
+                            ReasoningCall as ReasoningCallMsg, RejectedAttempt, RngState,
+                            Start as StartMsg)
 from diseil_ros.reasoning.client import CallRecord
 from diseil_ros.recording.decode import f64
 from diseil_ros.tasks.base import ExpertTrajectory
@@ -137,3 +141,28 @@ def reasoning_call_msg(c: CallRecord, round_index: int) -> ReasoningCallMsg:
         latency_s=float(c.latency_s), ok=c.ok, error=c.error, parsed=c.parsed)
 
 
+
+
+# the loop's carried state ----------------------------------------------------------------
+def memory_msgs(entries: list[MemoryEntry]) -> list[MemoryEntryMsg]:
+    return [MemoryEntryMsg(centroid=f64(e.centroid).tolist(), mean_peak_loss=float(e.mean_peak_loss),
+                           round_index=int(e.round_index)) for e in entries]
+
+
+def rng_state_msg(state: dict[str, Any]) -> RngState:
+    if state.get("bit_generator") != "PCG64":
+        raise ValueError(f"only PCG64 streams can be recorded, got {state.get('bit_generator')!r}")
+    words, low = state["state"], (1 << 64) - 1
+    return RngState(bit_generator="PCG64", state_high=words["state"] >> 64,
+                    state_low=words["state"] & low, increment_high=words["inc"] >> 64,
+                    increment_low=words["inc"] & low, has_uint32=bool(state["has_uint32"]),
+                    uinteger=int(state["uinteger"]))
+
+
+def checkpoint_msg(c: Checkpoint) -> CheckpointMsg:
+    rows = np.asarray(c.method_state, float)
+    return CheckpointMsg(
+        rounds_done=c.rounds_done, demonstrations_used=c.demonstrations_used, eta=float(c.eta),
+        resets_rng=rng_state_msg(c.resets_rng), method_rng=rng_state_msg(c.method_rng),
+        memory=memory_msgs(c.memory), method_state_width=rows.shape[1] if rows.ndim == 2 else 0,
+        method_state=f64_field(rows.ravel()))

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -19,16 +19,21 @@ import yaml
 from diseil_ros.acquisition.base import Acquisition, Stages, WatchResult as Found
 from diseil_ros.config import RunConfig, to_ros_parameters
 from diseil_ros.core.prescribe import Prescription
-from diseil_ros.core.records import CallCost, RoundRecord, RunStart
+from diseil_ros.core.prioritize import ClusterMemory
+from diseil_ros.core.records import CallCost, Checkpoint, RoundRecord, RunStart
 from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.msg import Demonstration, Evaluation, RoundReport, RunInfo
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.children import Children
-from diseil_ros.nodes.convert import prescription_msg, query_msg, start_msg
+from diseil_ros.nodes.convert import (checkpoint_msg, memory_msgs, prescription_msg, query_msg,
+                                      start_msg)
+from diseil_ros.nodes.restarts import Restarts
 from diseil_ros.nodes.services import PeerDied, RunFailed, call
 from diseil_ros.recording.bags import RoundBag, prepare_recording
-from diseil_ros.recording.decode import allocation, failure, prescription, rows
+from diseil_ros.recording.decode import allocation, failure, memory_entries, prescription, rows
 from diseil_ros.recording.replay import ReadAhead
+from diseil_ros.recording.resume import RecordedRun
+from diseil_ros.runner.backend import RoundLost
 from diseil_ros.srv import (Demonstrate, Fit, GetFailures, Partition, Prescribe, PrepareWatch,
                             Rollout, TrajectoryLoss, WatchResult)
 from diseil_ros.tasks import make_task
@@ -72,13 +77,30 @@ class GraphBackend:
         self.info: RunInfo | None = None
         self.last_bag: Path | None = None
         self.round_msgs: dict[str, Any] = {}  # what the nodes sent this round, for its bag
+        self.restarts = Restarts(node, children)
+        self.rounds_started = False  # from here on a node that dies is restarted
+        self.round_in_progress = 0
+        self.attempt = 0  # of the round in progress: 0 first, then one per restart
+
+    def resume(self, run: RecordedRun) -> list[Demonstration]:
+        """Continue ``run``: its RunInfo for the bags to come, and D as messages."""
+        from rclpy.serialization import deserialize_message
+
+        self.info = deserialize_message(run.run_info, RunInfo)
+        self.last_bag = None
+        self.round_in_progress = len(run.rounds) + (run.stopped_early is not None)
+        return [deserialize_message(d, Demonstration) for d in run.demos]
 
     # plumbing ---------------------------------------------------------------------------
     def alive(self) -> str | None:
         return self.children.dead() if self.children is not None else None
 
     def call(self, name: str, request: Any, meanwhile: Callable[[], None] | None = None) -> Any:
-        response = call(self.clients[name], request, self.deadline(name), self.alive, meanwhile)
+        try:
+            response = call(self.clients[name], request, self.deadline(name), self.alive,
+                            meanwhile)
+        except PeerDied as err:
+            self._recover(err)
         if not getattr(response, "ok", True):
             raise RunFailed(f"{self.clients[name].srv_name} refused the request: {response.message}")
         return response
@@ -113,6 +135,31 @@ class GraphBackend:
         self._wait_until(lambda: counter(topic) >= count,
                          lambda: f"{topic} has {counter(topic)} {side}, expected {count}")
 
+    def _recover(self, err: PeerDied) -> NoReturn:
+        """A node died: once the rounds run, restart it (``nodes.restarts``), wait for the
+        graph to be whole again and lose the round (``RoundLost``: the loop runs it again);
+        before, or past the restart limit, the run stops (resumable from its bags)."""
+        if self.children is None or not self.rounds_started or self.children.interrupted:
+            raise err
+        if not self.children.dead_names():
+            raise err
+        while dead := self.children.dead_names():
+            try:
+                self.restarts.restart(dead, self.round_in_progress, str(err))
+            except RunFailed as stop:
+                raise RunFailed(f"{stop}; continue it with: diseil run --resume {self.out}"
+                                ) from None
+            self.on_nodes_started()
+            self.ready.clear()
+            self.startup_deadline = time.monotonic() + self.startup_timeout
+            try:
+                for stage, needs in (("d0", D0_NEEDS), ("fit", FIT_NEEDS), ("rounds", ROUND_NEEDS)):
+                    self.need(stage, needs)
+            except PeerDied as again:
+                err = again
+        self.attempt += 1
+        raise RoundLost(str(err).splitlines()[0]) from None
+
     def _wait_until(self, ready: Callable[[], bool], failure: Callable[[], str]) -> None:
         while not ready():
             if (message := self.alive()):
@@ -127,6 +174,7 @@ class GraphBackend:
         return serialize_message(msg)
 
     def rollout(self, rollout_id: int, purpose: str, configs: np.ndarray) -> Any:
+        rollout_id = topics.attempt_rollout_id(rollout_id, self.attempt)
         req = Rollout.Request(rollout_id=rollout_id, purpose=purpose, controller=topics.POLICY,
                               config_length=configs.shape[1],
                               configs=np.asarray(configs, float).ravel().tolist())
@@ -159,6 +207,10 @@ class GraphBackend:
         fit = self.call("fit", Fit.Request(seed=seed, reset_dataset=new_dataset,
                                            demonstrations=demos),
                         meanwhile=(lambda: self.read_ahead.prefetch(last)) if last else None)
+        if new_dataset and self.info is not None and not self.rounds_started:  # resumed
+            self.need("d0", D0_NEEDS)
+            self.need("rounds", ROUND_NEEDS)
+            self.rounds_started = True
         return float(fit.eta), float(fit.fit_seconds)
 
     def evaluate(self, round_index: int, configs: np.ndarray) -> float:
@@ -177,7 +229,7 @@ class GraphBackend:
         screened = self.rollout(rollout_id, topics.SCREENING, configs)
         t1 = time.perf_counter()
         records = self.call("failures", GetFailures.Request(
-            rollout_id=rollout_id, round_index=round_index, eta=eta,
+            rollout_id=topics.attempt_rollout_id(rollout_id, self.attempt), round_index=round_index, eta=eta,
             run_length=self.cfg.flag.run_length, episode_ids=list(screened.episode_ids),
             timeout_s=min(30.0, self.timeout / 2))).failures
         timings["rollout_seconds"] += t1 - t0
@@ -185,12 +237,14 @@ class GraphBackend:
         self.round_msgs["failures"] = list(records)
         return [failure(f) for f in records]
 
-    def allocate(self, round_index: int, failures: list[Failure]) -> Allocation:
-        modes = self.call("partition", Partition.Request(
-            run_id=self.info.run_id if self.info else "", round_index=round_index,
-            failures=self.round_msgs["failures"])).mode_set
-        self.round_msgs["mode_set"] = modes
-        return allocation(modes)
+    def allocate(self, round_index: int, failures: list[Failure],
+                 memory: ClusterMemory) -> Allocation:
+        res = self.call("partition", Partition.Request(
+            round_index=round_index, failures=self.round_msgs["failures"],
+            memory=memory_msgs(memory.entries)))
+        self.round_msgs["mode_set"] = res.mode_set
+        memory.entries = memory_entries(res.memory)
+        return allocation(res.mode_set)
 
     def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure]
                   ) -> tuple[Prescription, Sequence[CallCost]]:
@@ -205,7 +259,8 @@ class GraphBackend:
     def watched_rollout(self, round_index: int, pool: int, configs: np.ndarray) -> Found:
         rollout_id = topics.watched_rollout_id(round_index, pool)
         rolled = self.rollout(rollout_id, topics.WATCHED_PURPOSE, configs)
-        res = self.call("watch_result", WatchResult.Request(rollout_id=rollout_id,
+        res = self.call("watch_result", WatchResult.Request(
+            rollout_id=topics.attempt_rollout_id(rollout_id, self.attempt),
                                                             successes=list(rolled.successes)))
         return Found(res.found, res.episode, res.step, res.signal, res.candidates, res.n_failed,
                      rows(res.states, res.state_length))
@@ -218,9 +273,10 @@ class GraphBackend:
                 bag.write(topic, self.serialize(msg))
         self.last_bag = bag.path
         self.round_msgs = {}
+        self.round_in_progress, self.attempt = round_index + 1, 0
 
     def record_start(self, start: RunStart, d0: list[Demonstration], expert_seconds: float,
-                     fit_seconds: float, shared_seconds: float, eta: float,
+                     fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,
                      elapsed: float) -> None:
         cfg, f = self.cfg, start.fairness
         self.info = RunInfo(
@@ -234,16 +290,19 @@ class GraphBackend:
         self._bag(0, [*(("/diseil/d0_demonstrations", d) for d in d0),
                       ("/diseil/evaluation", evaluation),
                       ("/diseil/round_report", RoundReport(
-                          round_index=0, budget=cfg.budget, eta_after=eta,
+                          round_index=0, budget=cfg.budget, eta_after=checkpoint.eta,
                           success_rate=evaluation.success_rate, expert_seconds=expert_seconds,
                           fit_seconds=fit_seconds, shared_seconds=shared_seconds,
-                          run_elapsed_seconds=elapsed))])
+                          run_elapsed_seconds=elapsed)),
+                      ("/diseil/checkpoint", checkpoint_msg(checkpoint))])
         self.node.get_logger().info(f"round 0: held-out SR {evaluation.success_rate:.3f}")
         self.need("rounds", ROUND_NEEDS)
+        self.rounds_started = True
 
     def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: Demonstration,
-                     eta_after: float, demonstrations_used: int, elapsed: float) -> None:
+                     checkpoint: Checkpoint, elapsed: float) -> None:
         r, t = record.round, record.timings
+        eta_after, demonstrations_used = checkpoint.eta, checkpoint.demonstrations_used
         msgs = self.round_msgs
         evaluation = msgs["evaluation"]
         evaluation.demonstrations = demonstrations_used
@@ -263,7 +322,8 @@ class GraphBackend:
                          eta_after=eta_after, success_rate=record.success_rate,
                          rollout_seconds=t.rollout_seconds, method_seconds=t.method_seconds,
                          expert_seconds=t.expert_seconds, fit_seconds=t.fit_seconds,
-                         shared_seconds=t.shared_seconds, run_elapsed_seconds=elapsed))]
+                         shared_seconds=t.shared_seconds, run_elapsed_seconds=elapsed)),
+                     ("/diseil/checkpoint", checkpoint_msg(checkpoint))]
         self._bag(r, messages)
         self.node.get_logger().info(
             f"round {r}: {record.n_failures if record.n_failures is not None else '-'} failures, "

@@ -72,3 +72,15 @@ def watched_rollout_id(round_index: int, pool: int) -> int:
 
 def heldout_rollout_id(round_index: int) -> int:
     return 4 * round_index + 2
+
+
+RETRY_STRIDE = 0x0400_0000
+MAX_ATTEMPTS = 4
+
+
+def attempt_rollout_id(rollout_id: int, attempt: int) -> int:
+    """The id of a rollout in the ``attempt``-th run of its round (0: the first), so that a
+    node that outlived a lost attempt never mixes its streams with the new attempt's."""
+    if not 0 <= attempt < MAX_ATTEMPTS:
+        raise ValueError(f"a round runs at most {MAX_ATTEMPTS} times, not {attempt + 1}")
+    return rollout_id + attempt * RETRY_STRIDE

@@ -15,7 +15,9 @@ from typing import Any
 import numpy as np
 
 from diseil_ros.core.types import Allocation, Failure
+from diseil_ros.core.prioritize import MemoryEntry
 from diseil_ros.recording.decode import allocation, failure, trajectory
+from diseil_ros.recording.decode import memory_entries as memory_entries_of
 from diseil_ros.tasks.base import ExpertTrajectory, Task
 
 MAX_WAIT_S = 600.0
@@ -112,3 +114,19 @@ def mode_set(msg: Any, failures: Sequence[Failure]) -> Allocation:
     if any(not 0 <= i < n for i in alloc.context) or len(set(alloc.context)) != len(alloc.context):
         raise ValueError("mode_set.context_indices must be distinct failures of the request")
     return alloc
+
+
+def memory_entries(msgs: Sequence[Any], round_index: int) -> list[MemoryEntry]:
+    """The cluster memory sent with a Partition request: finite entries of earlier rounds,
+    all of one descriptor width."""
+    entries = memory_entries_of(msgs)
+    widths = {e.centroid.shape for e in entries}
+    if len(widths) > 1:
+        raise ValueError(f"memory centroids have different shapes: {sorted(widths)}")
+    for i, e in enumerate(entries):
+        if not (np.all(np.isfinite(e.centroid)) and math.isfinite(e.mean_peak_loss)):
+            raise ValueError(f"memory[{i}] is not finite")
+        if e.round_index >= round_index:
+            raise ValueError(f"memory[{i}] is from round {e.round_index}, not before round "
+                             f"{round_index}")
+    return entries

@@ -30,6 +30,7 @@ TOPICS: dict[str, str] = {
     "/diseil/demonstration": "Demonstration",
     "/diseil/evaluation": "Evaluation",
     "/diseil/round_report": "RoundReport",
+    "/diseil/checkpoint": "Checkpoint",
 }
 
 

@@ -9,7 +9,8 @@ from typing import Any
 import numpy as np
 
 from diseil_ros.core.prescribe import Kind, Prescription, Rejection
-from diseil_ros.core.records import Query
+from diseil_ros.core.prioritize import MemoryEntry
+from diseil_ros.core.records import Checkpoint, Query
 from diseil_ros.core.types import Allocation, Failure, FailureMode, Partition, Start
 from diseil_ros.tasks.base import ExpertTrajectory
 
@@ -113,3 +114,26 @@ def prescription(msg: Any) -> Prescription:
 
 def query(msg: Any) -> Query:
     return Query(float(msg.signal), int(msg.pools), int(msg.candidates), int(msg.n_failed))
+
+
+def memory_entries(msgs: Any) -> list[MemoryEntry]:
+    return [MemoryEntry(f64(m.centroid), float(m.mean_peak_loss), int(m.round_index))
+            for m in msgs]
+
+
+def rng_state(msg: Any) -> dict[str, Any]:
+    """A numpy PCG64 ``bit_generator.state`` from its RngState message."""
+    if msg.bit_generator != "PCG64":
+        raise ValueError(f"only PCG64 streams are recorded, got {msg.bit_generator!r}")
+    return {"bit_generator": "PCG64",
+            "state": {"state": (int(msg.state_high) << 64) | int(msg.state_low),
+                      "inc": (int(msg.increment_high) << 64) | int(msg.increment_low)},
+            "has_uint32": int(bool(msg.has_uint32)), "uinteger": int(msg.uinteger)}
+
+
+def checkpoint(msg: Any) -> Checkpoint:
+    return Checkpoint(
+        rounds_done=int(msg.rounds_done), demonstrations_used=int(msg.demonstrations_used),
+        eta=float(msg.eta), resets_rng=rng_state(msg.resets_rng),
+        method_rng=rng_state(msg.method_rng), memory=memory_entries(msg.memory),
+        method_state=rows(msg.method_state, msg.method_state_width))

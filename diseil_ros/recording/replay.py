@@ -7,6 +7,8 @@ files, so a replay reproduces the live summary exactly.
 """
 from __future__ import annotations
 
+import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 from collections.abc import Callable
@@ -16,8 +18,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from diseil_ros.config import unwrap_ros_parameters, validate_config
-from diseil_ros.core.records import (Fairness, RoundRecord, RoundTimings, RunStart, round_record,
-                                     run_summary)
+from diseil_ros.core.records import (Fairness, RoundRecord, RoundTimings, RunEnd, RunStart,
+                                     round_record, run_summary)
 from diseil_ros.recording import decode
 
 
@@ -90,10 +92,42 @@ class ReadAhead:
         return self._decoded.pop(path) if path in self._decoded else read_bag(path)
 
 
-def summary_from_run(run_dir: str | Path,
-                     read: Callable[[Path], dict[str, list[Any]]] = read_bag) -> dict[str, Any]:
-    """The run's summary (``RunSummary`` as JSON data) from its round bags, each decoded by
-    ``read`` (read_bag, or a ReadAhead that holds some already)."""
+NO_END_RECORD = ("the run has no end record: its coordinator was killed (SIGKILL, out of "
+                 "memory) or the machine stopped")
+
+
+def run_end(run_dir: str | Path, rounds_done: int, budget: int, stopped_early: str | None
+            ) -> RunEnd | None:
+    """How the run ended, from its bags and the end the coordinator wrote in manifest.json:
+    None (the default of ``run_summary``) when its rounds are all there."""
+    if stopped_early or rounds_done >= budget:
+        return None
+    manifest = Path(run_dir) / "manifest.json"
+    try:
+        ended = json.loads(manifest.read_text()).get("ended")
+    except (OSError, ValueError, AttributeError):
+        ended = None
+    if isinstance(ended, dict) and ended.get("status") in ("interrupted", "crashed"):
+        return RunEnd.model_validate(ended)
+    return RunEnd(status="crashed", round=rounds_done + 1, reason=NO_END_RECORD)
+
+
+@dataclass
+class Recorded:
+    """A run as its bags hold it: what it is, and the rounds that finished."""
+
+    start: RunStart
+    rounds: list[RoundRecord]
+    initial_success_rate: float
+    initial_shared_seconds: float
+    elapsed_seconds: float  # when the last bag closed
+    stopped_early: str | None
+
+
+def recorded(run_dir: str | Path,
+             read: Callable[[Path], dict[str, list[Any]]] = read_bag) -> Recorded:
+    """Decode a run's round bags (each by ``read``: read_bag, or a ReadAhead that holds
+    some already) into its start and round records."""
     bags = round_bags(run_dir)
     first = read(bags[0])
     info = _one(first, "/diseil/run_info", bags[0])
@@ -116,5 +150,15 @@ def summary_from_run(run_dir: str | Path,
         fairness=Fairness(d0_sha=info.d0_sha, heldout_sha=info.heldout_sha, expert=info.expert,
                           policy=info.policy),
         config=cfg.model_dump(), versions=dict(zip(info.package_names, info.package_versions)))
-    return run_summary(start, rounds, initial.success_rate, initial_shared,
-                       last_report.run_elapsed_seconds, stopped_early).model_dump(mode="json")
+    return Recorded(start, rounds, initial.success_rate, initial_shared,
+                    last_report.run_elapsed_seconds, stopped_early)
+
+
+def summary_from_run(run_dir: str | Path,
+                     read: Callable[[Path], dict[str, list[Any]]] = read_bag) -> dict[str, Any]:
+    """The run's summary (``RunSummary`` as JSON data) from its round bags."""
+    run = recorded(run_dir, read)
+    return run_summary(run.start, run.rounds, run.initial_success_rate,
+                       run.initial_shared_seconds, run.elapsed_seconds, run.stopped_early,
+                       run_end(run_dir, len(run.rounds), run.start.budget, run.stopped_early)
+                       ).model_dump(mode="json")

@@ -7,12 +7,13 @@ records every round to its bag. Each also serves the round's ``Stages``
 """
 from __future__ import annotations
 
-from typing import Protocol, TypeVar
+from dataclasses import dataclass
+from typing import Generic, Protocol, TypeVar
 
 import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition, Stages
-from diseil_ros.core.records import RoundRecord, RunStart
+from diseil_ros.core.records import Checkpoint, RoundRecord, RunStart
 from diseil_ros.core.types import Start
 from diseil_ros.tasks.base import Task
 
@@ -51,14 +52,34 @@ class Backend(Protocol[DemoT]):
         """Held-out success of the current policy from ``configs``."""
 
     def record_start(self, start: RunStart, d0: list[DemoT], expert_seconds: float,
-                     fit_seconds: float, shared_seconds: float, eta: float,
+                     fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,
                      elapsed: float) -> None:
         """Round 0 is done: D0 collected, the first fit and held-out evaluation."""
 
     def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: DemoT,
-                     eta_after: float, demonstrations_used: int, elapsed: float) -> None:
-        """A round is done (its bag is written here, for the graph)."""
+                     checkpoint: Checkpoint, elapsed: float) -> None:
+        """A round is done (its bag is written here, for the graph); ``checkpoint`` holds
+        eta after the refit and the demonstrations used."""
 
     def record_stop(self, round_index: int, demonstrations_used: int, eta: float,
                     reason: str, elapsed: float) -> None:
         """The loop stopped in this round without a demonstration."""
+
+
+class RoundLost(RuntimeError):
+    """The round in progress cannot finish (a node it needed died) and the backend has
+    recovered (the node restarted): the loop runs the round again from its start, with D,
+    the seed streams and the memory as they were when it began."""
+
+
+@dataclass
+class Resume(Generic[DemoT]):
+    """A run read back from its bags, to continue (``runner.loop.run_loop``)."""
+
+    start: RunStart
+    rounds: list[RoundRecord]  # the rounds that finished, in order
+    initial_success_rate: float
+    initial_shared_seconds: float
+    elapsed_seconds: float  # the run's wall time when its last finished round closed
+    checkpoint: Checkpoint  # what the last finished round carried into the next
+    demos: list[DemoT]  # D: D0, then one demonstration per finished round

@@ -11,13 +11,14 @@ import numpy as np
 from diseil_ros.acquisition.base import Acquisition, Stages, WatchResult
 from diseil_ros.acquisition.dataset import Dataset, fit_policy
 from diseil_ros.acquisition.perceive import (allocate_round, make_prescriber, make_verifier,
-                                             new_memory, perceive, prescription_request)
+                                             perceive, prescription_request)
 from diseil_ros.acquisition.registry import make_watch
 from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome, run_watched, success_rate
 from diseil_ros.acquisition.watch import PolicySide
 from diseil_ros.config import RunConfig
 from diseil_ros.core.prescribe import Candidate, Prescriber, Prescription, Rejected, prescribe
-from diseil_ros.core.records import CallCost, RoundRecord, RunStart
+from diseil_ros.core.prioritize import ClusterMemory
+from diseil_ros.core.records import CallCost, Checkpoint, RoundRecord, RunStart
 from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.policies import make_task_policy
 from diseil_ros.runner.loop import needs_cameras
@@ -41,7 +42,6 @@ class InProcess:
         self.obs_kind = cfg.obs
         self.policy = make_task_policy(self.task, cfg.obs, cfg)
         self.data = Dataset()
-        self.memory = new_memory(cfg)
         self.prescriber: Prescriber | None = None
         self.stack: ReasoningStack | None = None
         self.watch = make_watch(cfg)
@@ -72,12 +72,12 @@ class InProcess:
         return success_rate(self.task, self.policy, self.obs_kind, configs)
 
     def record_start(self, start: RunStart, d0: list[ExpertTrajectory], expert_seconds: float,
-                     fit_seconds: float, shared_seconds: float, eta: float,
+                     fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,
                      elapsed: float) -> None:
         pass
 
     def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: ExpertTrajectory,
-                     eta_after: float, demonstrations_used: int, elapsed: float) -> None:
+                     checkpoint: Checkpoint, elapsed: float) -> None:
         pass
 
     def record_stop(self, round_index: int, demonstrations_used: int, eta: float,
@@ -95,8 +95,9 @@ class InProcess:
         timings["method_seconds"] += time.perf_counter() - t1
         return failures
 
-    def allocate(self, round_index: int, failures: list[Failure]) -> Allocation:
-        return allocate_round(self.cfg, failures, self.memory, round_index)
+    def allocate(self, round_index: int, failures: list[Failure],
+                 memory: ClusterMemory) -> Allocation:
+        return allocate_round(self.cfg, failures, memory, round_index)
 
     def _solves(self, candidate: Candidate) -> bool:
         try:

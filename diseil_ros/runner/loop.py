@@ -8,6 +8,7 @@ finds nothing to correct in a round, and says why.
 """
 from __future__ import annotations
 
+import copy
 import hashlib
 import platform
 import sys
@@ -17,15 +18,16 @@ from typing import Any
 
 import numpy as np
 
-from diseil_ros.acquisition.base import RoundContext
-from diseil_ros.acquisition.perceive import policy_class_name
+from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
+from diseil_ros.acquisition.perceive import new_memory, policy_class_name
 from diseil_ros.acquisition.registry import effective_config, make_method
 from diseil_ros.config import RunConfig
 from diseil_ros.core.budget import DemonstrationBudget
-from diseil_ros.core.records import (Fairness, RoundRecord, RoundTimings, RunStart, RunSummary,
-                                     round_record, run_summary)
+from diseil_ros.core.prioritize import ClusterMemory
+from diseil_ros.core.records import (Checkpoint, Fairness, RoundRecord, RoundTimings, RunStart,
+                                     RunSummary, round_record, run_summary)
 from diseil_ros.core.types import Start
-from diseil_ros.runner.backend import Backend
+from diseil_ros.runner.backend import Backend, Resume, RoundLost
 from diseil_ros.runner.seeds import SeedStreams
 
 
@@ -58,8 +60,10 @@ def new_run_id(cfg: RunConfig) -> str:
 
 
 def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
-             progress: bool = False) -> RunSummary:
-    """Run Algorithm 1 for ``cfg.method`` over ``backend``; the run's summary."""
+             progress: bool = False, resume: Resume[Any] | None = None) -> RunSummary:
+    """Run Algorithm 1 for ``cfg.method`` over ``backend``; the run's summary. With
+    ``resume`` (a run read back from its bags) it continues that run after its last
+    finished round, as if it had never stopped."""
     wall0 = time.perf_counter()
     cfg = effective_config(cfg)
     task = backend.task
@@ -67,19 +71,64 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
         raise ValueError(f"task {cfg.task} has no {cfg.obs!r} observations")
     excluded = {tuple(c) for c in task.heldout_configs()}  # all of them, whatever the limit
     heldout = task.heldout_configs()[:cfg.heldout_limit]
-    streams = SeedStreams(cfg.seed)
-    method = make_method(cfg)
+    run = _Run(cfg, SeedStreams(cfg.seed), make_method(cfg), new_memory(cfg))
 
     def sample_resets(n: int) -> np.ndarray:
-        return task.sample_configs(streams.resets, n, exclude=excluded)
+        return task.sample_configs(run.streams.resets, n, exclude=excluded)
 
-    # round 0: D0, the first fit, the initial held-out evaluation
-    d0_configs = task.sample_configs(streams.d0, cfg.d0_size, exclude=excluded)
+    if resume is None:
+        start, initial, initial_shared, eta = _round_zero(cfg, backend, run, heldout, excluded,
+                                                          run_id, wall0)
+        rounds: list[RoundRecord] = []
+        elapsed0 = 0.0
+    else:
+        start, rounds = resume.start, list(resume.rounds)
+        initial, initial_shared = resume.initial_success_rate, resume.initial_shared_seconds
+        eta = run.resume(backend, resume)
+        elapsed0 = resume.elapsed_seconds
+
+    budget = DemonstrationBudget(cfg.budget, [r.expert_steps for r in rounds])
+    stopped_early: str | None = None
+    bar = _progress(cfg, progress, budget.used)
+    while not budget.exhausted:
+        round_index = len(rounds) + 1
+        ctx = RoundContext(round_index, eta, run.streams.policy_seed(round_index - 1),
+                           backend.stages, sample_resets, run.streams.method,
+                           cfg.rollouts_per_round, run.memory)
+        done = run.round(backend, ctx, budget, heldout)
+        if done is None:
+            stopped_early = f"round {round_index}: {run.method.stop_reason}"
+            backend.record_stop(round_index, budget.used, eta, stopped_early,
+                                elapsed0 + time.perf_counter() - wall0)
+            break
+        record, acquisition, demo, eta_after = done
+        budget.spend(demo.expert_steps)
+        rounds.append(record)
+        backend.record_round(record, acquisition, demo,
+                             run.checkpoint(round_index, budget.used, eta_after),
+                             elapsed0 + time.perf_counter() - wall0)
+        eta = eta_after
+        if bar is not None:
+            bar.set_postfix(sr=f"{record.success_rate:.3f}", failures=record.n_failures)
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return run_summary(start, rounds, initial, initial_shared,
+                       elapsed0 + time.perf_counter() - wall0, stopped_early)
+
+
+def _round_zero(cfg: RunConfig, backend: Backend[Any], run: _Run, heldout: np.ndarray,
+                excluded: set[tuple[float, ...]], run_id: str | None, wall0: float
+                ) -> tuple[RunStart, float, float, float]:
+    """D0, the first fit, the initial held-out evaluation; (start, initial success,
+    its shared seconds, eta)."""
+    task = backend.task
+    d0_configs = task.sample_configs(run.streams.d0, cfg.d0_size, exclude=excluded)
     t0 = time.perf_counter()
-    d0 = [backend.demonstrate(0, Start(np.asarray(c, float))) for c in d0_configs]
+    run.dataset = [backend.demonstrate(0, Start(np.asarray(c, float))) for c in d0_configs]
     expert_seconds = time.perf_counter() - t0
     t_shared = time.perf_counter()
-    eta, fit_seconds = backend.fit(streams.policy_seed(0), d0, new_dataset=True)
+    eta, fit_seconds = backend.fit(run.streams.policy_seed(0), run.dataset, new_dataset=True)
     initial = backend.evaluate(0, heldout)
     initial_shared = time.perf_counter() - t_shared
     start = RunStart(
@@ -89,57 +138,112 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
                           expert=f"{cfg.task}:{type(task).__name__}.expert_actions",
                           policy=policy_class_name(task, cfg.obs)),
         config=cfg.model_dump(), versions=package_versions())
-    backend.record_start(start, d0, expert_seconds, fit_seconds, initial_shared, eta,
-                         time.perf_counter() - wall0)
+    backend.record_start(start, list(run.dataset), expert_seconds, fit_seconds, initial_shared,
+                         run.checkpoint(0, 0, eta), time.perf_counter() - wall0)
+    return start, initial, initial_shared, eta
 
-    budget = DemonstrationBudget(cfg.budget)
-    rounds: list[RoundRecord] = []
-    stopped_early: str | None = None
-    bar = _progress(cfg, progress)
-    round_index = 0
-    while not budget.exhausted:
-        round_index += 1
-        ctx = RoundContext(round_index, eta, streams.policy_seed(round_index - 1),
-                           backend.stages, sample_resets, streams.method, cfg.rollouts_per_round)
-        acquisition = method.acquire(ctx)
+
+class _Run:
+    """What the loop carries from round to round: D, the seed streams, the cluster memory,
+    the method's own state; a round that is lost (``RoundLost``) starts again from it."""
+
+    def __init__(self, cfg: RunConfig, streams: SeedStreams, method: AcquisitionMethod,
+                 memory: ClusterMemory) -> None:
+        self.cfg, self.streams, self.method, self.memory = cfg, streams, method, memory
+        self.dataset: list[Any] = []
+        self.answered: dict[bytes, Any] = {}  # the expert's answers of a round run again
+
+    def checkpoint(self, rounds_done: int, demonstrations_used: int, eta: float) -> Checkpoint:
+        resets, method = self.streams.state()
+        return Checkpoint(rounds_done=rounds_done, demonstrations_used=demonstrations_used,
+                          eta=eta, resets_rng=copy.deepcopy(resets), method_rng=copy.deepcopy(method),
+                          memory=list(self.memory.entries), method_state=self.method.state())
+
+    def restore(self, c: Checkpoint) -> None:
+        self.streams.restore(copy.deepcopy(c.resets_rng), copy.deepcopy(c.method_rng))
+        self.memory.entries = list(c.memory)
+        self.method.restore(c.method_state)
+
+    def resume(self, backend: Backend[Any], resume: Resume[Any]) -> float:
+        """Restore the state of ``resume``'s last finished round and refit its policy on D;
+        eta (as the run recorded it)."""
+        c = resume.checkpoint
+        self.restore(c)
+        self.dataset = list(resume.demos)
+        eta, _ = backend.fit(self.streams.policy_seed(c.rounds_done), self.dataset,
+                             new_dataset=True)
+        if not np.isclose(eta, c.eta, rtol=1e-9, atol=1e-12):
+            raise RuntimeError(
+                f"resume: refitting the policy on D gives eta {eta!r}, the run recorded {c.eta!r}; "
+                "the fit does not reproduce here (another torch build or thread count?), so "
+                "the resumed run would not decide as the original")
+        return c.eta
+
+    def round(self, backend: Backend[Any], ctx: RoundContext, budget: DemonstrationBudget,
+              heldout: np.ndarray) -> tuple[RoundRecord, Acquisition, Any, float] | None:
+        """One round, run again from its start while the backend loses it to a node that
+        died and was restarted; None when the method stops."""
+        begin = self.checkpoint(ctx.round_index - 1, budget.used, ctx.eta)
+        while True:
+            try:
+                return self._round(backend, ctx, heldout)
+            except RoundLost:
+                self.restore(begin)
+                while True:  # the refit may be lost too, if a node dies again meanwhile
+                    try:
+                        backend.fit(ctx.fit_seed, self.dataset, new_dataset=True)
+                        break
+                    except RoundLost:
+                        continue
+
+    def _round(self, backend: Backend[Any], ctx: RoundContext, heldout: np.ndarray
+               ) -> tuple[RoundRecord, Acquisition, Any, float] | None:
+        acquisition = self.method.acquire(ctx)
         if acquisition is None:
-            stopped_early = f"round {round_index}: {method.stop_reason}"
-            backend.record_stop(round_index, budget.used, eta, stopped_early,
-                                time.perf_counter() - wall0)
-            break
+            return None
         t_expert = time.perf_counter()
-        if acquisition.labelled_states is not None:
-            demo = backend.label_states(round_index, acquisition.labelled_states)
-        else:
-            demo = backend.demonstrate(round_index, acquisition.start)
+        demo = self._demonstrate(backend, ctx.round_index, acquisition)
         goodness = backend.goodness(demo)
-        budget.spend(demo.expert_steps)
         expert_seconds = time.perf_counter() - t_expert
 
         t_shared = time.perf_counter()
-        eta_after, fit_seconds = backend.fit(streams.policy_seed(round_index), [demo])
-        success = backend.evaluate(round_index, heldout)
+        eta_after, fit_seconds = backend.fit(self.streams.policy_seed(ctx.round_index), [demo])
+        self.dataset.append(demo)
+        try:
+            success = backend.evaluate(ctx.round_index, heldout)
+        except RoundLost:
+            self.dataset.pop()
+            raise
         shared = time.perf_counter() - t_shared
         timings = RoundTimings(shared_seconds=shared, fit_seconds=fit_seconds,
                                expert_seconds=expert_seconds,
                                rollout_seconds=acquisition.timings.get("rollout_seconds", 0.0),
                                method_seconds=acquisition.timings.get("method_seconds", 0.0))
-        record = round_record(round_index, acquisition.prescription, eta=eta, goodness=goodness,
-                              expert_steps=demo.expert_steps, expert_success=demo.success,
-                              success_rate=success, timings=timings,
-                              failures=acquisition.failures, allocation=acquisition.allocation,
-                              calls=acquisition.calls, query=acquisition.query)
-        rounds.append(record)
-        backend.record_round(record, acquisition, demo, eta_after, budget.used,
-                             time.perf_counter() - wall0)
-        eta = eta_after
-        if bar is not None:
-            bar.set_postfix(sr=f"{success:.3f}", failures=record.n_failures)
-            bar.update(1)
-    if bar is not None:
-        bar.close()
-    return run_summary(start, rounds, initial, initial_shared, time.perf_counter() - wall0,
-                       stopped_early)
+        record = round_record(ctx.round_index, acquisition.prescription, eta=ctx.eta,
+                              goodness=goodness, expert_steps=demo.expert_steps,
+                              expert_success=demo.success, success_rate=success,
+                              timings=timings, failures=acquisition.failures,
+                              allocation=acquisition.allocation, calls=acquisition.calls,
+                              query=acquisition.query)
+        self.answered.clear()
+        return record, acquisition, demo, eta_after
+
+    def _demonstrate(self, backend: Backend[Any], round_index: int,
+                     acquisition: Acquisition) -> Any:
+        """The expert's answer; one already given in an attempt of this round that was
+        lost is reused, so the expert is never asked twice for the same start."""
+        if acquisition.labelled_states is not None:
+            key = b"states" + np.ascontiguousarray(acquisition.labelled_states, float).tobytes()
+        else:
+            s = acquisition.start
+            key = b"start" + b"|".join(np.ascontiguousarray(v, float).tobytes() for v in (
+                s.config, s.anchor_state if s.anchor_state is not None else [], [s.anchor_step]))
+        if key not in self.answered:
+            self.answered[key] = (
+                backend.label_states(round_index, acquisition.labelled_states)
+                if acquisition.labelled_states is not None
+                else backend.demonstrate(round_index, acquisition.start))
+        return self.answered[key]
 
 
 def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
@@ -149,10 +253,10 @@ def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
     return run_loop(cfg, InProcess(effective_config(cfg)), progress=progress).model_dump(mode="json")
 
 
-def _progress(cfg: RunConfig, enabled: bool) -> Any:
+def _progress(cfg: RunConfig, enabled: bool, done: int = 0) -> Any:
     if not enabled:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=cfg.budget, desc=f"{cfg.task}/{cfg.obs}/{cfg.method} seed {cfg.seed}",
+    return tqdm(total=cfg.budget, initial=done, desc=f"{cfg.task}/{cfg.obs}/{cfg.method} seed {cfg.seed}",
                 unit="demo", file=sys.stderr, leave=False)

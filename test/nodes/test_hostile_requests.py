@@ -97,7 +97,7 @@ def _round(node):
                               start_config=list(map(float, GOOD)), episode_length=2)
                 for i in range(3)]
     modes = call(_client(node, Partition, topics.PARTITION),
-                 Partition.Request(run_id="hostile", round_index=1, failures=failures), 30)
+                 Partition.Request(round_index=1, failures=failures), 30)
     assert modes.ok
     return failures, modes.mode_set
 

@@ -156,14 +156,14 @@ def test_clusterer_and_prescriber_reject_malformed_records(graph):
     node, children = graph
     partition = _client(node, Partition, topics.PARTITION)
     bad = FailureRecord(episode_id=1, t_star=5, descriptor=[0.0] * 6, loss_trace=[0.1, 0.2])
-    res = call(partition, Partition.Request(run_id="t", round_index=1, failures=[bad]), 30)
+    res = call(partition, Partition.Request(round_index=1, failures=[bad]), 30)
     assert not res.ok and "t*=5" in res.message
-    res = call(partition, Partition.Request(run_id="t", round_index=1, failures=[]), 30)
+    res = call(partition, Partition.Request(round_index=1, failures=[]), 30)
     assert not res.ok
     good = [FailureRecord(episode_id=i, t_star=0, descriptor=[float(i)] * 6, loss_trace=[0.5, 0.1],
                           anchor_state=[0.0, 0.0, 0.0, *map(float, GOOD)],
                           start_config=list(map(float, GOOD)), episode_length=2) for i in range(3)]
-    modes = call(partition, Partition.Request(run_id="t", round_index=1, failures=good), 30)
+    modes = call(partition, Partition.Request(round_index=1, failures=good), 30)
     assert modes.ok and modes.mode_set.k == 3 and not modes.mode_set.clustered
     prescribe = _client(node, Prescribe, topics.PRESCRIBE)
     res = call(prescribe, Prescribe.Request(round_index=1, mode_set=ModeSet(), failures=good), 30)

@@ -36,3 +36,9 @@ def probe_until_answered(client: Any, deadline: float,
         elif time.monotonic() > deadline:
             return False
     return True
+
+
+def forget_answered() -> None:
+    """Probe every client again before its next call: a server was restarted, and its
+    ghost (or the new server, not yet matched) may look ready."""
+    _answered_clients.clear()
