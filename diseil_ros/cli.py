@@ -71,7 +71,8 @@ def writable_run_dir(out: Path) -> Path:
     if not os.access(out, os.W_OK | os.X_OK):
         raise ConfigError(f"--out {out} is not writable")
     if (out / "summary.json").exists() or any(out.glob("round_*")):
-        raise ConfigError(f"{out} already holds a run; choose a new output folder")
+        raise ConfigError(f"{out} already holds a run; choose a new output folder, or continue "
+                          f"that run with: diseil run --resume {out}")
     return out
 
 

@@ -81,7 +81,9 @@ class Manifest:
             self.data["nodes_started_by"] = "fork" if children.forked else "exec"
         known = {(r["node"], r["at"], r["pid"]) for r in self.data["restarts"]}
         self.data["restarts"] += [r for r in restarts if (r["node"], r["at"], r["pid"]) not in known]
-        self.path.write_text(json.dumps(self.data, indent=2) + "\n")
+        staged = self.path.with_name(".manifest.json.tmp")  # readers never see half a file
+        staged.write_text(json.dumps(self.data, indent=2) + "\n")
+        os.replace(staged, self.path)
 
     def end(self, status: str, round_index: int, reason: str | None) -> None:
         self.data["ended"] = {"status": status, "round": round_index, "reason": reason}

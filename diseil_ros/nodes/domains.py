@@ -69,6 +69,13 @@ def claim(domain: int) -> bool:
     return True
 
 
+def release(domain: int) -> None:
+    """Give back a domain this process claimed (it is given back at exit anyway)."""
+    fd = _held.pop(domain, None)
+    if fd is not None:
+        os.close(fd)
+
+
 def pick_domain_id() -> int:
     """This run's ROS domain: ``ROS_DOMAIN_ID`` when it is set (the user's choice, not
     checked), else a free one, which is then set for this process and its children."""

@@ -12,9 +12,9 @@ import itertools
 from rclpy.node import Node
 
 from diseil_ros.msg import ActionBatch, ObservationBatch
-from diseil_ros.nodes import topics
+from diseil_ros.nodes import topics, validate
 from diseil_ros.nodes.convert import f64_field
-from diseil_ros.recording.decode import f64, rows, start
+from diseil_ros.recording.decode import f64, rows
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
 from diseil_ros.nodes.params import declare_run_config
@@ -67,7 +67,7 @@ class ExpertRelay(Node):
                 rollout.anchor_length, rollout.anchors = states.shape[1], states.ravel().tolist()
                 rollout.max_steps = 1
             else:
-                begin = start(req.start)
+                begin = validate.start(req.start, self.task)
                 if begin.anchor_state is not None:
                     anchor = f64(begin.anchor_state)
                     rollout.anchor_length, rollout.anchors = len(anchor), anchor.tolist()

@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from diseil_ros.core.types import Allocation, Failure
+from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.core.prioritize import MemoryEntry
 from diseil_ros.recording.decode import allocation, failure, trajectory
-from diseil_ros.recording.decode import memory_entries as memory_entries_of
+from diseil_ros.recording.decode import memory_entries as memory_entries_of, start as start_of
 from diseil_ros.tasks.base import ExpertTrajectory, Task
 
 MAX_WAIT_S = 600.0
@@ -68,8 +68,13 @@ def demonstration(msg: Any, task: Task[Any], obs_kind: str) -> ExpertTrajectory:
     if traj.observations.shape != shape:
         raise ValueError(f"demonstration observations have shape {traj.observations.shape}; "
                          f"{task.name} {obs_kind} observations of {msg.length} steps are {shape}")
-    if traj.observations.dtype.kind == "f" and not np.all(np.isfinite(traj.observations)):
-        raise ValueError("demonstration.state holds values that are not finite")
+    if traj.observations.dtype.kind == "f":
+        if not np.all(np.isfinite(traj.observations)):
+            raise ValueError("demonstration.state holds values that are not finite")
+        bound = task.state_observation_bound
+        if np.any(np.abs(traj.observations) > bound):
+            raise ValueError(f"demonstration.state holds values beyond +-{bound:g}, outside "
+                             f"{task.name}'s observations")
     return traj
 
 
@@ -130,3 +135,26 @@ def memory_entries(msgs: Sequence[Any], round_index: int) -> list[MemoryEntry]:
             raise ValueError(f"memory[{i}] is from round {e.round_index}, not before round "
                              f"{round_index}")
     return entries
+
+
+def start(msg: Any, task: Task[Any]) -> Start:
+    """A Start the task can begin from, consistent with itself: a configuration the task
+    takes, or an anchored state it restores whose step is ``anchor_step``."""
+    begin = start_of(msg)
+    if msg.from_anchor:
+        anchor = np.asarray(begin.anchor_state, float)
+        if not len(anchor) or not np.all(np.isfinite(anchor)):
+            raise ValueError("start.anchor_state must be a finite anchored state")
+        state = task.restore(anchor)  # InvalidConfiguration (a ValueError) names the check
+        if int(state.t[0]) != begin.anchor_step:
+            raise ValueError(f"start.anchor_step {begin.anchor_step} differs from the step "
+                             f"{int(state.t[0])} the anchored state holds")
+        if len(begin.config) and not np.array_equal(task.configs_of(state)[0], begin.config):
+            raise ValueError("start.config differs from the configuration of start.anchor_state")
+        return begin
+    if len(msg.anchor_state) or msg.anchor_step:
+        raise ValueError("start.anchor_state and start.anchor_step are for from_anchor starts only")
+    if not np.all(np.isfinite(begin.config)):
+        raise ValueError("start.config is not finite")
+    task.validate(begin.config)
+    return begin

@@ -84,6 +84,10 @@ class Task(ABC, Generic[StateT]):
         @property
         def action_dim(self) -> int: ...
 
+    state_observation_bound: float = 1e6
+    """No component of a state observation of this task exceeds this magnitude: a
+    demonstration that holds one did not come from it (and would swamp the fit)."""
+
     @property
     def expert_step_limit(self) -> int:
         """The most steps one expert demonstration may take."""

@@ -43,6 +43,7 @@ class GridState(TaskState):
 class GridWorld(Task[GridState]):
     name = "gridworld"
     n_actions = 4
+    state_observation_bound = 1.0  # occupancy planes
 
     def __init__(self, store: ConstraintStore, cell_pixels: int = 3) -> None:
         super().__init__(store)
@@ -178,8 +179,10 @@ class GridWorld(Task[GridState]):
         obstacles = layout[:, 4:].reshape(b, self.n_obstacles, 2)
         inside = ((agent >= 0) & (agent < [self.rows, self.cols])).all(axis=1)
         blocked = (agent[:, None, :] == obstacles).all(axis=2).any(axis=1)
-        if not inside.all() or blocked.any() or (t < 0).any():
-            raise InvalidConfiguration("an anchor's agent must stand on a free in-grid cell at t >= 0")
+        if not inside.all() or blocked.any():
+            raise InvalidConfiguration("an anchor's agent must stand on a free in-grid cell")
+        if (t < 0).any() or (t >= self.horizon).any():
+            raise InvalidConfiguration(f"an anchor's step must be in [0, {self.horizon})")
         at_goal = (agent == layout[:, 2:4]).all(axis=1)
         if at_goal.any():
             raise InvalidConfiguration("an anchor's agent is already on the goal")

@@ -86,6 +86,10 @@ def test_sim_bridge_refuses_episode_ids_past_uint32(graph):  # noqa: F811
                                         first_episode_id=2**32 - 1, config_length=10,
                                         configs=[float(v) for v in GOOD] * 2), 30)
     assert not res.ok and "overflow" in res.message
+    res = call(rollout, Rollout.Request(rollout_id=12, purpose="heldout", controller="policy",
+                                        anchor_length=13, anchors=[0.0, 0.0, 1e6, *map(float, GOOD)]),
+               30)
+    assert not res.ok and "step must be in" in res.message
     assert children.dead() is None
 
 
@@ -135,4 +139,27 @@ def test_the_prescriber_refuses_malformed_rounds(graph):  # noqa: F811
         assert not res.ok and field in res.message, (field, res.message)
     good = call(prescribe, Prescribe.Request(round_index=1, mode_set=modes, failures=failures), 60)
     assert good.ok and good.prescription.kind in ("SELECT", "FALLBACK")
+    assert children.dead() is None
+
+
+def test_the_clusterer_takes_the_memory_it_is_sent_and_refuses_a_bad_one(graph):  # noqa: F811
+    from diseil_ros.msg import MemoryEntry
+    from diseil_ros.srv import Partition
+
+    node, children = graph
+    failures, _ = _round(node)
+    partition = _client(node, Partition, topics.PARTITION)
+    first = call(partition, Partition.Request(round_index=1, failures=failures), 30)
+    assert first.ok and len(first.memory) == 1 and first.memory[0].round_index == 1
+    again = call(partition, Partition.Request(round_index=1, failures=failures), 30)
+    assert len(again.memory) == 1  # stateless: the same request, the same answer
+    second = call(partition, Partition.Request(round_index=2, failures=failures,
+                                               memory=first.memory), 30)
+    assert second.ok and [m.round_index for m in second.memory] == [1, 2]
+    for entry, field in ((MemoryEntry(centroid=[NAN] * 6, mean_peak_loss=1.0, round_index=0),
+                          "not finite"),
+                         (MemoryEntry(centroid=[0.0] * 6, mean_peak_loss=1.0, round_index=5),
+                          "not before round")):
+        res = call(partition, Partition.Request(round_index=2, failures=failures, memory=[entry]), 30)
+        assert not res.ok and field in res.message, res.message
     assert children.dead() is None

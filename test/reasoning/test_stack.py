@@ -68,6 +68,12 @@ def behaviours(ids: list[int]):
         st.just(reply("")),
         st.just(reply("SELECT ep1", finish_reason="length")),
         st.text(max_size=80).map(reply),
+        st.sampled_from([  # hostile replies (issue 19): each a rejected attempt, never a crash
+            "[" * 1000 + "]" * 1000, '{"root_cause": "x", "root_cause": "y"}',
+            f"SELECT ep{ids[0]}\ud800\nCONFIDENCE: 50 - lone surrogate",
+            "SELECT ep" + "9" * 5000 + "\nCONFIDENCE: 50 - long id",
+            f"SELECT ep{ids[0]}\nCONFIDENCE: " + "7" * 5000, "SELECT ep\u0663\nCONFIDENCE: \u0665\u0660",
+            "\x00\x1b[2J" * 50, "x" * 200_000]).map(reply),
         st.just(timeout()),
         st.just(http_error(500)),
     )

@@ -61,6 +61,9 @@ def test_restore_rejects_bad_anchors(gridworld):
         gridworld.restore([1, 1, 0, *LAYOUT])  # standing on an obstacle
     with pytest.raises(InvalidConfiguration, match="13 values"):
         gridworld.restore([1, 1, 0])
+    for t in (10**6, gridworld.horizon, -1):  # an anchor past the horizon is no episode
+        with pytest.raises(InvalidConfiguration, match="step must be in"):
+            gridworld.restore([0, 0, t, *LAYOUT])
 
 
 def test_expert_solves_every_heldout_start_on_a_shortest_path(gridworld):
