@@ -236,6 +236,7 @@ class CoordinatorNode:
                 "out": node.declare_parameter("out", "").value,
                 "attach": node.declare_parameter("attach", False).value,
                 "run_id": node.declare_parameter("run_id", "").value,
+                "resume": node.declare_parameter("resume", False).value,
                 "service_timeout_s": node.declare_parameter("service_timeout_s", 120.0).value,
                 "startup_timeout_s": node.declare_parameter("startup_timeout_s", 60.0).value,
             }
@@ -253,8 +254,9 @@ USAGE = """usage: coordinator [--help] --ros-args [-p NAME:=VALUE ...] [--params
 
 Runs Algorithm 1 through the node graph. Parameters: every run-config field (task, obs,
 method, budget, seed, policy.*, ...: config/<task>.yaml), and out (the run folder, default
-bags/<run_id>), attach (use nodes already running on this ROS domain), run_id,
-service_timeout_s, startup_timeout_s. Example:
+bags/<run_id>), attach (use nodes already running on this ROS domain), resume (continue
+the crashed or interrupted run in out from its bags), run_id, service_timeout_s,
+startup_timeout_s. Example:
 
     coordinator --ros-args -p task:=gridworld -p obs:=state -p budget:=3 -p seed:=0 -p out:=DIR
 """
@@ -277,7 +279,8 @@ def main(args: list[str] | None = None) -> int:
         out = Path(extra["out"]) if extra["out"] else default_run_dir(cfg)
         summary = run_graph(cfg, out, attach=extra["attach"], run_id=extra["run_id"] or None,
                             timeout=extra["service_timeout_s"],
-                            startup_timeout=extra["startup_timeout_s"], args=argv)
+                            startup_timeout=extra["startup_timeout_s"], args=argv,
+                            resume=extra["resume"])
     except KeyboardInterrupt:
         print("coordinator: interrupted; every node was stopped", file=sys.stderr)
         return 130

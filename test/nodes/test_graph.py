@@ -162,17 +162,25 @@ def test_ctrl_c_mid_round_stops_every_node(tmp_path, domain):
     _completed_rounds_open(out)
 
 
-def test_a_killed_node_stops_the_run_with_a_clear_message(tmp_path, domain):
+def test_a_node_that_keeps_dying_stops_the_run_with_a_clear_message(tmp_path, domain):
+    """A dead node is restarted (test_recovery); one killed a fourth time stops the run."""
+    import os
+
+    from diseil_ros.nodes.restarts import MAX_RESTARTS
+
     out = tmp_path / "killed"
     proc = _start_long_run(out, domain)
     _wait_for_round_1(proc, out)
-    manifest = json.loads((out / "manifest.json").read_text())
-    import os
-
-    os.kill(manifest["nodes"]["policy"], signal.SIGKILL)
+    for _ in range(MAX_RESTARTS + 1):
+        pid = json.loads((out / "manifest.json").read_text())["nodes"]["policy"]
+        os.kill(pid, signal.SIGKILL)
+        wait_for(lambda p=pid: proc.poll() is not None or
+                 json.loads((out / "manifest.json").read_text())["nodes"]["policy"] != p, 120,
+                 "the policy node's restart")
     proc.wait(timeout=120)
     err = _run_log(out)
     assert proc.returncode == 2 and "node policy" in err and "exited with code -9" in err
+    assert f"restarted {MAX_RESTARTS} times" in err and f"--resume {out}" in err
     assert not our_node_processes(domain) and not our_shm_files(domain)
     _completed_rounds_open(out)
 
