@@ -102,7 +102,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="use nodes already running on this ROS domain instead of starting them")
     run.add_argument("--resume", type=Path, default=None, metavar="DIR",
                      help="continue the interrupted or crashed run in DIR from its bags, with "
-                          "its own config and seed (every other option is ignored)")
+                          "its own config and seed, the way it was run (graph or in process)")
 
     replay = sub.add_parser("replay", help="rebuild a run's summary.json from its bags alone")
     replay.add_argument("run_dir", type=Path)
@@ -154,12 +154,10 @@ def _run(args: argparse.Namespace) -> int:
     cfg = load_config(args.config, task=args.task,
                       overrides=_overrides(args, ["obs", "method", "budget", "seed"]))
     out = writable_run_dir(Path(args.out or default_run_dir(cfg)))
-    if args.in_process:
-        from diseil_ros.runner.loop import run_in_process  # torch: not for the graph's coordinator
-        from diseil_ros.runner.summary import write_summary
+    if args.in_process:  # torch: not for the graph's coordinator
+        from diseil_ros.nodes.in_process_run import run_in_process_recorded
 
-        summary = run_in_process(cfg, progress=not args.no_progress)
-        write_summary(summary, out)
+        summary = run_in_process_recorded(cfg, out, progress=not args.no_progress)
     else:
         from diseil_ros.nodes.coordinator import run_graph
 
@@ -169,16 +167,25 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _resume(args: argparse.Namespace) -> int:
-    from diseil_ros.nodes.coordinator import run_graph
+    """Continue a run the way it was run: in process when its manifest says so (or with
+    --in-process), through the graph otherwise."""
+    out = args.resume
+    if not out.is_dir():
+        raise ConfigError(f"--resume {out}: no such run folder")
+    try:
+        started_by = json.loads((out / "manifest.json").read_text()).get("nodes_started_by")
+    except (OSError, ValueError, AttributeError):
+        started_by = None
+    cfg = load_config(args.config, task=args.task)
+    if args.in_process or started_by == "in-process":
+        from diseil_ros.nodes.in_process_run import run_in_process_recorded
 
-    if args.in_process:
-        raise ConfigError("--resume continues a run from its round bags, which only the graph "
-                          "writes; an --in-process run keeps only its summary.json")
-    if not args.resume.is_dir():
-        raise ConfigError(f"--resume {args.resume}: no such run folder")
-    summary = run_graph(load_config(args.config, task=args.task), args.resume, attach=args.attach,
-                        resume=True)
-    _print_result(summary, args.resume)
+        summary = run_in_process_recorded(cfg, out, resume=True, progress=not args.no_progress)
+    else:
+        from diseil_ros.nodes.coordinator import run_graph
+
+        summary = run_graph(cfg, out, attach=args.attach, resume=True)
+    _print_result(summary, out)
     return 0
 
 

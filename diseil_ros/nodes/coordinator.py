@@ -10,12 +10,9 @@ and stops every child on completion, on Ctrl-C, or when one of them dies. With
 """
 from __future__ import annotations
 
-import json
 import os
 import sys
-import time
 from pathlib import Path
-from collections.abc import Sequence
 from typing import Any
 
 import yaml
@@ -26,6 +23,8 @@ from diseil_ros.nodes.children import Children
 from diseil_ros.nodes.workarounds.fork import can_fork, read_in_child
 from diseil_ros.nodes.services import PeerDied, RunFailed, ServiceTimeout
 from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, read_to_resume,
+                                         resumption, write_partial_summary)
 from diseil_ros.nodes.workarounds.discovery import ros_environment
 from diseil_ros.nodes.lifecycle import spinning_node
 from diseil_ros.nodes.workarounds.shm import clean_orphaned_segments
@@ -50,50 +49,6 @@ def pick_domain_id() -> None:
               file=sys.stderr)
 
 
-class Manifest:
-    """DIR/manifest.json: what was run, by which processes, every node restart, every
-    resume, and how the run ended (read back by ``diseil replay``)."""
-
-    def __init__(self, out: Path, cfg: RunConfig, run_id: str, attach: bool,
-                 resumed_at: int | None) -> None:
-        from diseil_ros.runner.loop import package_versions
-
-        self.path = out / "manifest.json"
-        earlier: dict[str, Any] = {}
-        if resumed_at is not None and self.path.exists():
-            earlier = json.loads(self.path.read_text())
-        self.data: dict[str, Any] = {
-            "run_id": run_id, "created": earlier.get("created", _now()),
-            "config": cfg.model_dump(), "seed": cfg.seed, "attach": attach,
-            "ros_domain_id": os.environ.get("ROS_DOMAIN_ID"), "nodes": {},
-            "nodes_started_by": "attach", "versions": package_versions(), "command": sys.argv,
-            "restarts": earlier.get("restarts", []), "resumes": earlier.get("resumes", []),
-        }
-        if resumed_at is not None:
-            self.data["resumes"].append({"at": _now(), "after_round": resumed_at,
-                                         "earlier_end": earlier.get("ended"),
-                                         "command": sys.argv})
-
-    def write(self, children: Children | None = None,
-              restarts: Sequence[dict[str, Any]] = ()) -> None:
-        if children is not None:
-            self.data["nodes"] = children.pids()
-            self.data["nodes_started_by"] = "fork" if children.forked else "exec"
-        known = {(r["node"], r["at"], r["pid"]) for r in self.data["restarts"]}
-        self.data["restarts"] += [r for r in restarts if (r["node"], r["at"], r["pid"]) not in known]
-        staged = self.path.with_name(".manifest.json.tmp")  # readers never see half a file
-        staged.write_text(json.dumps(self.data, indent=2) + "\n")
-        os.replace(staged, self.path)
-
-    def end(self, status: str, round_index: int, reason: str | None) -> None:
-        self.data["ended"] = {"status": status, "round": round_index, "reason": reason}
-        self.write()
-
-
-def _now() -> str:
-    return time.strftime("%Y-%m-%dT%H:%M:%S%z")
-
-
 def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | None = None,
               timeout: float = 120.0, startup_timeout: float = 60.0,
               args: list[str] | None = None, resume: bool = False) -> dict[str, Any]:
@@ -104,14 +59,8 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
     from diseil_ros.runner.loop import new_run_id
 
     out = Path(out)
-    recorded = None
-    if resume:
-        from diseil_ros.recording.resume import read_run
-
-        try:
-            recorded = read_run(out)
-        except (FileNotFoundError, ValueError) as err:
-            raise RunFailed(f"cannot resume {out}: {err}") from None
+    recorded = read_to_resume(out) if resume else None
+    if recorded is not None:
         cfg, run_id = RunConfig.model_validate(recorded.start.config), recorded.start.run_id
     try:
         cfg = effective_config(cfg)
@@ -124,9 +73,10 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
         raise RunFailed(f"{out} already holds a run; choose a new output folder "
                         f"(or continue it: diseil run --resume {out})")
     run_id = run_id or new_run_id(cfg)
-    manifest = Manifest(out, cfg, run_id, attach, len(recorded.rounds) if recorded else None)
+    manifest = Manifest(out, cfg, run_id, "attach" if attach else "exec",
+                        len(recorded.rounds) if recorded else None)
     if recorded is not None and recorded.finished:
-        return _finish(out, manifest, None, None)
+        return finish(out, manifest)
     params = out / "params.yaml"
     params.write_text(yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False))
     children = None if attach else Children(params, out / "logs", later=LATER_NODES)
@@ -138,7 +88,6 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
     try:
         # the round loop, the bags and the replay load after the nodes are forked
         from diseil_ros.nodes.graph_backend import GraphBackend
-        from diseil_ros.runner.backend import Resume
         from diseil_ros.runner.loop import run_loop
 
         with spinning_node("coordinator", args) as node:
@@ -147,53 +96,20 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
                                    nodes_started)
             again = None
             if recorded is not None:
-                again = Resume(recorded.start, recorded.rounds, recorded.initial_success_rate,
-                               recorded.initial_shared_seconds, recorded.elapsed_seconds,
-                               recorded.checkpoint, backend.resume(recorded))
+                again = resumption(recorded, backend.resume(recorded))
             try:
-                run_loop(cfg, backend, run_id, resume=again)
-            except KeyboardInterrupt:
-                manifest.end("interrupted", backend.round_in_progress, "interrupted (SIGINT)")
-                raise
-            except BaseException as err:
-                manifest.end("crashed", backend.round_in_progress,
-                             f"{type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}")
-                raise
+                with ending_recorded(manifest, lambda: backend.round_in_progress):
+                    run_loop(cfg, backend, run_id, resume=again)
             finally:
                 manifest.write(children, backend.restarts.log)
             if children is not None:
                 children.interrupt()  # they stop while the summary is read back
-            return _finish(out, manifest, backend, children)
+            return finish(out, manifest, backend.read_ahead)
     finally:
         if children is not None:
             children.stop()
         clean_orphaned_segments(after_own_shutdown=True)
-        if "ended" in manifest.data and manifest.data["ended"]["status"] != "completed":
-            _write_partial_summary(out)
-
-
-def _finish(out: Path, manifest: Manifest, backend: Any, children: Children | None
-            ) -> dict[str, Any]:
-    from diseil_ros.recording.replay import read_bag, summary_from_run
-    from diseil_ros.runner.summary import write_summary
-
-    summary = summary_from_run(out, read=backend.read_ahead if backend else read_bag)
-    ended = summary["ended"]
-    manifest.end(ended["status"], ended["round"], ended["reason"])
-    write_summary(summary, out)
-    return summary
-
-
-def _write_partial_summary(out: Path) -> None:
-    """summary.json of a run that did not finish, from the bags it has, saying how it
-    ended: a person reading the folder sees at once that the run is incomplete."""
-    from diseil_ros.recording.replay import summary_from_run
-    from diseil_ros.runner.summary import write_summary
-
-    try:
-        write_summary(summary_from_run(out), out)
-    except (FileNotFoundError, ValueError):
-        pass  # no round finished yet
+        write_partial_summary(out, manifest)
 
 
 class CoordinatorNode:

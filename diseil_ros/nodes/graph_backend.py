@@ -14,22 +14,21 @@ from typing import Any, NoReturn
 from collections.abc import Callable, Sequence
 
 import numpy as np
-import yaml
 
 from diseil_ros.acquisition.base import Acquisition, Stages, WatchResult as Found
-from diseil_ros.config import RunConfig, to_ros_parameters
+from diseil_ros.config import RunConfig
 from diseil_ros.core.prescribe import Prescription
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import CallCost, Checkpoint, RoundRecord, RunStart
 from diseil_ros.core.types import Allocation, Failure, Start
-from diseil_ros.msg import Demonstration, Evaluation, RoundReport, RunInfo
+from diseil_ros.msg import Demonstration, RunInfo
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.children import Children
-from diseil_ros.nodes.convert import (checkpoint_msg, memory_msgs, prescription_msg, query_msg,
-                                      start_msg)
+from diseil_ros.nodes.convert import memory_msgs, start_msg
 from diseil_ros.nodes.restarts import Restarts
 from diseil_ros.nodes.services import PeerDied, RunFailed, call
-from diseil_ros.recording.bags import RoundBag, prepare_recording
+from diseil_ros.nodes.round_recorder import RoundRecorder, evaluation_msg
+from diseil_ros.recording.bags import prepare_recording
 from diseil_ros.recording.decode import allocation, failure, memory_entries, prescription, rows
 from diseil_ros.recording.replay import ReadAhead
 from diseil_ros.recording.resume import RecordedRun
@@ -78,6 +77,7 @@ class GraphBackend:
         self.last_bag: Path | None = None
         self.round_msgs: dict[str, Any] = {}  # what the nodes sent this round, for its bag
         self.restarts = Restarts(node, children)
+        self.recorder = RoundRecorder(cfg, out)
         self.rounds_started = False  # from here on a node that dies is restarted
         self.round_in_progress = 0
         self.attempt = 0  # of the round in progress: 0 first, then one per restart
@@ -86,9 +86,9 @@ class GraphBackend:
         """Continue ``run``: its RunInfo for the bags to come, and D as messages."""
         from rclpy.serialization import deserialize_message
 
-        self.info = deserialize_message(run.run_info, RunInfo)
-        self.last_bag = None
-        self.round_in_progress = len(run.rounds) + (run.stopped_early is not None)
+        self.recorder.resume(run)
+        self.info = self.recorder.info
+        self.round_in_progress = self.recorder.round_in_progress
         return [deserialize_message(d, Demonstration) for d in run.demos]
 
     # plumbing ---------------------------------------------------------------------------
@@ -168,11 +168,6 @@ class GraphBackend:
                 raise RunFailed(failure())
             time.sleep(0.02)
 
-    def serialize(self, msg: Any) -> bytes:
-        from rclpy.serialization import serialize_message
-
-        return serialize_message(msg)
-
     def rollout(self, rollout_id: int, purpose: str, configs: np.ndarray) -> Any:
         rollout_id = topics.attempt_rollout_id(rollout_id, self.attempt)
         req = Rollout.Request(rollout_id=rollout_id, purpose=purpose, controller=topics.POLICY,
@@ -216,9 +211,7 @@ class GraphBackend:
     def evaluate(self, round_index: int, configs: np.ndarray) -> float:
         res = self.rollout(topics.heldout_rollout_id(round_index), topics.HELDOUT, configs)
         successes = [bool(s) for s in res.successes]
-        self.round_msgs["evaluation"] = Evaluation(
-            round_index=round_index, n_episodes=len(successes), successes=successes,
-            success_rate=float(np.mean(successes)))
+        self.round_msgs["evaluation"] = evaluation_msg(round_index, successes)
         return self.round_msgs["evaluation"].success_rate
 
     # the stages -------------------------------------------------------------------------
@@ -266,73 +259,38 @@ class GraphBackend:
                      rows(res.states, res.state_length))
 
     # recording --------------------------------------------------------------------------
-    def _bag(self, round_index: int, messages: list[tuple[str, Any]]) -> None:
-        with RoundBag(self.out, round_index) as bag:
-            bag.write("/diseil/run_info", self.serialize(self.info))
-            for topic, msg in messages:
-                bag.write(topic, self.serialize(msg))
-        self.last_bag = bag.path
+    def _recorded(self) -> None:
+        self.last_bag = self.recorder.last_bag
         self.round_msgs = {}
-        self.round_in_progress, self.attempt = round_index + 1, 0
+        self.round_in_progress, self.attempt = self.recorder.round_in_progress, 0
 
     def record_start(self, start: RunStart, d0: list[Demonstration], expert_seconds: float,
                      fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,
                      elapsed: float) -> None:
-        cfg, f = self.cfg, start.fairness
-        self.info = RunInfo(
-            run_id=start.run_id, task=start.task, obs=start.obs, method=start.method,
-            seed=start.seed, budget=start.budget, d0_size=start.d0_size,
-            rollouts_per_round=cfg.rollouts_per_round, heldout_size=start.heldout_size,
-            d0_sha=f.d0_sha, heldout_sha=f.heldout_sha, expert=f.expert, policy=f.policy,
-            config_yaml=yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False),
-            package_names=list(start.versions), package_versions=list(start.versions.values()))
         evaluation = self.round_msgs["evaluation"]
-        self._bag(0, [*(("/diseil/d0_demonstrations", d) for d in d0),
-                      ("/diseil/evaluation", evaluation),
-                      ("/diseil/round_report", RoundReport(
-                          round_index=0, budget=cfg.budget, eta_after=checkpoint.eta,
-                          success_rate=evaluation.success_rate, expert_seconds=expert_seconds,
-                          fit_seconds=fit_seconds, shared_seconds=shared_seconds,
-                          run_elapsed_seconds=elapsed)),
-                      ("/diseil/checkpoint", checkpoint_msg(checkpoint))])
+        self.recorder.start(start, d0, evaluation, expert_seconds, fit_seconds, shared_seconds,
+                            checkpoint, elapsed)
+        self.info = self.recorder.info
+        self._recorded()
         self.node.get_logger().info(f"round 0: held-out SR {evaluation.success_rate:.3f}")
         self.need("rounds", ROUND_NEEDS)
         self.rounds_started = True
 
     def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: Demonstration,
                      checkpoint: Checkpoint, elapsed: float) -> None:
-        r, t = record.round, record.timings
-        eta_after, demonstrations_used = checkpoint.eta, checkpoint.demonstrations_used
         msgs = self.round_msgs
-        evaluation = msgs["evaluation"]
-        evaluation.demonstrations = demonstrations_used
-        messages: list[tuple[str, Any]] = []
-        if acquisition.failures is not None:
-            messages += [("/diseil/failures", m) for m in msgs["failures"]]
-        if acquisition.allocation is not None:
-            messages.append(("/diseil/mode_set", msgs["mode_set"]))
-        messages += [("/diseil/reasoning_calls", c) for c in acquisition.calls]
-        messages.append(("/diseil/prescription", prescription_msg(acquisition.prescription, r)))
-        if acquisition.query is not None:
-            messages.append(("/diseil/query", query_msg(acquisition.query, r)))
-        messages += [("/diseil/demonstration", demo), ("/diseil/evaluation", evaluation),
-                     ("/diseil/round_report", RoundReport(
-                         round_index=r, demonstrations_used=demonstrations_used,
-                         budget=self.cfg.budget, eta=record.eta, goodness=record.goodness,
-                         eta_after=eta_after, success_rate=record.success_rate,
-                         rollout_seconds=t.rollout_seconds, method_seconds=t.method_seconds,
-                         expert_seconds=t.expert_seconds, fit_seconds=t.fit_seconds,
-                         shared_seconds=t.shared_seconds, run_elapsed_seconds=elapsed)),
-                     ("/diseil/checkpoint", checkpoint_msg(checkpoint))]
-        self._bag(r, messages)
+        self.recorder.round(record, acquisition,
+                            msgs["failures"] if acquisition.failures is not None else [],
+                            msgs["mode_set"] if acquisition.allocation is not None else None,
+                            list(acquisition.calls), demo, msgs["evaluation"], checkpoint, elapsed)
+        self._recorded()
         self.node.get_logger().info(
-            f"round {r}: {record.n_failures if record.n_failures is not None else '-'} failures, "
+            f"round {record.round}: "
+            f"{record.n_failures if record.n_failures is not None else '-'} failures, "
             f"{record.prescription_kind} ep{record.cited_episode_ids}, "
             f"held-out SR {record.success_rate:.3f}")
 
     def record_stop(self, round_index: int, demonstrations_used: int, eta: float,
                     reason: str, elapsed: float) -> None:
-        self._bag(round_index, [("/diseil/round_report", RoundReport(
-            round_index=round_index, demonstrations_used=demonstrations_used,
-            budget=self.cfg.budget, eta=eta, stopped=True, stop_reason=reason,
-            run_elapsed_seconds=elapsed))])
+        self.recorder.stop(round_index, demonstrations_used, eta, reason, elapsed)
+        self._recorded()

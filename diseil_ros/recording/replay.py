@@ -108,7 +108,10 @@ def run_end(run_dir: str | Path, rounds_done: int, budget: int, stopped_early: s
     except (OSError, ValueError, AttributeError):
         ended = None
     if isinstance(ended, dict) and ended.get("status") in ("interrupted", "crashed"):
-        return RunEnd.model_validate(ended)
+        # the round in progress is the first without a bag (the bags, not the coordinator's
+        # belief, which a signal can catch between closing a bag and noting it)
+        return RunEnd(status=ended["status"], round=rounds_done + 1,
+                      reason=str(ended.get("reason") or "") or None)
     return RunEnd(status="crashed", round=rounds_done + 1, reason=NO_END_RECORD)
 
 

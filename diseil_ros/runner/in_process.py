@@ -13,7 +13,7 @@ from diseil_ros.acquisition.dataset import Dataset, fit_policy
 from diseil_ros.acquisition.perceive import (allocate_round, make_prescriber, make_verifier,
                                              perceive, prescription_request)
 from diseil_ros.acquisition.registry import make_watch
-from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome, run_watched, success_rate
+from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome, run_watched
 from diseil_ros.acquisition.watch import PolicySide
 from diseil_ros.config import RunConfig
 from diseil_ros.core.prescribe import Candidate, Prescriber, Prescription, Rejected, prescribe
@@ -45,6 +45,7 @@ class InProcess:
         self.prescriber: Prescriber | None = None
         self.stack: ReasoningStack | None = None
         self.watch = make_watch(cfg)
+        self.successes: list[bool] = []  # of the last held-out evaluation
         if self.watch is None:  # screening methods partition: load scikit-learn now, not
             import diseil_ros.core.allocate  # noqa: F401  inside round 1's method seconds
         self.stages: Stages = self
@@ -69,7 +70,9 @@ class InProcess:
         return fit_policy(self.policy, self.data, seed, self.cfg.flag.eta_quantile)
 
     def evaluate(self, round_index: int, configs: np.ndarray) -> float:
-        return success_rate(self.task, self.policy, self.obs_kind, configs)
+        self.successes = [bool(s) for s in run_to_outcome(self.task, self.policy, self.obs_kind,
+                                                          self.task.reset(configs))]
+        return float(np.mean(self.successes))
 
     def record_start(self, start: RunStart, d0: list[ExpertTrajectory], expert_seconds: float,
                      fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,

@@ -30,6 +30,7 @@ def undisturbed():
 
 
 def _start(out: Path, domain: int, *extra: str) -> subprocess.Popen:
+    """``diseil run`` of the seed into ``out`` (``--in-process`` among ``extra``: no graph)."""
     args = ["run", "--seed", str(SEED), "--budget", str(BUDGET), "--out", str(out), *extra]
     return subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", *args], env=ros_env(domain),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -146,5 +147,19 @@ def test_resume_refuses_what_it_cannot_continue(tmp_path, domain):
     assert res.returncode == 2 and "no such run folder" in res.stderr
     res = run_cli(["run", "--resume", str(tmp_path)], domain)
     assert res.returncode != 0 and "holds no round bags" in res.stderr
-    res = run_cli(["run", "--in-process", "--resume", str(tmp_path)], domain)
-    assert res.returncode == 2 and "only the graph writes" in res.stderr
+
+
+def test_a_killed_in_process_run_resumes_from_its_bags_and_decides_the_same(
+        tmp_path, domain, undisturbed):
+    out = tmp_path / "run"
+    proc = _start(out, domain, "--in-process", "--no-progress")
+    _wait_for(lambda: _bags(out) >= 3, proc, "bag of round 2")
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(30)
+    replay = run_cli(["replay", str(out)], domain)  # an in-process run's bags replay too
+    assert replay.returncode == 0 and json.loads(replay.stdout)["ended"]["status"] == "crashed"
+    resumed = run_cli(["run", "--resume", str(out), "--no-progress"], domain, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert decisions(_summary(out)) == undisturbed
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["nodes_started_by"] == "in-process" and len(manifest["resumes"]) == 1

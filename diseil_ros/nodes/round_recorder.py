@@ -1,0 +1,103 @@
+"""Each round's bag, from the messages of the round: the graph's as its nodes sent them,
+an in-process run's converted from its core types (``nodes.convert``), so both backends
+write the same bags and ``diseil replay`` and ``diseil run --resume`` read either."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from diseil_ros.acquisition.base import Acquisition
+from diseil_ros.config import RunConfig, to_ros_parameters
+from diseil_ros.core.records import Checkpoint, RoundRecord, RunStart
+from diseil_ros.msg import Evaluation, RoundReport, RunInfo
+from diseil_ros.nodes.convert import checkpoint_msg, prescription_msg, query_msg
+from diseil_ros.recording.bags import RoundBag
+from diseil_ros.recording.resume import RecordedRun
+
+
+def serialize(msg: Any) -> bytes:
+    from rclpy.serialization import serialize_message
+
+    return serialize_message(msg)
+
+
+def evaluation_msg(round_index: int, successes: list[bool]) -> Evaluation:
+    return Evaluation(round_index=round_index, n_episodes=len(successes), successes=successes,
+                      success_rate=sum(successes) / len(successes) if successes else 0.0)
+
+
+class RoundRecorder:
+    def __init__(self, cfg: RunConfig, out: Path) -> None:
+        self.cfg, self.out = cfg, out
+        self.info: RunInfo | None = None
+        self.last_bag: Path | None = None
+        self.round_in_progress = 0  # the round whose bag comes next
+
+    def resume(self, run: RecordedRun) -> None:
+        from rclpy.serialization import deserialize_message
+
+        self.info = deserialize_message(run.run_info, RunInfo)
+        self.round_in_progress = len(run.rounds) + 1
+
+    def _bag(self, round_index: int, messages: list[tuple[str, Any]]) -> None:
+        with RoundBag(self.out, round_index) as bag:
+            bag.write("/diseil/run_info", serialize(self.info))
+            for topic, msg in messages:
+                bag.write(topic, serialize(msg))
+        self.last_bag = bag.path
+        self.round_in_progress = round_index + 1
+
+    def start(self, start: RunStart, d0: list[Any], evaluation: Evaluation, expert_seconds: float,
+              fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,
+              elapsed: float) -> None:
+        """Round 0's bag: RunInfo, D0, the initial evaluation and its report."""
+        cfg, f = self.cfg, start.fairness
+        self.info = RunInfo(
+            run_id=start.run_id, task=start.task, obs=start.obs, method=start.method,
+            seed=start.seed, budget=start.budget, d0_size=start.d0_size,
+            rollouts_per_round=cfg.rollouts_per_round, heldout_size=start.heldout_size,
+            d0_sha=f.d0_sha, heldout_sha=f.heldout_sha, expert=f.expert, policy=f.policy,
+            config_yaml=yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False),
+            package_names=list(start.versions), package_versions=list(start.versions.values()))
+        self._bag(0, [*(("/diseil/d0_demonstrations", d) for d in d0),
+                      ("/diseil/evaluation", evaluation),
+                      ("/diseil/round_report", RoundReport(
+                          round_index=0, budget=cfg.budget, eta_after=checkpoint.eta,
+                          success_rate=evaluation.success_rate, expert_seconds=expert_seconds,
+                          fit_seconds=fit_seconds, shared_seconds=shared_seconds,
+                          run_elapsed_seconds=elapsed)),
+                      ("/diseil/checkpoint", checkpoint_msg(checkpoint))])
+
+    def round(self, record: RoundRecord, acquisition: Acquisition, failures: list[Any],
+              mode_set: Any, calls: list[Any], demo: Any, evaluation: Evaluation,
+              checkpoint: Checkpoint, elapsed: float) -> None:
+        """A finished round's bag: what the method saw and decided, the demonstration, the
+        evaluation after the refit, the report and the checkpoint."""
+        r, t = record.round, record.timings
+        evaluation.demonstrations = checkpoint.demonstrations_used
+        messages: list[tuple[str, Any]] = [("/diseil/failures", m) for m in failures]
+        if mode_set is not None:
+            messages.append(("/diseil/mode_set", mode_set))
+        messages += [("/diseil/reasoning_calls", c) for c in calls]
+        messages.append(("/diseil/prescription", prescription_msg(acquisition.prescription, r)))
+        if acquisition.query is not None:
+            messages.append(("/diseil/query", query_msg(acquisition.query, r)))
+        messages += [("/diseil/demonstration", demo), ("/diseil/evaluation", evaluation),
+                     ("/diseil/round_report", RoundReport(
+                         round_index=r, demonstrations_used=checkpoint.demonstrations_used,
+                         budget=self.cfg.budget, eta=record.eta, goodness=record.goodness,
+                         eta_after=checkpoint.eta, success_rate=record.success_rate,
+                         rollout_seconds=t.rollout_seconds, method_seconds=t.method_seconds,
+                         expert_seconds=t.expert_seconds, fit_seconds=t.fit_seconds,
+                         shared_seconds=t.shared_seconds, run_elapsed_seconds=elapsed)),
+                     ("/diseil/checkpoint", checkpoint_msg(checkpoint))]
+        self._bag(r, messages)
+
+    def stop(self, round_index: int, demonstrations_used: int, eta: float, reason: str,
+             elapsed: float) -> None:
+        self._bag(round_index, [("/diseil/round_report", RoundReport(
+            round_index=round_index, demonstrations_used=demonstrations_used,
+            budget=self.cfg.budget, eta=eta, stopped=True, stop_reason=reason,
+            run_elapsed_seconds=elapsed))])
