@@ -99,6 +99,11 @@ def run_in_process_recorded(cfg: RunConfig, out: Path, *, resume: bool = False,
         cfg = effective_config(cfg)
     except ValueError as err:
         raise RunFailed(str(err)) from None
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not resume and any(out.glob("round_*")):
+        raise RunFailed(f"{out} already holds a run; choose a new output folder "
+                        f"(or continue it: diseil run --resume {out})")
     run_id = run_id or new_run_id(cfg)
     manifest = Manifest(out, cfg, run_id, "in-process", len(recorded.rounds) if recorded else None)
     if recorded is not None and recorded.finished:
