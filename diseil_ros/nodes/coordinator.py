@@ -23,7 +23,7 @@ from diseil_ros.nodes.children import Children
 from diseil_ros.nodes.workarounds.fork import can_fork, read_in_child
 from diseil_ros.nodes.services import PeerDied, RunFailed, ServiceTimeout
 from diseil_ros.nodes.params import declare_run_config
-from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, read_to_resume,
+from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, open_run_folder,
                                          resumption, write_partial_summary)
 from diseil_ros.nodes.workarounds.discovery import ros_environment
 from diseil_ros.nodes.lifecycle import spinning_node
@@ -55,24 +55,10 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
     """Start (or attach to) the graph, run Algorithm 1 over it (``runner.loop``), write
     summary.json from the bags, and stop everything. With ``resume`` it continues the run
     in ``out`` after its last finished round (``cfg`` is then read from its bags)."""
-    from diseil_ros.acquisition.registry import effective_config
-    from diseil_ros.runner.loop import new_run_id
-
     out = Path(out)
-    recorded = read_to_resume(out) if resume else None
-    if recorded is not None:
-        cfg, run_id = RunConfig.model_validate(recorded.start.config), recorded.start.run_id
-    try:
-        cfg = effective_config(cfg)
-    except ValueError as err:
-        raise RunFailed(str(err)) from None
+    cfg, run_id, recorded = open_run_folder(out, cfg, run_id, resume)
     ros_environment()
     pick_domain_id()
-    out.mkdir(parents=True, exist_ok=True)
-    if not resume and any(out.glob("round_*")):
-        raise RunFailed(f"{out} already holds a run; choose a new output folder "
-                        f"(or continue it: diseil run --resume {out})")
-    run_id = run_id or new_run_id(cfg)
     manifest = Manifest(out, cfg, run_id, "attach" if attach else "exec",
                         len(recorded.rounds) if recorded else None)
     if recorded is not None and recorded.finished:

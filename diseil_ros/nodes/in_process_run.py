@@ -16,9 +16,8 @@ from diseil_ros.core.types import Start
 from diseil_ros.nodes.convert import (demonstration_msg, failure_msg, mode_set_msg,
                                       reasoning_call_msg)
 from diseil_ros.nodes.round_recorder import RoundRecorder, evaluation_msg
-from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, read_to_resume,
+from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, open_run_folder,
                                          resumption, write_partial_summary)
-from diseil_ros.nodes.services import RunFailed
 from diseil_ros.reasoning.client import CallRecord
 from diseil_ros.recording.decode import trajectory
 from diseil_ros.runner.in_process import InProcess
@@ -88,23 +87,10 @@ def run_in_process_recorded(cfg: RunConfig, out: Path, *, resume: bool = False,
                             progress: bool = True) -> dict[str, Any]:
     """Run (or, with ``resume``, continue) Algorithm 1 in this process into ``out``; the
     summary, read back from the bags."""
-    from diseil_ros.acquisition.registry import effective_config
-    from diseil_ros.runner.loop import new_run_id, run_loop
+    from diseil_ros.runner.loop import run_loop
 
-    recorded = read_to_resume(out) if resume else None
-    run_id = None
-    if recorded is not None:
-        cfg, run_id = RunConfig.model_validate(recorded.start.config), recorded.start.run_id
-    try:
-        cfg = effective_config(cfg)
-    except ValueError as err:
-        raise RunFailed(str(err)) from None
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    if not resume and any(out.glob("round_*")):
-        raise RunFailed(f"{out} already holds a run; choose a new output folder "
-                        f"(or continue it: diseil run --resume {out})")
-    run_id = run_id or new_run_id(cfg)
+    cfg, run_id, recorded = open_run_folder(out, cfg, None, resume)
     manifest = Manifest(out, cfg, run_id, "in-process", len(recorded.rounds) if recorded else None)
     if recorded is not None and recorded.finished:
         return finish(out, manifest)

@@ -82,6 +82,27 @@ def ending_recorded(manifest: Manifest, round_in_progress: Callable[[], int]) ->
         raise
 
 
+def open_run_folder(out: Path, cfg: RunConfig, run_id: str | None, resume: bool
+                    ) -> tuple[RunConfig, str, RecordedRun | None]:
+    """The config and id of the run ``out`` is for (its own, read from its bags, to resume
+    it) and the run read back, after checking the folder may take the run."""
+    from diseil_ros.acquisition.registry import effective_config
+    from diseil_ros.runner.loop import new_run_id
+
+    recorded = read_to_resume(out) if resume else None
+    if recorded is not None:
+        cfg, run_id = RunConfig.model_validate(recorded.start.config), recorded.start.run_id
+    try:
+        cfg = effective_config(cfg)
+    except ValueError as err:
+        raise RunFailed(str(err)) from None
+    out.mkdir(parents=True, exist_ok=True)
+    if not resume and any(out.glob("round_*")):
+        raise RunFailed(f"{out} already holds a run; choose a new output folder "
+                        f"(or continue it: diseil run --resume {out})")
+    return cfg, run_id or new_run_id(cfg), recorded
+
+
 def read_to_resume(out: Path) -> RecordedRun:
     from diseil_ros.recording.resume import read_run
 

@@ -19,9 +19,11 @@ FAKE_NODE = textwrap.dedent("""
     IMPORTED_ON = sorted(os.sched_getaffinity(0))
 
     def main(argv):
-        with open(argv[argv.index("--out") + 1], "w") as f:
+        out = argv[argv.index("--out") + 1]
+        with open(out + ".tmp", "w") as f:  # moved into place whole: ran() never reads half
             json.dump({"argv": argv, "parent": os.environ.get("DISEIL_COORDINATOR_PID"),
                        "imported_on": IMPORTED_ON, "runs_on": sorted(os.sched_getaffinity(0))}, f)
+        os.replace(out + ".tmp", out)
         print("fake node ran", flush=True)
         if "--exit" in argv:
             sys.exit(int(argv[argv.index("--exit") + 1]))
