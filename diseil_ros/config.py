@@ -127,6 +127,15 @@ class ReasoningConfig(_Strict):
     max_tokens_prescription: int = Field(320, ge=16, le=32_768)
 
 
+class TeacherConfig(_Strict):
+    """The teacher station (``expert: teacher``): a person answers the requests."""
+
+    idle_timeout_s: float = Field(0.0, ge=0.0, le=86_400.0,
+                                  description="seconds a request may wait for the teacher's "
+                                              "answer before it counts as declined (timed "
+                                              "out); 0 waits for as long as it takes")
+
+
 class RunConfig(_Strict):
     task: str = "gridworld"
     obs: Literal["state", "image"] = "state"
@@ -145,6 +154,10 @@ class RunConfig(_Strict):
     memory: MemoryConfig = MemoryConfig()
     prescribe: PrescribeConfig = PrescribeConfig()
     reasoning: ReasoningConfig = ReasoningConfig()
+    expert: Literal["scripted", "teacher"] = Field(
+        "scripted", description="who demonstrates: the task's scripted oracle, or a teacher at "
+                                "the station (diseil teach) answering through ROS services")
+    teacher: TeacherConfig = TeacherConfig()
 
 
 class ConfigError(ValueError):

@@ -10,3 +10,6 @@ float64[] actions          # row-major (length, action_dim)
 uint32 expert_steps        # steps under expert control (counted against the teacher's time)
 bool success
 Start start                # where the expert started
+string taught_by           # "scripted" (the oracle) or the teacher who answered ("person", a name)
+float64 teacher_seconds    # a teacher's: from the request being shown to the demonstration's end
+float64 decision_seconds   # a teacher's: from the request being shown to the answer

@@ -130,8 +130,10 @@ class Prescriber(Protocol):
         """Return a proposal, or raise ProposalError; ``feedback`` holds a^(1..j-1)."""
 
 
-Verdict = Rejected | None
-"""A check's answer: None accepts, a Rejected names the check and the reason."""
+Verdict = Rejected | Candidate | None
+"""A check's answer: None accepts the candidate, a Rejected names the check and the
+reason, a Candidate accepts that one in its place (a teacher's edited start, which has
+passed the same checks)."""
 
 Verifier = Callable[[Candidate], Verdict]
 
@@ -248,9 +250,11 @@ def prescribe(prescriber: Prescriber, request: PrescriptionRequest, verify: Veri
         if candidate.kind is Kind.SELECT:
             tried.update(candidate.cited)
         verdict = verify(candidate)
-        if verdict is not None:
+        if isinstance(verdict, Rejected):
             rejected.append(Rejection(attempt, verdict.check, verdict.reason, kind, cited, config))
             continue
+        if verdict is not None:
+            candidate = verdict
         return Prescription(candidate.kind, candidate.cited, candidate.start, prescriber.name,
                             rejected, proposal.confidence, proposal.rationale,
                             request.target_label)

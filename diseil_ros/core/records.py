@@ -87,6 +87,8 @@ class RoundTimings(_Record):
     expert_seconds: float
     rollout_seconds: float
     method_seconds: float
+    teacher_seconds: float = 0.0  # the teacher's: request shown -> demonstration ended
+    decision_seconds: float = 0.0  # the teacher's: request shown -> answer
 
 
 class RoundRecord(_Record):
@@ -125,6 +127,7 @@ class RoundRecord(_Record):
     goodness: float  # mean per-step loss of the round's policy on the new demonstration
     expert_steps: int
     expert_success: bool
+    taught_by: str = "scripted"  # the scripted oracle, or the teacher who demonstrated
     success_rate: float  # held-out success after this round's refit
     timings: RoundTimings
 
@@ -197,7 +200,7 @@ def reasoning_cost(calls: Sequence[CallCost]) -> ReasoningCost | None:
 
 def round_record(round_index: int, prescription: Prescription, *, eta: float,
                  goodness: float, expert_steps: int, expert_success: bool,
-                 success_rate: float, timings: RoundTimings,
+                 success_rate: float, timings: RoundTimings, taught_by: str = "scripted",
                  failures: Sequence[Failure] | None = None,
                  allocation: Allocation | None = None, calls: Sequence[CallCost] = (),
                  query: Query | None = None) -> RoundRecord:
@@ -233,7 +236,7 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
                   for r in prescription.rejected],
         reasoning=reasoning_cost(calls), eta=float(eta), goodness=float(goodness),
         expert_steps=int(expert_steps), expert_success=bool(expert_success),
-        success_rate=float(success_rate), timings=timings)
+        taught_by=taught_by or "scripted", success_rate=float(success_rate), timings=timings)
     return RoundRecord(**fields)
 
 

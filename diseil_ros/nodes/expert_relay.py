@@ -1,13 +1,19 @@
-"""expert_relay: the expert. Here a scripted oracle that drives the simulator through the
-same lock-step stream the policy uses, so a robot driver or a teleoperating teacher can
-take its place without the rest of the graph noticing.
+"""expert_relay: the expert. A scripted oracle that drives the simulator through the same
+lock-step stream the policy uses, or (``expert: teacher``) a teacher at the station, who
+drives it through that same stream and answers the requests at the relay's desk
+(``nodes.teacher_desk``), so a robot driver or a teleoperating person takes the oracle's
+place without the rest of the graph noticing.
 
 Demonstrate: a start (a configuration, or an anchored state for SELECT) -> the expert's
-trajectory to the end of the episode, with the steps it controlled.
+trajectory to the end of the episode, with the steps it controlled, who taught it and the
+teacher's seconds. ConsultTeacher (teacher mode): the prescriber's last check of a
+proposal, the teacher's accept, decline or edited start. D0, the seed set collected
+before the first round, always comes from the scripted oracle.
 """
 from __future__ import annotations
 
 import itertools
+import time
 
 from rclpy.node import Node
 
@@ -20,18 +26,30 @@ from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.lifecycle import spin
 from diseil_ros.nodes.qos import STREAM_QOS
-from diseil_ros.srv import Demonstrate, Rollout
+from diseil_ros.nodes.teacher_desk import Answer, TeacherDesk
+from diseil_ros.srv import ConsultTeacher, Demonstrate, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
+
+
+UNBOUNDED_S = 10 * 86_400.0  # a person's demonstration: sim_bridge bounds it, if anything
 
 
 class ExpertRelay(Node):
     def __init__(self) -> None:
         super().__init__("expert_relay")
-        cfg = declare_run_config(self, ["task"])
-        self.task = make_task(cfg.task)
+        cfg = declare_run_config(self, ["task", "obs", "expert", "teacher."])
+        self.teaching = cfg.expert == "teacher"
+        self.task = make_task(cfg.task, cameras=self.teaching)  # a person is shown frames
         self.timeout = self.declare_parameter("service_timeout_s", 60.0).value
         self.io = Node("expert_relay_io")
         self.companions = [self.io]
+        self.desk: TeacherDesk | None = None
+        self.idle_timeout = cfg.teacher.idle_timeout_s
+        if self.teaching:
+            self.desk = TeacherDesk(self, self.task, self.idle_timeout)
+            self.companions.append(self.desk.node)
+            serve(self, ConsultTeacher, topics.TEACHER_CONSULT, self._consult)
+        self.accepted: Answer | None = None  # the teacher's answer to the proposal to demonstrate
         self.action_pub = self.io.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
         observations = DirectReader(self.context, "expert_relay_observations")
         observations.subscribe(ObservationBatch, topics.EXPERT_OBSERVATIONS, STREAM_QOS,
@@ -42,6 +60,8 @@ class ExpertRelay(Node):
         self._ids = itertools.count(topics.EXPERT_ROLLOUTS)
 
     def _on_observations(self, msg: ObservationBatch) -> None:
+        if msg.controller == topics.TEACHER and self.desk is not None:
+            self.desk.stepped(msg.step)
         if msg.controller != topics.EXPERT:
             return
         try:
@@ -58,9 +78,12 @@ class ExpertRelay(Node):
         """Drive sim_bridge with the expert from the start (or label the given states: one
         step of the batch, no rollout) and return the recorded trajectory."""
         labels = len(req.label_states) > 0
-        rollout = Rollout.Request(rollout_id=next(self._ids), controller=topics.EXPERT,
-                                  record_trajectory=True,
+        teacher = self.desk is not None and req.round_index > 0  # D0: the oracle
+        rollout = Rollout.Request(rollout_id=next(self._ids), record_trajectory=True,
+                                  controller=topics.TEACHER if teacher else topics.EXPERT,
+                                  step_timeout_s=self.idle_timeout if teacher else 0.0,
                                   purpose=topics.LABELS if labels else topics.DEMONSTRATION)
+        started = time.monotonic()
         try:
             if labels:
                 states = rows(req.label_states, req.state_length)
@@ -73,16 +96,41 @@ class ExpertRelay(Node):
                     rollout.anchor_length, rollout.anchors = len(anchor), anchor.tolist()
                 else:
                     rollout.config_length, rollout.configs = len(begin.config), f64(begin.config).tolist()
-            out = call(self.rollout, rollout, self.timeout)
+            if teacher:
+                assert self.desk is not None
+                started = self.desk.demonstrating(req.start, rollout.rollout_id)
+            out = call(self.rollout, rollout, UNBOUNDED_S if teacher else self.timeout)
         except (ValueError, ServiceTimeout, PeerDied) as err:
             res.ok, res.message = False, str(err)
             return res
-        res.ok, res.message = out.ok, out.message
+        finally:
+            if teacher:
+                assert self.desk is not None
+                self.desk.done()
+        res.ok, res.message, res.timed_out = out.ok, out.message, out.timed_out and teacher
         if out.ok:
-            res.demonstration = out.trajectory
-            res.demonstration.round_index = req.round_index
+            demo = res.demonstration = out.trajectory
+            demo.round_index = req.round_index
             if labels:  # a label is the expert's answer at that state, whatever follows
-                res.demonstration.success = True
+                demo.success = True
+            demo.teacher_seconds = time.monotonic() - started
+            demo.taught_by = "scripted"
+            if teacher:
+                answer, self.accepted = self.accepted, None
+                known = self.desk.last_teacher if self.desk is not None else ""
+                demo.taught_by = answer.teacher if answer else (known or "person")
+                demo.decision_seconds = answer.decision_seconds if answer else 0.0
+        return res
+
+    def _consult(self, req: ConsultTeacher.Request, res: ConsultTeacher.Response):
+        """The teacher's answer to a proposal (blocks until there is one)."""
+        assert self.desk is not None
+        answer = self.desk.consult(req)
+        res.ok, res.verdict, res.reason = True, answer.verdict, answer.reason
+        res.teacher, res.decision_seconds = answer.teacher, answer.decision_seconds
+        if answer.start is not None:
+            res.start = answer.start
+        self.accepted = answer if answer.verdict != ConsultTeacher.Response.DECLINE else None
         return res
 
 

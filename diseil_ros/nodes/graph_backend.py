@@ -32,7 +32,7 @@ from diseil_ros.recording.bags import prepare_recording
 from diseil_ros.recording.decode import allocation, failure, memory_entries, prescription, rows
 from diseil_ros.recording.replay import ReadAhead
 from diseil_ros.recording.resume import RecordedRun
-from diseil_ros.runner.backend import RoundLost
+from diseil_ros.runner.backend import RoundLost, TeacherAbsent
 from diseil_ros.srv import (Demonstrate, Fit, GetFailures, Partition, Prescribe, PrepareWatch,
                             Rollout, TrajectoryLoss, WatchResult)
 from diseil_ros.tasks import make_task
@@ -102,12 +102,17 @@ class GraphBackend:
         except PeerDied as err:
             self._recover(err)
         if not getattr(response, "ok", True):
+            if name == "demonstrate" and response.timed_out:
+                raise TeacherAbsent(response.message)
             raise RunFailed(f"{self.clients[name].srv_name} refused the request: {response.message}")
         return response
 
     def deadline(self, name: str) -> float:
         """Seconds to wait for a service; a prescription with models may make 2 kappa + J_max
-        calls, each allowed the client's timeout and retries."""
+        calls, each allowed the client's timeout and retries; a teacher answers and
+        demonstrates in their own time."""
+        if self.cfg.expert == "teacher" and name in ("prescribe", "demonstrate"):
+            return 10 * 86_400.0
         if name != "prescribe" or not self.cfg.prescribe.uses_models:
             return self.timeout
         r = self.cfg.reasoning

@@ -12,21 +12,28 @@ import itertools
 from rclpy.node import Node
 
 from diseil_ros.acquisition.perceive import make_prescriber, make_verifier, prescription_request
-from diseil_ros.core.prescribe import Candidate, Rejected, prescribe
+from diseil_ros.acquisition.teacher import (ACCEPT, DECLINE, EDIT, Consult, TeacherAnswer,
+                                            verify_with_teacher)
+from diseil_ros.core.prescribe import (Candidate, Prescription, PrescriptionRequest, Rejected,
+                                       prescribe)
+from diseil_ros.core.types import Failure
 from diseil_ros.nodes import topics, validate
 from diseil_ros.nodes.convert import prescription_msg, reasoning_call_msg
 from diseil_ros.recording.decode import f64
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.lifecycle import spin
-from diseil_ros.srv import CheckConstraint, Prescribe, Rollout
+from diseil_ros.srv import CheckConstraint, ConsultTeacher, Prescribe, Rollout
 from diseil_ros.tasks import make_task
+
+
+TEACHER_WAIT_S = 10 * 86_400.0  # a person answers when they answer (teacher.idle_timeout_s)
 
 
 class PrescriberNode(Node):
     def __init__(self) -> None:
         super().__init__("prescriber")
-        self.cfg = declare_run_config(self, ["task", "prescribe.", "reasoning."])
+        self.cfg = declare_run_config(self, ["task", "prescribe.", "reasoning.", "expert"])
         self.task = make_task(self.cfg.task, cameras=self.cfg.prescribe.uses_models
                               and self.cfg.reasoning.use_vlm)
         self.prescriber, self.stack = make_prescriber(self.cfg, self.task)
@@ -35,6 +42,8 @@ class PrescriberNode(Node):
         self.io = Node("prescriber_io")
         self.companions = [self.io]
         self.rollout = self.io.create_client(Rollout, topics.ROLLOUT)
+        self.teacher = (self.io.create_client(ConsultTeacher, topics.TEACHER_CONSULT)
+                        if self.cfg.expert == "teacher" else None)
         serve(self, Prescribe, topics.PRESCRIBE, self._prescribe)
         serve(self, CheckConstraint, topics.CHECK_CONSTRAINT, self._check)
         self._ids = itertools.count(topics.PRESCRIBER_ROLLOUTS)
@@ -61,7 +70,10 @@ class PrescriberNode(Node):
                                            validate.mode_set(req.mode_set, failures), failures)
             if self.stack is not None:
                 self.stack.begin_round(req.round_index)
-            result = prescribe(self.prescriber, request, self.verify, self.cfg.prescribe.j_max)
+            verify = self.verify
+            if self.teacher is not None:
+                verify = verify_with_teacher(verify, self._consulting(req, request, failures))
+            result = prescribe(self.prescriber, request, verify, self.cfg.prescribe.j_max)
             res.prescription = prescription_msg(result, req.round_index)
             if self.stack is not None:
                 res.calls = [reasoning_call_msg(c, req.round_index) for c in self.stack.transcript]
@@ -69,6 +81,36 @@ class PrescriberNode(Node):
         except (ValueError, ServiceTimeout, PeerDied) as err:
             res.ok, res.message = False, str(err)
         return res
+
+    def _consulting(self, req: Prescribe.Request, request: PrescriptionRequest,
+                    failures: list[Failure]) -> Consult:
+        """Ask the teacher, through the relay's desk, about this round's candidates."""
+        by_id = {m.episode_id: m for m in req.failures}
+        asked = itertools.count(1)
+
+        def consult(candidate: Candidate, refused: str) -> TeacherAnswer:
+            shown = Prescription(candidate.kind, candidate.cited, candidate.start,
+                                 self.prescriber.name, target_label=request.target_label)
+            ask = ConsultTeacher.Request(
+                round_index=req.round_index, attempt=next(asked), j_max=self.cfg.prescribe.j_max,
+                prescription=prescription_msg(shown, req.round_index),
+                target_mode_size=request.target.size,
+                target_severity=float(request.target.adjusted_severity
+                                      if request.target.adjusted_severity is not None
+                                      else request.target.mean_peak_loss),
+                context_episode_ids=[f.episode_id for f in request.context],
+                cited=[by_id[c] for c in candidate.cited if c in by_id], edit_refused=refused)
+            assert self.teacher is not None
+            res = call(self.teacher, ask, TEACHER_WAIT_S)
+            if not res.ok:
+                raise ServiceTimeout(f"the teacher's desk refused the request: {res.message}")
+            verdict = {res.ACCEPT: ACCEPT, res.DECLINE: DECLINE, res.EDIT: EDIT}.get(res.verdict)
+            if verdict is None:
+                raise ValueError(f"the teacher's desk answered verdict {res.verdict}")
+            return TeacherAnswer(verdict, res.reason,
+                                 validate.start(res.start, self.task) if verdict == EDIT else None)
+
+        return consult
 
     def _check(self, req: CheckConstraint.Request, res: CheckConstraint.Response):
         verdict = self.task.checker.check(list(req.config))

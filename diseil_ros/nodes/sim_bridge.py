@@ -9,6 +9,7 @@ rollout, reset to a configuration, restore an anchor.
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -16,7 +17,7 @@ from rclpy.node import Node
 
 from diseil_ros.core.types import Start
 from diseil_ros.msg import ActionBatch, EpisodeEvents, ObservationBatch
-from diseil_ros.nodes import topics
+from diseil_ros.nodes import topics, validate
 from diseil_ros.nodes.convert import demonstration_msg, f64_field, pack_observations
 from diseil_ros.recording.decode import f64, rows, unpack_actions
 from diseil_ros.nodes.workarounds.direct import DirectReader
@@ -54,8 +55,8 @@ class SimBridge(Node):
         self.get_logger().info(f"sim_bridge ready: task={cfg.task} obs={cfg.obs}")
 
     # lock-step ------------------------------------------------------------------------
-    def _exchange(self, obs_msg: ObservationBatch, ids: list[int]) -> np.ndarray:
-        answer = self._answer_to(obs_msg)
+    def _exchange(self, obs_msg: ObservationBatch, ids: list[int], wait_s: float) -> np.ndarray:
+        answer = self._answer_to(obs_msg, wait_s)
         if list(answer.episode_ids) != ids:
             raise ValueError(f"the {obs_msg.controller}'s actions name episodes "
                              f"{list(answer.episode_ids)}, expected {ids}")
@@ -64,12 +65,13 @@ class SimBridge(Node):
                              f"{self.task.name} takes {self.task.action_width}-D")
         return unpack_actions(answer.actions, answer.action_dim)
 
-    def _answer_to(self, obs_msg: ObservationBatch) -> ActionBatch:
+    def _answer_to(self, obs_msg: ObservationBatch, wait_s: float) -> ActionBatch:
         """Publish a step, resending it every ``resend_after`` seconds, until its actions
-        come back; actions for any other step (answers to a resent step) are dropped."""
+        come back (within ``wait_s``, without limit when it is infinite); actions for any
+        other step (answers to a resent step, a second page's key) are dropped."""
         publisher = self.obs_pubs[self._stream(obs_msg.controller, obs_msg.purpose)]
         pending = (obs_msg.rollout_id, obs_msg.step)
-        give_up = time.monotonic() + self.step_timeout
+        give_up = time.monotonic() + wait_s
         while True:
             publisher.publish(obs_msg)
             resend = min(give_up, time.monotonic() + self.resend_after)
@@ -82,13 +84,14 @@ class SimBridge(Node):
                                    f"{obs_msg.rollout_id}")
             if time.monotonic() >= give_up:
                 raise TimeoutError(f"no {obs_msg.controller} answered step {obs_msg.step} of "
-                                   f"rollout {obs_msg.rollout_id} within {self.step_timeout:.0f} s")
+                                   f"rollout {obs_msg.rollout_id} within {wait_s:.0f} s "
+                                   f"(timed out)")
 
     @staticmethod
     def _stream(controller: str, purpose: str) -> str:
         """Which observation topic a step goes out on: the expert's, the screening one
         (read by the policy and the failure monitor), or the policy's outcome-only one."""
-        if controller == topics.EXPERT:
+        if controller in (topics.EXPERT, topics.TEACHER):
             return "expert"
         return "screening" if purpose == topics.WATCHED else "policy"
 
@@ -118,7 +121,7 @@ class SimBridge(Node):
             self._run(req, res)
             res.ok = True
         except (InvalidConfiguration, ValueError, TimeoutError) as err:
-            res.ok, res.message = False, str(err)
+            res.ok, res.message, res.timed_out = False, str(err), isinstance(err, TimeoutError)
             self.get_logger().warning(f"rollout {req.rollout_id} refused: {err}")
         return res
 
@@ -145,13 +148,16 @@ class SimBridge(Node):
         ids = [req.first_episode_id + i for i in range(b)]
         if ids[-1] >= 2**32:
             raise ValueError(f"episode ids from {req.first_episode_id} overflow uint32")
+        wait_s = validate.wait_seconds(req.step_timeout_s, "step_timeout_s", math.inf
+                                       if req.controller == topics.TEACHER else self.step_timeout,
+                                       limit=math.inf)
         self._wait_for_listeners(req.controller, req.purpose)
         events = EpisodeEvents(rollout_id=req.rollout_id, event=EpisodeEvents.START,
                                purpose=req.purpose, from_anchor=starts[0].from_anchor,
                                episode_ids=ids, config_length=configs.shape[1],
                                configs=f64_field(configs.ravel()))
         self.event_pub.publish(events)
-        expert = req.controller == topics.EXPERT
+        expert = req.controller in (topics.EXPERT, topics.TEACHER)
         lengths = np.zeros(b, np.int64)
         recorded_obs: list[np.ndarray] = []
         recorded_actions: list[np.ndarray] = []
@@ -166,7 +172,7 @@ class SimBridge(Node):
             privileged = self.task.anchor(state)[live]
             msg.privileged_dim = privileged.shape[1]
             msg.privileged = f64_field(privileged.ravel())
-            actions = self._exchange(msg, [ids[i] for i in live])
+            actions = self._exchange(msg, [ids[i] for i in live], wait_s)
             if req.record_trajectory:
                 recorded_obs.extend(obs)
                 recorded_actions.extend(actions)

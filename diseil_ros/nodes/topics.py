@@ -14,8 +14,9 @@ DEMONSTRATION = _Rollout.Request.DEMONSTRATION
 LABELS = _Rollout.Request.LABELS
 POLICY = _Rollout.Request.POLICY
 EXPERT = _Rollout.Request.EXPERT
+TEACHER = _Rollout.Request.TEACHER  # a person, or any teacher client, answers the expert stream
 PURPOSES = frozenset({SCREENING, HELDOUT, SOLVABILITY, WATCHED_PURPOSE, DEMONSTRATION, LABELS})
-CONTROLLERS = frozenset({POLICY, EXPERT})
+CONTROLLERS = frozenset({POLICY, EXPERT, TEACHER})
 # Rollouts of which only the outcome is read: their steps get actions and no per-step loss.
 OUTCOME_ONLY = frozenset({HELDOUT, SOLVABILITY})
 OBSERVATIONS = "/diseil/observations"  # steps the policy controls, outcome only
@@ -42,6 +43,9 @@ CHECK_CONSTRAINT = "/diseil/check_constraint"
 DEMONSTRATE = "/diseil/demonstrate"
 PREPARE_WATCH = "/diseil/prepare_watch"
 WATCH_RESULT = "/diseil/watch_result"
+TEACHER_REQUEST = "/diseil/teacher/request"  # TeachingRequest, latched
+TEACHER_ANSWER = "/diseil/teacher/answer"  # AnswerTeacher: a teacher client answers it
+TEACHER_CONSULT = "/diseil/teacher/consult"  # ConsultTeacher: the prescriber asks the relay
 
 SERVICES = {
     "sim_bridge": [ROLLOUT, RESET_TO_CONFIG, RESTORE_ANCHOR],
@@ -49,7 +53,7 @@ SERVICES = {
     "failure_monitor": [GET_FAILURES],
     "clusterer": [PARTITION],
     "prescriber": [PRESCRIBE, CHECK_CONSTRAINT],
-    "expert_relay": [DEMONSTRATE],
+    "expert_relay": [DEMONSTRATE],  # and, with a teacher, TEACHER_CONSULT and TEACHER_ANSWER
 }
 
 # Rollout ids: the coordinator numbers its own; nodes that start rollouts use their own ranges.

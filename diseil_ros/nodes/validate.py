@@ -24,12 +24,13 @@ MAX_WAIT_S = 600.0
 """The longest a request may ask a node to wait for anything."""
 
 
-def wait_seconds(value: float, field: str, default: float) -> float:
-    """A requested timeout: 0 takes ``default``; otherwise finite, positive, bounded."""
+def wait_seconds(value: float, field: str, default: float, limit: float = MAX_WAIT_S) -> float:
+    """A requested timeout: 0 takes ``default``; otherwise finite, positive, at most
+    ``limit`` (a teacher's step may wait a day: ``teacher.idle_timeout_s``)."""
     if value == 0:
         return default
-    if not math.isfinite(value) or not 0 < value <= MAX_WAIT_S:
-        raise ValueError(f"{field} must be a number of seconds in (0, {MAX_WAIT_S:.0f}], "
+    if not math.isfinite(value) or not 0 < value <= min(limit, 86_400.0):
+        raise ValueError(f"{field} must be a number of seconds in (0, {min(limit, 86_400.0):.0f}], "
                          f"got {value}")
     return float(value)
 

@@ -63,12 +63,14 @@ def _round(bag: dict[str, list[Any]], where: Path) -> RoundRecord:
     return round_record(
         report.round_index, decode.prescription(_one(bag, "/diseil/prescription", where)),
         eta=report.eta, goodness=report.goodness, expert_steps=demo.expert_steps,
-        expert_success=bool(demo.success),
+        expert_success=bool(demo.success), taught_by=getattr(demo, "taught_by", "") or "scripted",
         success_rate=_one(bag, "/diseil/evaluation", where).success_rate,
         timings=RoundTimings(shared_seconds=report.shared_seconds, fit_seconds=report.fit_seconds,
                              expert_seconds=report.expert_seconds,
                              rollout_seconds=report.rollout_seconds,
-                             method_seconds=report.method_seconds),
+                             method_seconds=report.method_seconds,
+                             teacher_seconds=float(getattr(demo, "teacher_seconds", 0.0)),
+                             decision_seconds=float(getattr(demo, "decision_seconds", 0.0))),
         failures=failures, allocation=decode.allocation(modes[0]) if modes else None,
         calls=bag.get("/diseil/reasoning_calls", []),
         query=decode.query(queries[0]) if queries else None)

@@ -72,6 +72,11 @@ class RoundLost(RuntimeError):
     the seed streams and the memory as they were when it began."""
 
 
+class TeacherAbsent(RuntimeError):
+    """The teacher did not demonstrate within ``teacher.idle_timeout_s``: the run stops
+    early, nothing spent, and can be resumed when the teacher is back."""
+
+
 @dataclass
 class Resume(Generic[DemoT]):
     """A run read back from its bags, to continue (``runner.loop.run_loop``)."""

@@ -27,7 +27,7 @@ from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import (Checkpoint, Fairness, RoundRecord, RoundTimings, RunStart,
                                      RunSummary, round_record, run_summary)
 from diseil_ros.core.types import Start
-from diseil_ros.runner.backend import Backend, Resume, RoundLost
+from diseil_ros.runner.backend import Backend, Resume, RoundLost, TeacherAbsent
 from diseil_ros.runner.seeds import SeedStreams
 
 
@@ -95,7 +95,11 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
         ctx = RoundContext(round_index, eta, run.streams.policy_seed(round_index - 1),
                            backend.stages, sample_resets, run.streams.method,
                            cfg.rollouts_per_round, run.memory)
-        done = run.round(backend, ctx, budget, heldout)
+        try:
+            done = run.round(backend, ctx, budget, heldout)
+        except TeacherAbsent as absent:
+            run.method.stop_reason = f"the teacher did not demonstrate ({absent})"
+            done = None
         if done is None:
             stopped_early = f"round {round_index}: {run.method.stop_reason}"
             backend.record_stop(round_index, budget.used, eta, stopped_early,
@@ -218,11 +222,15 @@ class _Run:
         timings = RoundTimings(shared_seconds=shared, fit_seconds=fit_seconds,
                                expert_seconds=expert_seconds,
                                rollout_seconds=acquisition.timings.get("rollout_seconds", 0.0),
-                               method_seconds=acquisition.timings.get("method_seconds", 0.0))
+                               method_seconds=acquisition.timings.get("method_seconds", 0.0),
+                               teacher_seconds=float(getattr(demo, "teacher_seconds",
+                                                             expert_seconds)),
+                               decision_seconds=float(getattr(demo, "decision_seconds", 0.0)))
         record = round_record(ctx.round_index, acquisition.prescription, eta=ctx.eta,
                               goodness=goodness, expert_steps=demo.expert_steps,
                               expert_success=demo.success, success_rate=success,
-                              timings=timings, failures=acquisition.failures,
+                              timings=timings,
+                              taught_by=getattr(demo, "taught_by", "scripted"), failures=acquisition.failures,
                               allocation=acquisition.allocation, calls=acquisition.calls,
                               query=acquisition.query)
         self.answered.clear()

@@ -75,7 +75,7 @@ def test_sim_bridge_rejects_bad_rollouts_and_keeps_serving(graph):
     ragged = call(rollout, Rollout.Request(config_length=10, configs=[0.0] * 7, controller="policy",
                                            purpose="heldout"), 30)
     assert not ragged.ok and "rows of 10" in ragged.message
-    nobody = call(rollout, Rollout.Request(config_length=10, configs=GOOD, controller="teacher"), 30)
+    nobody = call(rollout, Rollout.Request(config_length=10, configs=GOOD, controller="nobody"), 30)
     assert not nobody.ok and "controller" in nobody.message
     unknown = call(rollout, Rollout.Request(config_length=10, configs=GOOD, controller="policy",
                                             purpose="practice"), 30)

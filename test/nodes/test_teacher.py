@@ -1,0 +1,75 @@
+"""The teacher's ROS interface (issue 20): a teacher client answers the requests of the
+relay's desk and drives the demonstrations on the expert stream; a decline is a rejected
+attempt with check ``teacher`` that costs no demonstration; a teacher who walks away ends
+the run early, nothing spent."""
+import json
+import subprocess
+import sys
+
+from diseil_ros.config import load_config
+from diseil_ros.core.records import decisions
+from diseil_ros.runner.loop import run_in_process
+
+from .conftest import our_node_processes, ros_env, run_cli
+
+
+def _teacher(domain: int, *params: str) -> subprocess.Popen:
+    args = ["--ros-args", "-p", "task:=gridworld"]
+    for p in params:
+        args += ["-p", p]
+    return subprocess.Popen([sys.executable, "-m", "diseil_ros.nodes.scripted_teacher", *args],
+                            env=ros_env(domain), stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
+
+
+def _taught(tmp_path, domain, budget: int, *params: str, settings=()) -> dict:
+    teacher = _teacher(domain, *params)
+    try:
+        out = tmp_path / "run"
+        args = ["run", "--seed", "0", "--budget", str(budget), "--out", str(out),
+                "--set", "expert=teacher"]
+        for s in settings:
+            args += ["--set", s]
+        res = run_cli(args, domain, timeout=600)
+        assert res.returncode == 0, res.stdout + res.stderr
+        return json.loads((out / "summary.json").read_text())
+    finally:
+        teacher.kill()
+        teacher.wait()
+
+
+def _without_teacher(summary: dict) -> dict:
+    out = decisions(summary)
+    out["rounds"] = [{k: v for k, v in r.items() if k != "taught_by"} for r in out["rounds"]]
+    out.pop("config", None)  # expert: teacher
+    return out
+
+
+def test_a_scripted_teacher_through_the_interface_decides_as_the_built_in_expert(tmp_path, domain):
+    taught = _taught(tmp_path, domain, 20)
+    scripted = run_in_process(load_config(overrides={"seed": 0, "budget": 20}), progress=False)
+    assert _without_teacher(taught) == _without_teacher(scripted)
+    assert {r["taught_by"] for r in taught["rounds"]} == {"bfs-oracle"}
+    assert all(r["timings"]["teacher_seconds"] > 0 for r in taught["rounds"])
+    assert not our_node_processes(domain)
+
+
+def test_a_declined_proposal_is_a_teacher_rejection_and_costs_no_demonstration(tmp_path, domain):
+    taught = _taught(tmp_path, domain, 3, "decline_first:=1")
+    first = taught["rounds"][0]
+    assert [r["check"] for r in first["rejected"]] == ["teacher"]
+    assert "scripted decline" in first["rejected"][0]["reason"]
+    assert taught["demonstrations_used"] == 3 and len(taught["expert_steps"]) == 3
+    assert all(r["taught_by"] == "bfs-oracle" for r in taught["rounds"])
+    assert all(r["timings"]["decision_seconds"] > 0 for r in taught["rounds"])
+
+
+def test_a_teacher_who_never_answers_times_out_and_the_run_stops_early(tmp_path, domain):
+    out = tmp_path / "absent"
+    res = run_cli(["run", "--seed", "0", "--budget", "2", "--out", str(out), "--set", "expert=teacher",
+                   "--set", "teacher.idle_timeout_s=0.5", "--set", "prescribe.j_max=2"], domain,
+                  timeout=300)
+    assert res.returncode == 0, res.stdout + res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["demonstrations_used"] == 0
+    assert summary["ended"]["status"] == "stopped_early"
+    assert "the teacher did not demonstrate" in summary["stopped_early"]
