@@ -141,7 +141,9 @@ class FailureMonitor(Node):
             res.ok, res.message = False, str(err)
             return res
         res.failures = [failure_msg(f, req.round_index, req.eta) for f in failures]
+        stamp = self.get_clock().now().to_msg()  # when they were flagged, for the live topic
         for record in res.failures:
+            record.header.stamp = stamp
             self.failure_pub.publish(record)
         res.ok = True
         return res

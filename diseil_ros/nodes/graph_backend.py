@@ -50,6 +50,33 @@ ROUND_NEEDS = (["loss", "failures", "partition", "prescribe", "prepare_watch", "
                 (topics.EPISODE_EVENTS, "subscribers", 1)])
 
 
+def live_publishers(node: Any) -> dict[str, Any]:
+    """A publisher per recorded topic, on the coordinator: a person can watch a round as it
+    happens in any ROS tool. RunInfo and the round report are latched (a late viewer sees
+    which run this is and where it stands); failures are the failure monitor's own."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from diseil_ros import msg as msgs
+    from diseil_ros.recording.bags import TOPICS
+
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    stream = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    out = {}
+    for topic, type_name in TOPICS.items():
+        if topic == "/diseil/failures":
+            continue
+        qos = latched if topic in ("/diseil/run_info", "/diseil/round_report") else stream
+        out[topic] = node.create_publisher(getattr(msgs, type_name), topic, qos)
+    out["/diseil/failures"] = _Skip()
+    return out
+
+
+class _Skip:
+    def publish(self, msg: Any) -> None:
+        """The failure monitor publishes the failures as it flags them."""
+
+
 class GraphBackend:
     """Backend and Stages over service proxies, driven from a coordinator node."""
 
@@ -77,7 +104,9 @@ class GraphBackend:
         self.last_bag: Path | None = None
         self.round_msgs: dict[str, Any] = {}  # what the nodes sent this round, for its bag
         self.restarts = Restarts(node, children)
-        self.recorder = RoundRecorder(cfg, out)
+        self.live_publishers = live_publishers(node)
+        self.recorder = RoundRecorder(
+            cfg, out, lambda topic, msg: self.live_publishers[topic].publish(msg))
         self.rounds_started = False  # from here on a node that dies is restarted
         self.round_in_progress = 0
         self.attempt = 0  # of the round in progress: 0 first, then one per restart
@@ -184,12 +213,14 @@ class GraphBackend:
     def demonstrate(self, round_index: int, start: Start) -> Demonstration:
         self.need("d0", D0_NEEDS)
         req = Demonstrate.Request(round_index=round_index, start=start_msg(start))
-        return self.call("demonstrate", req).demonstration
+        demo = self.call("demonstrate", req).demonstration
+        return self.recorder.live("/diseil/demonstration" if round_index else
+                                  "/diseil/d0_demonstrations", demo)
 
     def label_states(self, round_index: int, states: np.ndarray) -> Demonstration:
         req = Demonstrate.Request(round_index=round_index, state_length=states.shape[1],
                                   label_states=np.asarray(states, float).ravel().tolist())
-        return self.call("demonstrate", req).demonstration
+        return self.recorder.live("/diseil/demonstration", self.call("demonstrate", req).demonstration)
 
     def goodness(self, demo: Demonstration) -> float:
         return float(self.call("loss", TrajectoryLoss.Request(trajectory=demo)).mean_loss)
@@ -216,7 +247,8 @@ class GraphBackend:
     def evaluate(self, round_index: int, configs: np.ndarray) -> float:
         res = self.rollout(topics.heldout_rollout_id(round_index), topics.HELDOUT, configs)
         successes = [bool(s) for s in res.successes]
-        self.round_msgs["evaluation"] = evaluation_msg(round_index, successes)
+        self.round_msgs["evaluation"] = self.recorder.live(
+            "/diseil/evaluation", evaluation_msg(round_index, successes))
         return self.round_msgs["evaluation"].success_rate
 
     # the stages -------------------------------------------------------------------------
@@ -240,7 +272,7 @@ class GraphBackend:
         res = self.call("partition", Partition.Request(
             round_index=round_index, failures=self.round_msgs["failures"],
             memory=memory_msgs(memory.entries)))
-        self.round_msgs["mode_set"] = res.mode_set
+        self.round_msgs["mode_set"] = self.recorder.live("/diseil/mode_set", res.mode_set)
         memory.entries = memory_entries(res.memory)
         return allocation(res.mode_set)
 
@@ -249,6 +281,9 @@ class GraphBackend:
         res = self.call("prescribe", Prescribe.Request(
             round_index=round_index, mode_set=self.round_msgs["mode_set"],
             failures=self.round_msgs["failures"]))
+        for call_msg in res.calls:
+            self.recorder.live("/diseil/reasoning_calls", call_msg)
+        self.round_msgs["prescription"] = self.recorder.live("/diseil/prescription", res.prescription)
         return prescription(res.prescription), list(res.calls)
 
     def prepare_watch(self, round_index: int, fit_seed: int) -> None:
@@ -287,7 +322,8 @@ class GraphBackend:
         self.recorder.round(record, acquisition,
                             msgs["failures"] if acquisition.failures is not None else [],
                             msgs["mode_set"] if acquisition.allocation is not None else None,
-                            list(acquisition.calls), demo, msgs["evaluation"], checkpoint, elapsed)
+                            list(acquisition.calls), demo, msgs["evaluation"], checkpoint, elapsed,
+                            msgs.get("prescription"))
         self._recorded()
         self.node.get_logger().info(
             f"round {record.round}: "

@@ -1,8 +1,15 @@
 """Each round's bag, from the messages of the round: the graph's as its nodes sent them,
 an in-process run's converted from its core types (``nodes.convert``), so both backends
-write the same bags and ``diseil replay`` and ``diseil run --resume`` read either."""
+write the same bags and ``diseil replay`` and ``diseil run --resume`` read either.
+
+Every message carries the time it happened in ``header.stamp`` (set when it arrived or,
+at the latest, when its round closed), and the bag logs it at that time, so a bag's
+timeline is the run's. ``publish`` sends each message live as well, once (the graph's
+coordinator publishes on the recorded topics; an in-process run publishes nothing)."""
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -28,9 +35,24 @@ def evaluation_msg(round_index: int, successes: list[bool]) -> Evaluation:
                       success_rate=sum(successes) / len(successes) if successes else 0.0)
 
 
+def stamp_ns(msg: Any) -> int | None:
+    """The message's header stamp in ns, set to now first if it is unset; None without a
+    header."""
+    header = getattr(msg, "header", None)
+    if header is None:
+        return None
+    if not (header.stamp.sec or header.stamp.nanosec):
+        now = time.time_ns()
+        header.stamp.sec, header.stamp.nanosec = now // 10**9, now % 10**9
+    return int(header.stamp.sec) * 10**9 + int(header.stamp.nanosec)
+
+
 class RoundRecorder:
-    def __init__(self, cfg: RunConfig, out: Path) -> None:
+    def __init__(self, cfg: RunConfig, out: Path,
+                 publish: Callable[[str, Any], None] | None = None) -> None:
         self.cfg, self.out = cfg, out
+        self.publish = publish
+        self.published: set[int] = set()  # ids of messages already sent live
         self.info: RunInfo | None = None
         self.last_bag: Path | None = None
         self.round_in_progress = 0  # the round whose bag comes next
@@ -41,11 +63,22 @@ class RoundRecorder:
         self.info = deserialize_message(run.run_info, RunInfo)
         self.round_in_progress = len(run.rounds) + 1
 
+    def live(self, topic: str, msg: Any) -> Any:
+        """Stamp ``msg`` now and publish it on ``topic`` (once); the message."""
+        stamp_ns(msg)
+        if self.publish is not None and id(msg) not in self.published:
+            self.publish(topic, msg)
+            self.published.add(id(msg))
+        return msg
+
     def _bag(self, round_index: int, messages: list[tuple[str, Any]]) -> None:
         with RoundBag(self.out, round_index) as bag:
-            bag.write("/diseil/run_info", serialize(self.info))
+            self.live("/diseil/run_info", self.info)
+            bag.write("/diseil/run_info", serialize(self.info), stamp_ns(self.info))
             for topic, msg in messages:
-                bag.write(topic, serialize(msg))
+                self.live(topic, msg)
+                bag.write(topic, serialize(msg), stamp_ns(msg))
+        self.published.clear()
         self.last_bag = bag.path
         self.round_in_progress = round_index + 1
 
@@ -72,7 +105,7 @@ class RoundRecorder:
 
     def round(self, record: RoundRecord, acquisition: Acquisition, failures: list[Any],
               mode_set: Any, calls: list[Any], demo: Any, evaluation: Evaluation,
-              checkpoint: Checkpoint, elapsed: float) -> None:
+              checkpoint: Checkpoint, elapsed: float, prescription: Any = None) -> None:
         """A finished round's bag: what the method saw and decided, the demonstration, the
         evaluation after the refit, the report and the checkpoint."""
         r, t = record.round, record.timings
@@ -81,7 +114,8 @@ class RoundRecorder:
         if mode_set is not None:
             messages.append(("/diseil/mode_set", mode_set))
         messages += [("/diseil/reasoning_calls", c) for c in calls]
-        messages.append(("/diseil/prescription", prescription_msg(acquisition.prescription, r)))
+        messages.append(("/diseil/prescription", prescription if prescription is not None
+                         else prescription_msg(acquisition.prescription, r)))
         if acquisition.query is not None:
             messages.append(("/diseil/query", query_msg(acquisition.query, r)))
         messages += [("/diseil/demonstration", demo), ("/diseil/evaluation", evaluation),
