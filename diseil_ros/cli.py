@@ -137,6 +137,11 @@ def _parser() -> argparse.ArgumentParser:
                              "random perturbation of held-out starts")
     expert.add_argument("--seed", type=int, default=0)
 
+    teach = sub.add_parser("teach", help="serve the teacher station: a web page on 127.0.0.1 "
+                                         "that answers a run's requests (--set expert=teacher)")
+    teach.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (default 8765)")
+    teach.add_argument("--teacher", default="person", help="the name the demonstrations record")
+
     sweep = sub.add_parser("sweep-d0", help="behaviour-cloning sweep that picks |D0|")
     _common(sweep)
     sweep.add_argument("--seeds", type=int, default=3)
@@ -194,6 +199,17 @@ def _print_result(summary: dict[str, Any], out: Path) -> None:
           f"{summary['final_success_rate']:.3f} after {summary['demonstrations_used']} "
           f"demonstrations in {summary['wall_seconds']:.1f} s")
     print(out)
+
+
+def _teach(args: argparse.Namespace) -> int:
+    import secrets
+
+    from diseil_ros.nodes.station import run_station
+
+    if not 1 <= args.port <= 65535:
+        raise ConfigError(f"--port must be in 1..65535, got {args.port}")
+    run_station(args.port, secrets.token_urlsafe(16), teacher=args.teacher)
+    return 0
 
 
 def _sweep(args: argparse.Namespace) -> int:
@@ -259,7 +275,7 @@ def _bench(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay, "bench": _bench,
-                "expert-eval": _expert_eval}
+                "expert-eval": _expert_eval, "teach": _teach}
     try:
         return commands[args.command](args)
     except KeyboardInterrupt:

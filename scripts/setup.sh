@@ -24,6 +24,17 @@ pip_q() {
 
 stamp_of() { sha256sum "$@" | sha256sum | cut -d' ' -f1; }
 
+# The teacher station's browser test drives Debian's chromium through its driver.
+if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
+  if [[ "$(id -u)" -eq 0 ]]; then
+    log "installing chromium and chromium-driver (about 1 min)"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null
+  else
+    log "not root: install chromium and chromium-driver (apt) for the station's browser test"
+  fi
+fi
+
 REQ_STAMP="$VENV/.diseil-requirements"
 req_hash="$(stamp_of requirements.txt)"
 if [[ "$(cat "$REQ_STAMP" 2>/dev/null)" != "$req_hash" ]]; then

@@ -15,8 +15,7 @@ from diseil_ros.acquisition.perceive import make_prescriber, make_verifier, pres
 from diseil_ros.acquisition.teacher import (ACCEPT, DECLINE, EDIT, Consult, TeacherAnswer,
                                             verify_with_teacher)
 from diseil_ros.core.prescribe import (Candidate, Prescription, PrescriptionRequest, Rejected,
-                                       prescribe)
-from diseil_ros.core.types import Failure
+                                       Rejection, Verdict, Verifier, prescribe)
 from diseil_ros.nodes import topics, validate
 from diseil_ros.nodes.convert import prescription_msg, reasoning_call_msg
 from diseil_ros.recording.decode import f64
@@ -28,6 +27,19 @@ from diseil_ros.tasks import make_task
 
 
 TEACHER_WAIT_S = 10 * 86_400.0  # a person answers when they answer (teacher.idle_timeout_s)
+
+
+def noting_refusals(verify: Verifier, seen: list[Rejection]) -> Verifier:
+    """``verify``, keeping each refusal in ``seen`` (in order, numbered from 1)."""
+
+    def check(candidate: Candidate) -> Verdict:
+        verdict = verify(candidate)
+        if isinstance(verdict, Rejected):
+            seen.append(Rejection(len(seen) + 1, verdict.check, verdict.reason, candidate.kind,
+                                  tuple(candidate.cited)))
+        return verdict
+
+    return check
 
 
 class PrescriberNode(Node):
@@ -72,7 +84,9 @@ class PrescriberNode(Node):
                 self.stack.begin_round(req.round_index)
             verify = self.verify
             if self.teacher is not None:
-                verify = verify_with_teacher(verify, self._consulting(req, request, failures))
+                seen: list[Rejection] = []  # refusals so far this round, shown to the teacher
+                verify = noting_refusals(
+                    verify_with_teacher(verify, self._consulting(req, request, seen)), seen)
             result = prescribe(self.prescriber, request, verify, self.cfg.prescribe.j_max)
             res.prescription = prescription_msg(result, req.round_index)
             if self.stack is not None:
@@ -83,14 +97,15 @@ class PrescriberNode(Node):
         return res
 
     def _consulting(self, req: Prescribe.Request, request: PrescriptionRequest,
-                    failures: list[Failure]) -> Consult:
+                    seen: list[Rejection]) -> Consult:
         """Ask the teacher, through the relay's desk, about this round's candidates."""
         by_id = {m.episode_id: m for m in req.failures}
         asked = itertools.count(1)
 
         def consult(candidate: Candidate, refused: str) -> TeacherAnswer:
             shown = Prescription(candidate.kind, candidate.cited, candidate.start,
-                                 self.prescriber.name, target_label=request.target_label)
+                                 self.prescriber.name, list(seen),
+                                 target_label=request.target_label)
             ask = ConsultTeacher.Request(
                 round_index=req.round_index, attempt=next(asked), j_max=self.cfg.prescribe.j_max,
                 prescription=prescription_msg(shown, req.round_index),

@@ -1,0 +1,148 @@
+"""The teacher station in a real headless browser (issue 20): a person, played by key
+presses sent to Debian's chromium through selenium, declines the first request with a
+reason, accepts the next ones and drives every demonstration with the arrow keys; the page
+reloads in the middle of one. The bags then hold one ``teacher`` rejection and three
+demonstrations taught by the person, each as long as the keys pressed for it."""
+import json
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from diseil_ros.tasks import make_task
+
+from .conftest import our_node_processes, ros_env
+
+CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
+REASON = "I would rather show a start nearer the goal"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def station(domain):
+    port = _free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "teach", "--port", str(port)],
+                            env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    try:
+        url = None
+        deadline = time.monotonic() + 60
+        while url is None:
+            line = proc.stdout.readline()
+            assert line or proc.poll() is None, "the station exited"
+            assert time.monotonic() < deadline, "the station printed no URL"
+            if (found := re.search(r"station: (http://127\.0\.0\.1:\d+/\?token=\S+)", line)):
+                url = found.group(1)
+        while True:  # serving?
+            try:
+                urllib.request.urlopen(url, timeout=2).read()
+                break
+            except (urllib.error.URLError, ConnectionError):
+                assert time.monotonic() < deadline
+                time.sleep(0.1)
+        yield url, port
+    finally:
+        proc.terminate()
+        proc.wait(20)
+
+
+def test_the_station_refuses_requests_without_its_token_and_sockets_from_elsewhere(station):
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    url, port = station
+    token = url.split("token=")[1]
+    for bad in (f"http://127.0.0.1:{port}/", f"http://127.0.0.1:{port}/?token=wrong",
+                f"http://127.0.0.1:{port}/state"):
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(bad, timeout=5)
+        assert refused.value.code == 403
+    assert json.loads(urllib.request.urlopen(f"http://127.0.0.1:{port}/state?token={token}",
+                                             timeout=5).read())["request"]["phase"] == "idle"
+    for origin, query in (("http://evil.example", token), (f"http://127.0.0.1:{port}", "wrong")):
+        with pytest.raises(InvalidStatus):
+            connect(f"ws://127.0.0.1:{port}/ws?token={query}", origin=origin, open_timeout=5)
+    with connect(f"ws://127.0.0.1:{port}/ws?token={token}", origin=f"http://127.0.0.1:{port}",
+                 open_timeout=5) as ws:
+        assert json.loads(ws.recv(timeout=5))["type"] == "state"
+
+
+def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
+        station, domain, tmp_path):
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    assert CHROMIUM and DRIVER, "scripts/setup.sh installs chromium and chromium-driver"
+    url, _ = station
+    out = tmp_path / "taught"
+    run = subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--seed", "0",
+                            "--budget", "3", "--out", str(out), "--set", "expert=teacher"],
+                           env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           text=True)
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000"):
+        options.add_argument(flag)
+    driver = webdriver.Chrome(service=Service(DRIVER), options=options)
+    task, arrows = make_task("gridworld"), [Keys.ARROW_UP, Keys.ARROW_DOWN, Keys.ARROW_LEFT,
+                                            Keys.ARROW_RIGHT]
+    answered, pressed, keys = set(), set(), {}  # request ids; (rollout, step); rollout -> keys
+    reloaded, shots = False, []
+    try:
+        driver.get(url)
+        deadline = time.monotonic() + 400
+        while run.poll() is None:
+            assert time.monotonic() < deadline, "the taught run did not finish"
+            view = driver.execute_script("return window.station")
+            request, step = view["request"], view.get("step")
+            if request["phase"] == "deciding" and request["request_id"] not in answered:
+                answered.add(request["request_id"])
+                shots.append(driver.get_screenshot_as_png())
+                if len(answered) == 1:
+                    driver.find_element(By.ID, "reason").send_keys(REASON)
+                    driver.find_element(By.ID, "decline").click()
+                else:
+                    driver.find_element(By.ID, "accept").click()
+            elif request["phase"] == "demonstrating" and step \
+                    and (step["rollout_id"], step["step"]) not in pressed:
+                pressed.add((step["rollout_id"], step["step"]))
+                action = int(task.expert_actions_at(np.array([step["privileged"]]))[0])
+                driver.find_element(By.TAG_NAME, "body").send_keys(arrows[action])
+                keys[step["rollout_id"]] = keys.get(step["rollout_id"], 0) + 1
+                if len(keys) == 2 and keys[step["rollout_id"]] == 1 and not reloaded:
+                    driver.refresh()  # mid-demonstration: the graph holds the state
+                    reloaded = True
+            time.sleep(0.03)
+        shots.append(driver.get_screenshot_as_png())
+    finally:
+        driver.quit()
+    output = run.stdout.read()
+    assert run.returncode == 0, output
+    assert reloaded
+    shot_dir = Path(os.environ.get("DISEIL_STATION_SHOTS", tmp_path))  # results/teacher/
+    for name, png in zip(("request", "after_decline", "second_request", "history"),
+                         shots[:3] + shots[-1:]):
+        (shot_dir / f"gridworld_{name}.png").write_bytes(png)
+    summary = json.loads((out / "summary.json").read_text())
+    rejected = [r for round_ in summary["rounds"] for r in round_["rejected"]]
+    assert [(r["check"], r["reason"]) for r in rejected] == [("teacher", REASON)]
+    assert [r["taught_by"] for r in summary["rounds"]] == ["person"] * 3
+    assert all(r["timings"]["teacher_seconds"] > 0 for r in summary["rounds"])
+    assert summary["expert_steps"] == list(keys.values())  # no step lost or repeated
+    assert not our_node_processes(domain)
