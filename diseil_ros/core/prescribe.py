@@ -152,7 +152,8 @@ def verify_candidate(candidate: Candidate, store_check: StoreCheck | None,
     start.
 
     A SELECT cites a failure of this round, recorded under the current policy from the
-    same anchored state to the same horizon. When that policy acts deterministically
+    same anchored state to the same horizon (a teacher's edit of its start is screened like
+    any new start). When that policy acts deterministically
     (``deterministic_policy``: the greedy MLP / CNN) the screen would replay the recorded
     episode, so its answer is already known, not solved, and no rollout is spent on it.
     A sampling policy (diffusion) may succeed on a second try, so its SELECTs are screened.
@@ -160,7 +161,7 @@ def verify_candidate(candidate: Candidate, store_check: StoreCheck | None,
     verdict = store_check(candidate.config) if store_check is not None else None
     if verdict is not None:
         return Rejected(*verdict)
-    if deterministic_policy and candidate.kind is Kind.SELECT:
+    if deterministic_policy and candidate.kind is Kind.SELECT and candidate.from_anchor:
         return None
     try:
         solved = solves(candidate)

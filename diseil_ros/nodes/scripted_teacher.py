@@ -5,6 +5,7 @@ from the latched /diseil/teacher/request, accepts it (declining the first
 stream, as a person at the station, a teleop rig or a policy served elsewhere would.
 
     scripted_teacher --ros-args --params-file DIR/params.yaml -p decline_first:=1
+    scripted_teacher --ros-args -p task:=gridworld -p "edits:='0,0,4,4,0,1,1,0,3,3;proposal'"
 """
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import threading
 
 from rclpy.node import Node
 
-from diseil_ros.msg import ActionBatch, ObservationBatch, TeachingRequest
+from diseil_ros.msg import ActionBatch, ObservationBatch, Start as StartMsg, TeachingRequest
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64_field
 from diseil_ros.nodes.lifecycle import spin
@@ -31,6 +32,11 @@ class ScriptedTeacher(Node):
         cfg = declare_run_config(self, ["task"])
         self.task = make_task(cfg.task)
         self.decline_first = self.declare_parameter("decline_first", 0).value
+        # edited starts to answer the first proposals with, one after another, ";"-separated:
+        # a configuration, or "proposal" for the proposal's own configuration from a reset
+        self.edits = [e.strip() for e in self.declare_parameter("edits", "").value.split(";")
+                      if e.strip()]
+        self.refusals: list[str] = []  # edit_refused of the requests seen, for the log
         self.name = self.declare_parameter("teacher_name", "bfs-oracle").value
         self.io = Node("scripted_teacher_io", context=self.context)
         self.companions = [self.io]
@@ -46,6 +52,21 @@ class ScriptedTeacher(Node):
         if msg.phase != TeachingRequest.DECIDING or msg.request_id in self.answered:
             return
         self.answered.add(msg.request_id)
+        self._respond(msg)
+
+    def _respond(self, msg: TeachingRequest) -> None:
+        if msg.edit_refused:
+            self.refusals.append(msg.edit_refused)
+            self.get_logger().info(f"edit refused: {msg.edit_refused}")
+        if self.edits:
+            edit = self.edits.pop(0)
+            config = (list(msg.prescription.start.config) if edit == "proposal"
+                      else [float(v) for v in edit.split(",")])
+            req = AnswerTeacher.Request(request_id=msg.request_id, teacher=self.name,
+                                        answer=AnswerTeacher.Request.EDIT,
+                                        start=StartMsg(config=config))
+            threading.Thread(target=self._send, args=(req, msg), daemon=True).start()
+            return
         decline = self.declined < self.decline_first
         self.declined += decline
         req = AnswerTeacher.Request(
@@ -53,16 +74,18 @@ class ScriptedTeacher(Node):
             answer=AnswerTeacher.Request.DECLINE if decline else AnswerTeacher.Request.ACCEPT,
             reason=f"{self.name} declines proposal {msg.request_id} (a scripted decline)"
             if decline else "")
-        threading.Thread(target=self._send, args=(req,), daemon=True).start()
+        threading.Thread(target=self._send, args=(req, msg), daemon=True).start()
 
-    def _send(self, req: AnswerTeacher.Request) -> None:
+    def _send(self, req: AnswerTeacher.Request, msg: TeachingRequest) -> None:
         try:
             res = call(self.answer, req, 60.0)
         except (ServiceTimeout, PeerDied) as err:
             self.get_logger().error(f"answer to request {req.request_id} failed: {err}")
             return
-        if not res.ok:
+        if not res.ok:  # the request stays open (an edited start the desk refused): go on
             self.get_logger().warning(f"answer to request {req.request_id} refused: {res.message}")
+            if req.answer == AnswerTeacher.Request.EDIT:
+                self._respond(msg)
 
     def _on_step(self, msg: ObservationBatch) -> None:
         if msg.controller != topics.TEACHER:

@@ -18,7 +18,7 @@ import numpy as np
 from rclpy.node import Node
 
 from diseil_ros.msg import (ActionBatch, Demonstration, Evaluation, ObservationBatch, RoundReport,
-                            TeachingRequest)
+                            Start as StartMsg, TeachingRequest)
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64_field
 from diseil_ros.nodes.qos import STREAM_QOS
@@ -100,6 +100,7 @@ class Station:
             "target_size": msg.target_mode_size, "target_severity": msg.target_severity,
             "context": list(msg.context_episode_ids), "edit_refused": msg.edit_refused,
             "steps": msg.steps,
+            "stamp_ms": msg.header.stamp.sec * 1000 + msg.header.stamp.nanosec / 1e6,
             "frames": [{"caption": c, "src": image_uri(f)}
                        for c, f in zip(msg.frame_captions, msg.frames)],
         }
@@ -155,12 +156,19 @@ class Station:
         return {"type": "error", "message": f"unknown message type {kind!r}"}
 
     def _answer(self, message: dict[str, Any]) -> dict[str, Any]:
-        answers = {"accept": AnswerTeacher.Request.ACCEPT, "decline": AnswerTeacher.Request.DECLINE}
+        answers = {"accept": AnswerTeacher.Request.ACCEPT, "decline": AnswerTeacher.Request.DECLINE,
+                   "edit": AnswerTeacher.Request.EDIT}
         if message.get("answer") not in answers:
-            return {"type": "answered", "ok": False, "message": "answer accept or decline"}
+            return {"type": "answered", "ok": False, "message": "answer accept, decline or edit"}
         req = AnswerTeacher.Request(request_id=int(message.get("request_id", 0)),
                                     answer=answers[message["answer"]], teacher=self.teacher,
                                     reason=str(message.get("reason", ""))[:500])
+        if message["answer"] == "edit":
+            try:
+                config = [float(v) for v in message.get("start", [])][:1000]
+            except (TypeError, ValueError):
+                return {"type": "answered", "ok": False, "message": "a start is a list of numbers"}
+            req.start = StartMsg(config=config)
         try:
             res = call(self.answer, req, 30.0)
         except (ServiceTimeout, PeerDied) as err:

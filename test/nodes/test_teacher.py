@@ -73,3 +73,13 @@ def test_a_teacher_who_never_answers_times_out_and_the_run_stops_early(tmp_path,
     assert summary["demonstrations_used"] == 0
     assert summary["ended"]["status"] == "stopped_early"
     assert "the teacher did not demonstrate" in summary["stopped_early"]
+
+
+def test_an_edited_start_is_checked_and_demonstrated_from(tmp_path, domain):
+    boxed_in = "0,0,4,4,0,1,1,0,3,3"  # obstacles beside the start: no path, refused at the desk
+    taught = _taught(tmp_path, domain, 1, f"edits:={boxed_in};proposal")
+    first = taught["rounds"][0]
+    assert first["rejected"] == []  # a refused edit goes back to the teacher, not an attempt
+    assert first["anchor_step"] is None  # the proposal's configuration, from a reset
+    assert first["prescription_kind"] == "SELECT" and len(first["start_config"]) == 10
+    assert first["taught_by"] == "bfs-oracle" and taught["demonstrations_used"] == 1

@@ -1,0 +1,45 @@
+"""The teacher as the prescription loop's last check (acquisition/teacher.py), by hand."""
+import numpy as np
+
+from diseil_ros.acquisition.teacher import ACCEPT, DECLINE, EDIT, TeacherAnswer, verify_with_teacher
+from diseil_ros.core.prescribe import Candidate, Kind, Rejected
+from diseil_ros.core.types import Start
+
+PROPOSED = Candidate(Kind.BRIDGE, (3, 7), Start(np.array([1.0, 2.0])))
+GOOD, BAD = Start(np.array([5.0, 5.0])), Start(np.array([9.0, 9.0]))
+
+
+def store(candidate):  # refuses one configuration
+    return Rejected("workspace", "outside") if candidate.config[0] == 9.0 else None
+
+
+def teacher(*answers):
+    asked = []
+
+    def consult(candidate, refused):
+        asked.append((tuple(candidate.config), refused))
+        return answers[len(asked) - 1]
+
+    return consult, asked
+
+
+def test_accept_passes_the_candidate_and_decline_is_a_teacher_rejection():
+    consult, asked = teacher(TeacherAnswer(ACCEPT))
+    assert verify_with_teacher(store, consult)(PROPOSED) is None
+    consult, _ = teacher(TeacherAnswer(DECLINE, "  too close to the wall "))
+    verdict = verify_with_teacher(store, consult)(PROPOSED)
+    assert (verdict.check, verdict.reason) == ("teacher", "too close to the wall")
+
+
+def test_a_store_refusal_never_reaches_the_teacher():
+    consult, asked = teacher()
+    bad = Candidate(Kind.BRIDGE, (3, 7), BAD)
+    assert verify_with_teacher(store, consult)(bad).check == "workspace" and asked == []
+
+
+def test_a_refused_edit_goes_back_with_its_reason_and_a_good_one_replaces_the_candidate():
+    consult, asked = teacher(TeacherAnswer(EDIT, start=BAD), TeacherAnswer(EDIT, start=GOOD))
+    edited = verify_with_teacher(store, consult)(PROPOSED)
+    assert isinstance(edited, Candidate) and list(edited.config) == [5.0, 5.0]
+    assert edited.cited == (3, 7) and edited.kind is Kind.BRIDGE
+    assert asked == [((1.0, 2.0), ""), ((1.0, 2.0), "workspace: outside")]
