@@ -26,12 +26,9 @@ from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.lifecycle import spin
 from diseil_ros.nodes.qos import STREAM_QOS
-from diseil_ros.nodes.teacher_desk import Answer, TeacherDesk
+from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S, Answer, TeacherDesk
 from diseil_ros.srv import ConsultTeacher, Demonstrate, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
-
-
-UNBOUNDED_S = 10 * 86_400.0  # a person's demonstration: sim_bridge bounds it, if anything
 
 
 class ExpertRelay(Node):
@@ -99,7 +96,7 @@ class ExpertRelay(Node):
             if teacher:
                 assert self.desk is not None
                 started = self.desk.demonstrating(req.start, rollout.rollout_id)
-            out = call(self.rollout, rollout, UNBOUNDED_S if teacher else self.timeout)
+            out = call(self.rollout, rollout, TEACHER_WAIT_S if teacher else self.timeout)
         except (ValueError, ServiceTimeout, PeerDied) as err:
             res.ok, res.message = False, str(err)
             return res

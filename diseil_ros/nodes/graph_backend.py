@@ -26,6 +26,7 @@ from diseil_ros.nodes import topics
 from diseil_ros.nodes.children import Children
 from diseil_ros.nodes.convert import memory_msgs, start_msg
 from diseil_ros.nodes.restarts import Restarts
+from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S
 from diseil_ros.nodes.services import PeerDied, RunFailed, call
 from diseil_ros.nodes.round_recorder import RoundRecorder, evaluation_msg
 from diseil_ros.recording.bags import prepare_recording
@@ -68,13 +69,7 @@ def live_publishers(node: Any) -> dict[str, Any]:
             continue
         qos = latched if topic in ("/diseil/run_info", "/diseil/round_report") else stream
         out[topic] = node.create_publisher(getattr(msgs, type_name), topic, qos)
-    out["/diseil/failures"] = _Skip()
     return out
-
-
-class _Skip:
-    def publish(self, msg: Any) -> None:
-        """The failure monitor publishes the failures as it flags them."""
 
 
 class GraphBackend:
@@ -105,11 +100,14 @@ class GraphBackend:
         self.round_msgs: dict[str, Any] = {}  # what the nodes sent this round, for its bag
         self.restarts = Restarts(node, children)
         self.live_publishers = live_publishers(node)
-        self.recorder = RoundRecorder(
-            cfg, out, lambda topic, msg: self.live_publishers[topic].publish(msg))
+        self.recorder = RoundRecorder(cfg, out, self._publish_live)
         self.rounds_started = False  # from here on a node that dies is restarted
         self.round_in_progress = 0
         self.attempt = 0  # of the round in progress: 0 first, then one per restart
+
+    def _publish_live(self, topic: str, msg: Any) -> None:
+        if topic in self.live_publishers:  # not the failures: their monitor publishes them
+            self.live_publishers[topic].publish(msg)
 
     def resume(self, run: RecordedRun) -> list[Demonstration]:
         """Continue ``run``: its RunInfo for the bags to come, and D as messages."""
@@ -141,7 +139,7 @@ class GraphBackend:
         calls, each allowed the client's timeout and retries; a teacher answers and
         demonstrates in their own time."""
         if self.cfg.expert == "teacher" and name in ("prescribe", "demonstrate"):
-            return 10 * 86_400.0
+            return TEACHER_WAIT_S
         if name != "prescribe" or not self.cfg.prescribe.uses_models:
             return self.timeout
         r = self.cfg.reasoning
@@ -202,8 +200,12 @@ class GraphBackend:
                 raise RunFailed(failure())
             time.sleep(0.02)
 
+    def rollout_id(self, rollout_id: int) -> int:
+        """``rollout_id`` as numbered in this attempt of the round (``topics``)."""
+        return topics.attempt_rollout_id(rollout_id, self.attempt)
+
     def rollout(self, rollout_id: int, purpose: str, configs: np.ndarray) -> Any:
-        rollout_id = topics.attempt_rollout_id(rollout_id, self.attempt)
+        """A rollout of the policy; ``rollout_id`` already numbered for this attempt."""
         req = Rollout.Request(rollout_id=rollout_id, purpose=purpose, controller=topics.POLICY,
                               config_length=configs.shape[1],
                               configs=np.asarray(configs, float).ravel().tolist())
@@ -245,7 +247,8 @@ class GraphBackend:
         return float(fit.eta), float(fit.fit_seconds)
 
     def evaluate(self, round_index: int, configs: np.ndarray) -> float:
-        res = self.rollout(topics.heldout_rollout_id(round_index), topics.HELDOUT, configs)
+        res = self.rollout(self.rollout_id(topics.heldout_rollout_id(round_index)), topics.HELDOUT,
+                           configs)
         successes = [bool(s) for s in res.successes]
         self.round_msgs["evaluation"] = self.recorder.live(
             "/diseil/evaluation", evaluation_msg(round_index, successes))
@@ -255,11 +258,11 @@ class GraphBackend:
     def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float,
                timings: dict[str, float]) -> list[Failure]:
         t0 = time.perf_counter()
-        rollout_id = topics.screening_rollout_id(round_index, pool)
+        rollout_id = self.rollout_id(topics.screening_rollout_id(round_index, pool))
         screened = self.rollout(rollout_id, topics.SCREENING, configs)
         t1 = time.perf_counter()
         records = self.call("failures", GetFailures.Request(
-            rollout_id=topics.attempt_rollout_id(rollout_id, self.attempt), round_index=round_index, eta=eta,
+            rollout_id=rollout_id, round_index=round_index, eta=eta,
             run_length=self.cfg.flag.run_length, episode_ids=list(screened.episode_ids),
             timeout_s=min(30.0, self.timeout / 2))).failures
         timings["rollout_seconds"] += t1 - t0
@@ -290,10 +293,10 @@ class GraphBackend:
         self.call("prepare_watch", PrepareWatch.Request(round_index=round_index, fit_seed=fit_seed))
 
     def watched_rollout(self, round_index: int, pool: int, configs: np.ndarray) -> Found:
-        rollout_id = topics.watched_rollout_id(round_index, pool)
+        rollout_id = self.rollout_id(topics.watched_rollout_id(round_index, pool))
         rolled = self.rollout(rollout_id, topics.WATCHED_PURPOSE, configs)
         res = self.call("watch_result", WatchResult.Request(
-            rollout_id=topics.attempt_rollout_id(rollout_id, self.attempt),
+            rollout_id=rollout_id,
                                                             successes=list(rolled.successes)))
         return Found(res.found, res.episode, res.step, res.signal, res.candidates, res.n_failed,
                      rows(res.states, res.state_length))

@@ -22,11 +22,9 @@ from diseil_ros.recording.decode import f64
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.lifecycle import spin
+from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S
 from diseil_ros.srv import CheckConstraint, ConsultTeacher, Prescribe, Rollout
 from diseil_ros.tasks import make_task
-
-
-TEACHER_WAIT_S = 10 * 86_400.0  # a person answers when they answer (teacher.idle_timeout_s)
 
 
 def noting_refusals(verify: Verifier, seen: list[Rejection]) -> Verifier:

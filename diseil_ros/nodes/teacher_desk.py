@@ -29,6 +29,9 @@ from sensor_msgs.msg import Image
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 FRAME_NAMES = ("start", "t*", "end")
+TEACHER_WAIT_S = 10 * 86_400.0
+"""How long a caller waits on a person (an answer, a demonstration): unbounded in effect;
+``teacher.idle_timeout_s`` is what bounds it, at the desk and in sim_bridge."""
 
 
 @dataclass
