@@ -14,13 +14,15 @@ from pathlib import Path
 
 import numpy as np
 
-from diseil_ros.tasks.robot import CAMERA, IMAGE_SIZE, make_robosuite_env
+from diseil_ros.tasks.robot import CAMERA, IMAGE_SIZE, add_render_context, make_robosuite_env
 
 TASKS = {"lift": "Lift", "door": "Door", "wipe": "Wipe"}
 
 
 def raw_rate(env_name: str, steps: int, camera: bool) -> float:
-    env = make_robosuite_env(env_name, horizon=10 * steps, cameras=camera)
+    env = make_robosuite_env(env_name, horizon=10 * steps)
+    if camera:
+        add_render_context(env)  # this thread renders
     rng = np.random.default_rng(0)
     for _ in range(10):  # warm up (numba, the renderer)
         env.step(rng.uniform(-1, 1, env.action_dim) * 0.2)

@@ -141,6 +141,9 @@ def _parser() -> argparse.ArgumentParser:
                                          "that answers a run's requests (--set expert=teacher)")
     teach.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (default 8765)")
     teach.add_argument("--teacher", default="person", help="the name the demonstrations record")
+    teach.add_argument("--rate", type=float, default=20.0,
+                       help="robot tasks: control steps per second while a key is held "
+                            "(default 20, the simulator's control rate)")
 
     sweep = sub.add_parser("sweep-d0", help="behaviour-cloning sweep that picks |D0|")
     _common(sweep)
@@ -208,7 +211,9 @@ def _teach(args: argparse.Namespace) -> int:
 
     if not 1 <= args.port <= 65535:
         raise ConfigError(f"--port must be in 1..65535, got {args.port}")
-    run_station(args.port, secrets.token_urlsafe(16), teacher=args.teacher)
+    if not 1.0 <= args.rate <= 100.0:
+        raise ConfigError(f"--rate must be in 1..100 steps per second, got {args.rate}")
+    run_station(args.port, secrets.token_urlsafe(16), teacher=args.teacher, rate_hz=args.rate)
     return 0
 
 

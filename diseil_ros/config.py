@@ -28,6 +28,10 @@ class PolicyConfig(_Strict):
     learning_rate: float = Field(3e-3, gt=0.0, le=1.0)
     weight_decay: float = Field(1e-4, ge=0.0, le=1.0)
     threads: int = Field(1, ge=1, le=64)
+    augment_symmetries: bool = Field(
+        False, description="train on every demonstration sample and its copies under the "
+                           "task's symmetries (GridWorld: the 8 rotations and reflections "
+                           "of the agent-centred view, moves relabelled)")
 
 
 class DiffusionConfig(_Strict):
@@ -140,7 +144,13 @@ class RunConfig(_Strict):
     task: str = "gridworld"
     obs: Literal["state", "image"] = "state"
     method: str = "diseil"
-    budget: int = Field(20, ge=0, le=10_000)
+    budget: int = Field(20, ge=0, le=1_000_000,
+                        description="B, counted in budget_unit")
+    budget_unit: Literal["demonstrations", "expert_steps", "teacher_seconds"] = Field(
+        "demonstrations", description="what B counts: demonstrations (the paper's), steps the "
+                                      "expert controlled (the last demonstration is cut at the "
+                                      "steps left), or the teacher's seconds (the last one may "
+                                      "run over)")
     seed: int = Field(0, ge=0, le=2**31 - 1)
     d0_size: int = Field(20, ge=1, le=10_000)
     rollouts_per_round: int = Field(60, ge=1, le=100_000)

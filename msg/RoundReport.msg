@@ -3,6 +3,7 @@ std_msgs/Header header
 uint32 round_index
 uint32 demonstrations_used
 uint32 budget
+string budget_unit         # what budget counts: demonstrations, expert_steps or teacher_seconds
 float64 eta                # threshold used to flag this round's failures
 float64 goodness           # mean per-step loss of the round's policy on the new demonstration
 float64 eta_after          # threshold after the refit

@@ -26,21 +26,49 @@ def _mean_known(values) -> float | None:
 
 
 def setting_key(summary: dict[str, Any]) -> str:
-    return f"{summary['task']}/{summary['obs']}/B{summary['budget']}"
+    unit = summary.get("budget_unit", "demonstrations")
+    suffix = "" if unit == "demonstrations" else f" {unit}"
+    return f"{summary['task']}/{summary['obs']}/B{summary['budget']}{suffix}"
+
+
+def spent(summary: dict[str, Any]) -> float:
+    """What a run spent of its budget, in the budget's unit (core.budget)."""
+    unit = summary.get("budget_unit", "demonstrations")
+    if unit == "expert_steps":
+        return float(summary["total_expert_steps"])
+    if unit == "teacher_seconds":
+        return float(sum(r["timings"]["teacher_seconds"] for r in summary["rounds"]))
+    return float(summary["demonstrations_used"])
+
+
+def check_budget_spent(s: dict[str, Any]) -> None:
+    """A run that did not stop early spent its budget: exactly, in demonstrations or expert
+    steps; in teacher seconds, at least B, and by no more than its last demonstration."""
+    unit, used = s.get("budget_unit", "demonstrations"), spent(s)
+    if unit == "teacher_seconds":
+        last = s["rounds"][-1]["timings"]["teacher_seconds"] if s["rounds"] else 0.0
+        fair = s["budget"] <= used < s["budget"] + last + 1e-9 or (s["budget"] == 0 == used)
+    else:
+        fair = used == s["budget"]
+    if not fair:
+        raise UnfairComparison(f"{s['method']} seed {s['seed']} spent {used:g} of {s['budget']} "
+                               f"{unit} without a recorded early stop")
 
 
 def check_fairness(runs: list[dict[str, Any]]) -> None:
-    """Same D0, held-out set, expert and policy per seed; exactly B demonstrations or a
-    recorded early stop."""
+    """Same D0, held-out set, expert, policy and budget unit per seed; the budget spent
+    (``check_budget_spent``) or a recorded early stop."""
     by_seed: dict[int, set[tuple]] = defaultdict(set)
     heldout = set()
+    units = {s.get("budget_unit", "demonstrations") for s in runs}
+    if len(units) != 1:
+        raise UnfairComparison(f"runs of one setting count their budget in {sorted(units)}")
     for s in runs:
         f = s["fairness"]
         by_seed[s["seed"]].add((f["d0_sha"], f["expert"], f["policy"], s["d0_size"]))
         heldout.add(f["heldout_sha"])
-        if s["demonstrations_used"] != s["budget"] and not s["stopped_early"]:
-            raise UnfairComparison(f"{s['method']} seed {s['seed']} spent {s['demonstrations_used']} "
-                                   f"of {s['budget']} demonstrations without a recorded early stop")
+        if not s["stopped_early"]:
+            check_budget_spent(s)
     if len(heldout) != 1:
         raise UnfairComparison(f"runs of one setting used {len(heldout)} different held-out sets")
     for seed, seen in by_seed.items():
@@ -80,9 +108,13 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
                 "failures_per_round": _mean_known(r.get("n_failures") for s in group
                                                   for r in s["rounds"]),
                 "wall_seconds": float(np.mean([s["wall_seconds"] for s in group])),
+                "expert_steps": dict(zip(("mean", "se"), mean_se(
+                    [float(s["total_expert_steps"]) for s in group]))),
+                "demonstrations": float(np.mean([s["demonstrations_used"] for s in group])),
             }
         first = runs[0]
         out[key] = {"task": first["task"], "obs": first["obs"], "budget": first["budget"],
+                    "budget_unit": first.get("budget_unit", "demonstrations"),
                     "d0_size": first["d0_size"],
                     "initial_sr": mean_se([100 * s["initial_success_rate"] for s in runs])[0],
                     "methods": methods}

@@ -8,12 +8,13 @@ apart from timings and run ids. This module is the schema of summary.json.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal, Protocol
+from typing import Any, Literal, Protocol, cast
 from collections.abc import Sequence
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
+from diseil_ros.core.budget import Budget, BudgetUnit
 from diseil_ros.core.prescribe import Kind, Prescription
 from diseil_ros.core.prioritize import MemoryEntry
 from diseil_ros.core.types import Allocation, Failure
@@ -153,6 +154,7 @@ class RunStart(_Record):
     d0_size: int
     heldout_size: int
     fairness: Fairness
+    budget_unit: str = "demonstrations"  # what ``budget`` counts (core.budget)
     config: dict[str, Any]
     versions: dict[str, str]
 
@@ -256,6 +258,12 @@ def run_summary(start: RunStart, rounds: Sequence[RoundRecord], initial_success_
         total_expert_steps=sum(steps), stopped_early=stopped_early, ended=ended,
         rounds=list(rounds),
         initial_shared_seconds=float(initial_shared_seconds), wall_seconds=float(wall_seconds))
+
+
+def budget_spent_by(start: RunStart, rounds: Sequence[RoundRecord]) -> Budget:
+    """The run's budget with its finished rounds spent."""
+    return Budget(start.budget, cast(BudgetUnit, start.budget_unit),
+                  [r.expert_steps for r in rounds], [r.timings.teacher_seconds for r in rounds])
 
 
 def decisions(summary: dict[str, Any]) -> dict[str, Any]:

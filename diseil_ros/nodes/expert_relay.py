@@ -87,6 +87,7 @@ class ExpertRelay(Node):
                 rollout.anchor_length, rollout.anchors = states.shape[1], states.ravel().tolist()
                 rollout.max_steps = 1
             else:
+                rollout.max_steps = req.max_steps
                 begin = validate.start(req.start, self.task)
                 if begin.anchor_state is not None:
                     anchor = f64(begin.anchor_state)

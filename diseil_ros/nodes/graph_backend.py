@@ -212,9 +212,11 @@ class GraphBackend:
         return self.call("rollout", req)
 
     # the backend ------------------------------------------------------------------------
-    def demonstrate(self, round_index: int, start: Start) -> Demonstration:
+    def demonstrate(self, round_index: int, start: Start,
+                    max_steps: int | None = None) -> Demonstration:
         self.need("d0", D0_NEEDS)
-        req = Demonstrate.Request(round_index=round_index, start=start_msg(start))
+        req = Demonstrate.Request(round_index=round_index, start=start_msg(start),
+                                  max_steps=max_steps or 0)
         demo = self.call("demonstrate", req).demonstration
         return self.recorder.live("/diseil/demonstration" if round_index else
                                   "/diseil/d0_demonstrations", demo)

@@ -38,8 +38,9 @@ class RecordedInProcess:
     def round_in_progress(self) -> int:
         return self.recorder.round_in_progress
 
-    def demonstrate(self, round_index: int, start: Start) -> ExpertTrajectory:
-        demo = self.inner.demonstrate(round_index, start)
+    def demonstrate(self, round_index: int, start: Start,
+                    max_steps: int | None = None) -> ExpertTrajectory:
+        demo = self.inner.demonstrate(round_index, start, max_steps)
         self.demo_msgs[id(demo)] = demonstration_msg(demo, round_index, start)
         return demo
 

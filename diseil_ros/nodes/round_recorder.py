@@ -97,7 +97,8 @@ class RoundRecorder:
         self._bag(0, [*(("/diseil/d0_demonstrations", d) for d in d0),
                       ("/diseil/evaluation", evaluation),
                       ("/diseil/round_report", RoundReport(
-                          round_index=0, budget=cfg.budget, eta_after=checkpoint.eta,
+                          round_index=0, budget=cfg.budget, budget_unit=cfg.budget_unit,
+                          eta_after=checkpoint.eta,
                           success_rate=evaluation.success_rate, expert_seconds=expert_seconds,
                           fit_seconds=fit_seconds, shared_seconds=shared_seconds,
                           run_elapsed_seconds=elapsed)),
@@ -121,7 +122,8 @@ class RoundRecorder:
         messages += [("/diseil/demonstration", demo), ("/diseil/evaluation", evaluation),
                      ("/diseil/round_report", RoundReport(
                          round_index=r, demonstrations_used=checkpoint.demonstrations_used,
-                         budget=self.cfg.budget, eta=record.eta, goodness=record.goodness,
+                         budget=self.cfg.budget, budget_unit=self.cfg.budget_unit,
+                         eta=record.eta, goodness=record.goodness,
                          eta_after=checkpoint.eta, success_rate=record.success_rate,
                          rollout_seconds=t.rollout_seconds, method_seconds=t.method_seconds,
                          expert_seconds=t.expert_seconds, fit_seconds=t.fit_seconds,
@@ -133,5 +135,6 @@ class RoundRecorder:
              elapsed: float) -> None:
         self._bag(round_index, [("/diseil/round_report", RoundReport(
             round_index=round_index, demonstrations_used=demonstrations_used,
-            budget=self.cfg.budget, eta=eta, stopped=True, stop_reason=reason,
+            budget=self.cfg.budget, budget_unit=self.cfg.budget_unit,
+            eta=eta, stopped=True, stop_reason=reason,
             run_elapsed_seconds=elapsed))])

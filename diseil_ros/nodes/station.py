@@ -5,11 +5,16 @@ steps of the expert stream, the demonstrations, evaluations and round reports), 
 page's view of it, and sends what the person does: answers to the relay's desk, and one
 action per step on /diseil/actions. The graph holds the state; a page that reloads gets
 the view again, and a key for a step that has its action already is ignored.
+
+GridWorld takes one step per key press. A robot task is teleoperated (station.teleop):
+while the person holds keys, a driver thread answers each step at the control rate with
+the action the keys make, so the picture moves as the robot does.
 """
 from __future__ import annotations
 
 import base64
 import io
+import os
 import threading
 import time
 from typing import Any
@@ -26,16 +31,22 @@ from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call
 from diseil_ros.nodes.teacher_desk import LATCHED
 from diseil_ros.recording.decode import rows
 from diseil_ros.srv import AnswerTeacher
+from diseil_ros.station.teleop import CONTROLS as ROBOT_CONTROLS, GRIPPER_KEY, Teleop
 from diseil_ros.tasks import make_task
+from diseil_ros.tasks.robot import RobosuiteTask
 
 # GridWorld's actions (tasks/gridworld.py MOVES): up, down, left, right.
 GRID_KEYS = {"ArrowUp": 0, "w": 0, "ArrowDown": 1, "s": 1, "ArrowLeft": 2, "a": 2,
              "ArrowRight": 3, "d": 3}
 PHASES = {TeachingRequest.IDLE: "idle", TeachingRequest.DECIDING: "deciding",
           TeachingRequest.DEMONSTRATING: "demonstrating"}
+GRID_CONTROLS = "arrow keys or WASD move the agent one cell"
+CONTROL_RATE_HZ = 20.0  # robosuite's control_freq in tasks/robot.py
 
 
-def png_uri(hwc: np.ndarray, scale: int = 1) -> str:
+def png_uri(hwc: np.ndarray, scale: int = 1, jpeg: bool = False) -> str:
+    """A picture as a data URI: PNG (exact pixels, GridWorld), or JPEG (a camera picture,
+    encoded in a fraction of PNG's time)."""
     from PIL import Image as PILImage
 
     picture = PILImage.fromarray(np.ascontiguousarray(hwc, np.uint8))
@@ -43,24 +54,34 @@ def png_uri(hwc: np.ndarray, scale: int = 1) -> str:
         picture = picture.resize((picture.width * scale, picture.height * scale),
                                  PILImage.Resampling.NEAREST)
     buffer = io.BytesIO()
-    picture.save(buffer, format="PNG")
-    return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode()
+    picture.save(buffer, format="JPEG" if jpeg else "PNG", **({"quality": 85} if jpeg else {}))
+    kind = "jpeg" if jpeg else "png"
+    return f"data:image/{kind};base64," + base64.b64encode(buffer.getvalue()).decode()
 
 
-def image_uri(msg: Any, scale: int = 4) -> str:
-    return png_uri(np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3), scale)
+def image_uri(msg: Any, shown: int = 160) -> str:
+    """A sensor_msgs/Image as a PNG data URI, a small picture upscaled to about ``shown``."""
+    hwc = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
+    return png_uri(hwc, max(1, round(shown / max(1, msg.width))))
 
 
 class Station:
-    def __init__(self, node: Node, teacher: str = "person") -> None:
-        self.node, self.teacher = node, teacher
+    def __init__(self, node: Node, teacher: str = "person",
+                 rate_hz: float = CONTROL_RATE_HZ) -> None:
+        self.node, self.teacher, self.period = node, teacher, 1.0 / rate_hz
         self.lock = threading.Lock()
+        self.stepped = threading.Condition(self.lock)  # a step waits, or the keys changed
         self.task: Any = None
+        self.teleop: Teleop | None = None  # robot tasks
+        self.closed = False
         self.push: Any = lambda message: None  # set by the web side: send to every page
         self.request: dict[str, Any] = {"phase": "idle", "request_id": 0}
         self.step: dict[str, Any] | None = None  # the teacher-controlled step waiting for an action
         self.sent: tuple[int, int] | None = None  # the step an action was sent for, and when
         self.sent_at = 0.0
+        self.driven: dict[int, int] = {}  # rollout -> actions this station sent for it
+        self.to_render: list[Any] | None = None  # robot: the latest step's privileged state
+        self.request_frames: tuple[int, list[dict[str, str]]] = (-1, [])
         self.frame = ""
         self.history: list[dict[str, Any]] = []
         self.status: dict[str, Any] = {}
@@ -73,6 +94,13 @@ class Station:
         node.create_subscription(Demonstration, "/diseil/demonstration", self._on_demo, 10)
         node.create_subscription(Evaluation, "/diseil/evaluation", self._on_evaluation, 10)
         node.create_subscription(RoundReport, "/diseil/round_report", self._on_report, LATCHED)
+        for target, name in ((self._drive, "teleop"), (self._render, "render")):
+            threading.Thread(target=target, name=name, daemon=True).start()
+
+    def close(self) -> None:
+        with self.lock:
+            self.closed = True
+            self.stepped.notify_all()
 
     # what the page sees ---------------------------------------------------------------
     def snapshot(self) -> dict[str, Any]:
@@ -80,14 +108,26 @@ class Station:
             return {"request": self.request, "step": self.step, "frame": self.frame,
                     "history": self.history, "status": self.status,
                     "curve": [self.curve[k] for k in sorted(self.curve)],
-                    "controls": "arrow keys or WASD move the agent one cell"}
+                    "driven": {str(k): v for k, v in self.driven.items()}, **self._controls()}
+
+    def _controls(self) -> dict[str, Any]:
+        """How the person drives this task (known from the first request on)."""
+        return {"controls": ROBOT_CONTROLS if self.teleop else GRID_CONTROLS,
+                "continuous": self.teleop is not None,
+                "gripper": "closed" if self.teleop and self.teleop.gripper_closed else "open"}
 
     def _update(self, **parts: Any) -> None:
         self.push({"type": "update", **parts})
 
     def _on_request(self, msg: TeachingRequest) -> None:
         if self.task is None and msg.task:
-            self.task = make_task(msg.task)
+            task = make_task(msg.task, cameras=True)
+            if isinstance(task, RobosuiteTask):
+                task.simplify_for_live_view()
+            with self.lock:
+                self.task = task
+                if task.action_kind == "continuous":
+                    self.teleop = Teleop(task.action_width)
         p = msg.prescription
         request = {
             "request_id": msg.request_id, "phase": PHASES.get(msg.phase, str(msg.phase)),
@@ -101,14 +141,24 @@ class Station:
             "context": list(msg.context_episode_ids), "edit_refused": msg.edit_refused,
             "steps": msg.steps,
             "stamp_ms": msg.header.stamp.sec * 1000 + msg.header.stamp.nanosec / 1e6,
-            "frames": [{"caption": c, "src": image_uri(f)}
-                       for c, f in zip(msg.frame_captions, msg.frames)],
+            "frames": self._frames_of(msg),
         }
         with self.lock:
+            if request["phase"] == "demonstrating" and self.request.get("phase") != "demonstrating" \
+                    and self.teleop is not None:
+                self.teleop.new_demonstration()
             self.request = request
             if request["phase"] != "demonstrating":
                 self.step = None
-        self._update(request=request)
+        self._update(request=request, **self._controls())
+
+    def _frames_of(self, msg: TeachingRequest) -> list[dict[str, str]]:
+        """The cited failures' pictures, encoded once per request (it is republished with
+        every change of phase and step count)."""
+        if self.request_frames[0] != msg.request_id:
+            self.request_frames = (msg.request_id, [
+                {"caption": c, "src": image_uri(f)} for c, f in zip(msg.frame_captions, msg.frames)])
+        return self.request_frames[1]
 
     def _on_step(self, msg: ObservationBatch) -> None:
         if msg.controller != topics.TEACHER or self.task is None:
@@ -117,12 +167,35 @@ class Station:
         with self.lock:
             if self.sent == (msg.rollout_id, msg.step) and time.monotonic() - self.sent_at < 3.0:
                 return  # a step resent while its action is on the way (a lost one: ask again)
-            self.step = {"rollout_id": msg.rollout_id, "step": msg.step,
-                         "episode_ids": list(msg.episode_ids),
-                         "privileged": privileged[0].tolist(), "shown_at": time.time()}
-            self.frame = png_uri(self.task.render_frames(privileged[:1])[0], 2)
-            step = self.step
-        self._update(step=step, frame=self.frame)
+            task, robot = self.task, self.teleop is not None
+        step = {"rollout_id": msg.rollout_id, "step": msg.step,
+                "episode_ids": list(msg.episode_ids), "privileged": privileged[0].tolist(),
+                "shown_at": time.time()}
+        if robot:  # the driver answers at once; the picture follows on the render thread
+            with self.lock:
+                self.step, self.to_render = step, step["privileged"]
+                self.stepped.notify_all()
+            self._update(step=step)
+            return
+        uri = png_uri(task.render_frames(privileged[:1])[0], 2)
+        with self.lock:
+            self.step, self.frame = step, uri
+        self._update(step=step, frame=uri)
+
+    def _render(self) -> None:
+        """A robot's live picture: the latest step's state, rendered as fast as the CPU
+        allows (a step that arrives meanwhile replaces the one waiting)."""
+        while True:
+            with self.lock:
+                while not self.closed and self.to_render is None:
+                    self.stepped.wait(0.5)
+                if self.closed:
+                    return
+                privileged, self.to_render, task = self.to_render, None, self.task
+            uri = png_uri(task.render_frames(np.array([privileged]))[0], jpeg=True)
+            with self.lock:
+                self.frame = uri
+            self._update(frame=uri)
 
     def _on_demo(self, msg: Demonstration) -> None:
         entry = {"round": msg.round_index, "taught_by": msg.taught_by, "steps": msg.expert_steps,
@@ -141,6 +214,7 @@ class Station:
 
     def _on_report(self, msg: RoundReport) -> None:
         status = {"round": msg.round_index, "used": msg.demonstrations_used, "budget": msg.budget,
+                  "unit": (msg.budget_unit or "demonstrations").replace("_", " "),
                   "success_rate": msg.success_rate, "stopped": msg.stop_reason}
         with self.lock:
             self.status = status
@@ -153,6 +227,8 @@ class Station:
             return self._answer(message)
         if kind == "key":
             return self._key(str(message.get("key", "")))
+        if kind == "held":
+            return self._held(message.get("keys", []))
         return {"type": "error", "message": f"unknown message type {kind!r}"}
 
     def _answer(self, message: dict[str, Any]) -> dict[str, Any]:
@@ -176,6 +252,8 @@ class Station:
         return {"type": "answered", "ok": bool(res.ok), "message": res.message}
 
     def _key(self, key: str) -> dict[str, Any]:
+        if self.teleop is not None:
+            return self._robot_key(key)
         action = GRID_KEYS.get(key)
         with self.lock:
             step = self.step
@@ -185,14 +263,69 @@ class Station:
             if self.sent == where:
                 return {"type": "key", "ok": False, "message": "this step has its action already"}
             self.sent, self.sent_at, self.step = where, time.monotonic(), None
+            self.driven[where[0]] = self.driven.get(where[0], 0) + 1
         self.actions.publish(ActionBatch(rollout_id=where[0], step=where[1],
                                          episode_ids=step["episode_ids"], action_dim=1,
                                          actions=f64_field([float(action)])))
         self._update(step=None)
         return {"type": "key", "ok": True, "step": where[1], "action": action}
 
+    # robot teleoperation ------------------------------------------------------------------
+    def _robot_key(self, key: str) -> dict[str, Any]:
+        if key != GRIPPER_KEY:  # motion keys arrive as the held set
+            return {"type": "key", "ok": True}
+        with self.lock:
+            assert self.teleop is not None
+            if self.request.get("phase") != "demonstrating":
+                return {"type": "key", "ok": False, "message": "no demonstration is running"}
+            self.teleop.toggle_gripper()
+            gripper = "closed" if self.teleop.gripper_closed else "open"
+            self.stepped.notify_all()
+        self._update(gripper=gripper)
+        return {"type": "key", "ok": True, "gripper": gripper}
 
-def run_station(port: int, token: str, host: str = "127.0.0.1", teacher: str = "person") -> None:
+    def _held(self, keys: Any) -> dict[str, Any]:
+        if self.teleop is None:
+            return {"type": "held", "ok": False, "message": "this task takes one key per step"}
+        if not isinstance(keys, list) or len(keys) > 20:
+            return {"type": "held", "ok": False, "message": "held keys are a short list"}
+        with self.lock:
+            self.teleop.hold([str(k) for k in keys])
+            self.stepped.notify_all()
+        return {"type": "held", "ok": True}
+
+    def _drive(self) -> None:
+        """Answer each waiting step of a robot demonstration with the held keys' action, no
+        faster than the control rate, while a key is held."""
+        last = 0.0
+        while True:
+            with self.lock:
+                while not self.closed and not (
+                        self.teleop is not None and self.step is not None
+                        and self.request.get("phase") == "demonstrating" and self.teleop.moving):
+                    self.stepped.wait(0.5)
+                if self.closed:
+                    return
+            time.sleep(max(0.0, last + self.period - time.monotonic()))
+            with self.lock:
+                step, teleop = self.step, self.teleop
+                if step is None or teleop is None or not teleop.moving:
+                    continue
+                where = (step["rollout_id"], step["step"])
+                if self.sent == where:
+                    self.step = None
+                    continue
+                action = teleop.action()
+                self.sent, self.sent_at, self.step = where, time.monotonic(), None
+                self.driven[where[0]] = self.driven.get(where[0], 0) + 1
+            last = time.monotonic()
+            self.actions.publish(ActionBatch(rollout_id=where[0], step=where[1],
+                                             episode_ids=step["episode_ids"],
+                                             action_dim=len(action), actions=f64_field(action)))
+
+
+def run_station(port: int, token: str, host: str = "127.0.0.1", teacher: str = "person",
+                rate_hz: float = CONTROL_RATE_HZ) -> None:
     """Serve the station until Ctrl-C (``diseil teach``)."""
     import uvicorn
 
@@ -201,10 +334,16 @@ def run_station(port: int, token: str, host: str = "127.0.0.1", teacher: str = "
     from diseil_ros.station.app import Hub, make_app
 
     ros_environment()
+    # Mesa's software renderer (no GPU): one thread renders a frame faster on a busy
+    # machine than several contending with the simulator
+    os.environ.setdefault("LP_NUM_THREADS", "1")
     with spinning_node("station") as node:
-        station = Station(node, teacher)
+        station = Station(node, teacher, rate_hz)
         hub = Hub(station.snapshot, station.handle)
         station.push = hub.push
         print(f"station: http://{host}:{port}/?token={token}", flush=True)
-        uvicorn.Server(uvicorn.Config(make_app(hub, token, port), host=host, port=port,
-                                      log_level="warning", ws="websockets-sansio")).run()
+        try:
+            uvicorn.Server(uvicorn.Config(make_app(hub, token, port), host=host, port=port,
+                                          log_level="warning", ws="websockets-sansio")).run()
+        finally:
+            station.close()

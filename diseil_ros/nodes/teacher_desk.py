@@ -29,6 +29,7 @@ from sensor_msgs.msg import Image
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 FRAME_NAMES = ("start", "t*", "end")
+STEPS_PERIOD_S = 1.0
 TEACHER_WAIT_S = 10 * 86_400.0
 """How long a caller waits on a person (an answer, a demonstration): unbounded in effect;
 ``teacher.idle_timeout_s`` is what bounds it, at the desk and in sim_bridge."""
@@ -60,6 +61,7 @@ class TeacherDesk:
         self.shown_at = time.monotonic()
         self.answer: Answer | None = None
         self.last_teacher = ""
+        self.steps_sent_at = 0.0
         self.node.create_service(AnswerTeacher, topics.TEACHER_ANSWER, self._answer)
         self.publisher.publish(self.request)
 
@@ -110,10 +112,14 @@ class TeacherDesk:
             return self.shown_at
 
     def stepped(self, steps: int) -> None:
+        """A demonstration's step count, republished once a second at most: the request
+        carries the cited failures' frames, too heavy to send at the control rate."""
         with self.lock:
             if self.request.phase == TeachingRequest.DEMONSTRATING:
                 self.request.steps = steps
-                self._publish()
+                if time.monotonic() - self.steps_sent_at >= STEPS_PERIOD_S:
+                    self.steps_sent_at = time.monotonic()
+                    self._publish()
 
     def done(self) -> None:
         with self.lock:

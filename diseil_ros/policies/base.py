@@ -51,6 +51,9 @@ class DiscretePolicy:
         self.config = config
         self.dropout = dropout
         self.net: nn.Module | None = None
+        # (observations, actions) -> the samples trained on (a task's symmetric copies);
+        # the per-step loss and eta stay those of the demonstrations as taken
+        self.augment: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
         torch.set_num_threads(config.threads)
 
     def build(self) -> nn.Module:
@@ -64,7 +67,9 @@ class DiscretePolicy:
         import time
 
         start = time.perf_counter()
-        x, y = self.training_tensors(observations, actions)
+        train_obs, train_actions = (observations, actions) if self.augment is None \
+            else self.augment(observations, actions)
+        x, y = self.training_tensors(train_obs, train_actions)
         net, generator = self.initialise(seed)
         criterion = nn.CrossEntropyLoss()
         self.train_minibatches(net, generator, (x, y), lambda xb, yb: criterion(net(xb), yb))

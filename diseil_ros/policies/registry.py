@@ -1,6 +1,7 @@
 """(task action space, observation kind) -> policy class."""
 from __future__ import annotations
 
+from functools import partial
 from typing import TYPE_CHECKING
 
 from diseil_ros.policies.base import DiscretePolicy, PolicyConfig
@@ -34,4 +35,7 @@ def make_task_policy(task: Task, obs_kind: str, cfg: RunConfig, dropout: float =
         from diseil_ros.policies.diffusion import DiffusionPolicy
 
         return DiffusionPolicy(shape, task.action_dim, cfg.diffusion, dropout)
-    return make_policy(obs_kind, shape, task.n_actions, cfg.policy, dropout)
+    policy = make_policy(obs_kind, shape, task.n_actions, cfg.policy, dropout)
+    if cfg.policy.augment_symmetries:
+        policy.augment = partial(task.symmetric_copies, kind=obs_kind)
+    return policy

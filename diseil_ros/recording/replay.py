@@ -19,7 +19,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from diseil_ros.config import unwrap_ros_parameters, validate_config
 from diseil_ros.core.records import (Fairness, RoundRecord, RoundTimings, RunEnd, RunStart,
-                                     round_record, run_summary)
+                                     budget_spent_by, round_record, run_summary)
 from diseil_ros.recording import decode
 
 
@@ -98,11 +98,12 @@ NO_END_RECORD = ("the run has no end record: its coordinator was killed (SIGKILL
                  "memory) or the machine stopped")
 
 
-def run_end(run_dir: str | Path, rounds_done: int, budget: int, stopped_early: str | None
+def run_end(run_dir: str | Path, rounds_done: int, spent: bool, stopped_early: str | None
             ) -> RunEnd | None:
     """How the run ended, from its bags and the end the coordinator wrote in manifest.json:
-    None (the default of ``run_summary``) when its rounds are all there."""
-    if stopped_early or rounds_done >= budget:
+    None (the default of ``run_summary``) when its rounds are all there (``spent``: they
+    spent the budget)."""
+    if stopped_early or spent:
         return None
     manifest = Path(run_dir) / "manifest.json"
     try:
@@ -151,7 +152,8 @@ def recorded(run_dir: str | Path,
     cfg = validate_config(unwrap_ros_parameters(yaml.safe_load(info.config_yaml)), "run_info config")
     start = RunStart(
         run_id=info.run_id, task=info.task, obs=info.obs, method=info.method, seed=info.seed,
-        budget=info.budget, d0_size=info.d0_size, heldout_size=info.heldout_size,
+        budget=info.budget, budget_unit=cfg.budget_unit, d0_size=info.d0_size,
+        heldout_size=info.heldout_size,
         fairness=Fairness(d0_sha=info.d0_sha, heldout_sha=info.heldout_sha, expert=info.expert,
                           policy=info.policy),
         config=cfg.model_dump(), versions=dict(zip(info.package_names, info.package_versions)))
@@ -165,5 +167,6 @@ def summary_from_run(run_dir: str | Path,
     run = recorded(run_dir, read)
     return run_summary(run.start, run.rounds, run.initial_success_rate,
                        run.initial_shared_seconds, run.elapsed_seconds, run.stopped_early,
-                       run_end(run_dir, len(run.rounds), run.start.budget, run.stopped_early)
+                       run_end(run_dir, len(run.rounds),
+                               budget_spent_by(run.start, run.rounds).exhausted, run.stopped_early)
                        ).model_dump(mode="json")

@@ -15,7 +15,7 @@ from typing import Any
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from diseil_ros.core.records import Checkpoint
+from diseil_ros.core.records import Checkpoint, budget_spent_by
 from diseil_ros.recording import decode
 from diseil_ros.recording.bags import round_bag_path
 from diseil_ros.recording.replay import Recorded, recorded, round_bags
@@ -35,7 +35,8 @@ class RecordedRun(Recorded):
 
     @property
     def finished(self) -> bool:
-        return self.stopped_early is not None or len(self.rounds) >= self.start.budget
+        return (self.stopped_early is not None
+                or budget_spent_by(self.start, self.rounds).exhausted)
 
 
 def read_bag_with_bytes(bag_dir: Path) -> dict[str, list[tuple[bytes, Any]]]:

@@ -35,7 +35,7 @@ class Backend(Protocol[DemoT]):
     task: Task  # samples configurations and names the held-out set; never steps here
     stages: Stages
 
-    def demonstrate(self, round_index: int, start: Start) -> DemoT:
+    def demonstrate(self, round_index: int, start: Start, max_steps: int | None = None) -> DemoT:
         """The expert's demonstration from ``start`` to the end of the episode."""
 
     def label_states(self, round_index: int, states: np.ndarray) -> DemoT:

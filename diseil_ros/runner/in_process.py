@@ -51,8 +51,9 @@ class InProcess:
         self.stages: Stages = self
 
     # the backend ------------------------------------------------------------------------
-    def demonstrate(self, round_index: int, start: Start) -> ExpertTrajectory:
-        return self.task.expert_demonstration(self.task.begin(start), self.obs_kind)
+    def demonstrate(self, round_index: int, start: Start,
+                    max_steps: int | None = None) -> ExpertTrajectory:
+        return self.task.expert_demonstration(self.task.begin(start), self.obs_kind, max_steps)
 
     def label_states(self, round_index: int, states: np.ndarray) -> ExpertTrajectory:
         return self.task.expert_labels(self.task.restore(states), self.obs_kind)

@@ -22,7 +22,7 @@ from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundCon
 from diseil_ros.acquisition.perceive import new_memory, policy_class_name
 from diseil_ros.acquisition.registry import effective_config, make_method
 from diseil_ros.config import RunConfig
-from diseil_ros.core.budget import DemonstrationBudget
+from diseil_ros.core.budget import Budget
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import (Checkpoint, Fairness, RoundRecord, RoundTimings, RunStart,
                                      RunSummary, round_record, run_summary)
@@ -69,7 +69,7 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
     task = backend.task
     if cfg.obs not in task.observation_kinds:
         raise ValueError(f"task {cfg.task} has no {cfg.obs!r} observations")
-    excluded = {tuple(c) for c in task.heldout_configs()}  # all of them, whatever the limit
+    excluded = task.reserved_layouts()  # held-out and validation, whatever the limit
     heldout = task.heldout_configs()[:cfg.heldout_limit]
     run = _Run(cfg, SeedStreams(cfg.seed), make_method(cfg), new_memory(cfg))
 
@@ -87,7 +87,8 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
         eta = run.resume(backend, resume)
         elapsed0 = resume.elapsed_seconds
 
-    budget = DemonstrationBudget(cfg.budget, [r.expert_steps for r in rounds])
+    budget = Budget(cfg.budget, cfg.budget_unit, [r.expert_steps for r in rounds],
+                    [r.timings.teacher_seconds for r in rounds])
     stopped_early: str | None = None
     bar = _progress(cfg, progress, budget.used)
     while not budget.exhausted:
@@ -106,7 +107,8 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
                                 elapsed0 + time.perf_counter() - wall0)
             break
         record, acquisition, demo, eta_after = done
-        budget.spend(demo.expert_steps)
+        spent = budget.spent
+        budget.spend(demo.expert_steps, record.timings.teacher_seconds)
         rounds.append(record)
         backend.record_round(record, acquisition, demo,
                              run.checkpoint(round_index, budget.used, eta_after),
@@ -114,7 +116,7 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
         eta = eta_after
         if bar is not None:
             bar.set_postfix(sr=f"{record.success_rate:.3f}", failures=record.n_failures)
-            bar.update(1)
+            bar.update(budget.spent - spent)
     if bar is not None:
         bar.close()
     return run_summary(start, rounds, initial, initial_shared,
@@ -137,7 +139,8 @@ def _round_zero(cfg: RunConfig, backend: Backend[Any], run: _Run, heldout: np.nd
     initial_shared = time.perf_counter() - t_shared
     start = RunStart(
         run_id=run_id or new_run_id(cfg), task=cfg.task, obs=cfg.obs, method=cfg.method,
-        seed=cfg.seed, budget=cfg.budget, d0_size=cfg.d0_size, heldout_size=len(heldout),
+        seed=cfg.seed, budget=cfg.budget, budget_unit=cfg.budget_unit, d0_size=cfg.d0_size,
+        heldout_size=len(heldout),
         fairness=Fairness(d0_sha=fingerprint(d0_configs), heldout_sha=fingerprint(heldout),
                           expert=f"{cfg.task}:{type(task).__name__}.expert_actions",
                           policy=policy_class_name(task, cfg.obs)),
@@ -183,14 +186,14 @@ class _Run:
                 "the resumed run would not decide as the original")
         return c.eta
 
-    def round(self, backend: Backend[Any], ctx: RoundContext, budget: DemonstrationBudget,
+    def round(self, backend: Backend[Any], ctx: RoundContext, budget: Budget,
               heldout: np.ndarray) -> tuple[RoundRecord, Acquisition, Any, float] | None:
         """One round, run again from its start while the backend loses it to a node that
         died and was restarted; None when the method stops."""
         begin = self.checkpoint(ctx.round_index - 1, budget.used, ctx.eta)
         while True:
             try:
-                return self._round(backend, ctx, heldout)
+                return self._round(backend, ctx, heldout, budget.step_cap())
             except RoundLost:
                 self.restore(begin)
                 while True:  # the refit may be lost too, if a node dies again meanwhile
@@ -200,13 +203,13 @@ class _Run:
                     except RoundLost:
                         continue
 
-    def _round(self, backend: Backend[Any], ctx: RoundContext, heldout: np.ndarray
-               ) -> tuple[RoundRecord, Acquisition, Any, float] | None:
+    def _round(self, backend: Backend[Any], ctx: RoundContext, heldout: np.ndarray,
+               step_cap: int | None) -> tuple[RoundRecord, Acquisition, Any, float] | None:
         acquisition = self.method.acquire(ctx)
         if acquisition is None:
             return None
         t_expert = time.perf_counter()
-        demo = self._demonstrate(backend, ctx.round_index, acquisition)
+        demo = self._demonstrate(backend, ctx.round_index, acquisition, step_cap)
         goodness = backend.goodness(demo)
         expert_seconds = time.perf_counter() - t_expert
 
@@ -237,20 +240,24 @@ class _Run:
         return record, acquisition, demo, eta_after
 
     def _demonstrate(self, backend: Backend[Any], round_index: int,
-                     acquisition: Acquisition) -> Any:
-        """The expert's answer; one already given in an attempt of this round that was
-        lost is reused, so the expert is never asked twice for the same start."""
-        if acquisition.labelled_states is not None:
-            key = b"states" + np.ascontiguousarray(acquisition.labelled_states, float).tobytes()
+                     acquisition: Acquisition, step_cap: int | None) -> Any:
+        """The expert's answer, no longer than ``step_cap`` steps (a step budget's steps
+        left: states to label beyond it are dropped); one already given in an attempt of
+        this round that was lost is reused, so the expert is never asked twice for the
+        same start."""
+        states = acquisition.labelled_states
+        if states is not None and step_cap is not None:
+            states = states[:step_cap]
+        if states is not None:
+            key = b"states" + np.ascontiguousarray(states, float).tobytes()
         else:
             s = acquisition.start
             key = b"start" + b"|".join(np.ascontiguousarray(v, float).tobytes() for v in (
                 s.config, s.anchor_state if s.anchor_state is not None else [], [s.anchor_step]))
         if key not in self.answered:
             self.answered[key] = (
-                backend.label_states(round_index, acquisition.labelled_states)
-                if acquisition.labelled_states is not None
-                else backend.demonstrate(round_index, acquisition.start))
+                backend.label_states(round_index, states) if states is not None
+                else backend.demonstrate(round_index, acquisition.start, step_cap))
         return self.answered[key]
 
 

@@ -1,8 +1,9 @@
 """The behaviour-cloning data-scaling sweep that sets |D0| (Appendix A, starting-competence band).
 
 A pool of expert demonstrations is collected from collection resets; behaviour cloning is
-fitted on each nested prefix of the pool and evaluated on the frozen held-out set; the
-prefix whose success rate is closest to the target (50 %) is chosen, ties to the smaller.
+fitted on each nested prefix of the pool and evaluated on the validation set (never the
+held-out one, which only measures reported results); the prefix whose success rate is
+closest to the target (50 %) is chosen, ties to the smaller.
 """
 from __future__ import annotations
 
@@ -55,10 +56,10 @@ def sweep_d0(cfg: RunConfig, sizes: tuple[int, ...] = DEFAULT_SIZES, seeds: int 
 
 
 def sweep_row(cfg: RunConfig, sizes: tuple[int, ...], offset: int) -> list[float]:
-    """Held-out success of behaviour cloning on each prefix of run seed cfg.seed + offset's pool."""
+    """Validation success of behaviour cloning on each prefix of run seed cfg.seed + offset's pool."""
     task = make_task(cfg.task, cameras=needs_cameras(cfg))
-    excluded = {tuple(c) for c in task.heldout_configs()}
-    heldout = task.heldout_configs()[:cfg.heldout_limit]
+    excluded = task.reserved_layouts()
+    validation = task.validation_configs()[:cfg.heldout_limit]
     streams = SeedStreams(cfg.seed + offset)
     pool = task.sample_configs(streams.d0, sizes[-1], exclude=excluded)
     row = []
@@ -66,5 +67,5 @@ def sweep_row(cfg: RunConfig, sizes: tuple[int, ...], offset: int) -> list[float
         data = collect_demonstrations(task, cfg.obs, pool[:size])
         policy = make_task_policy(task, cfg.obs, cfg)
         fit_policy(policy, data, streams.policy_seed(0), cfg.flag.eta_quantile)
-        row.append(success_rate(task, policy, cfg.obs, heldout))
+        row.append(success_rate(task, policy, cfg.obs, validation))
     return row

@@ -22,6 +22,7 @@ from diseil_ros.core.types import Start
 # An expert may run past the horizon (a SELECT hands it an episode at t*); it stops at
 # this many times the horizon, so a broken expert cannot loop forever.
 EXPERT_HORIZON_FACTOR = 4
+VALIDATION_SEED = 20_261_218
 
 Controller = Callable[[Any, np.ndarray], np.ndarray]
 """(batch state, indices of the live episodes) -> the live episodes' actions."""
@@ -138,6 +139,31 @@ class Task(ABC, Generic[StateT]):
     @abstractmethod
     def heldout_configs(self) -> np.ndarray: ...
 
+    def layout_key(self, config: np.ndarray) -> tuple[float, ...]:
+        """What makes two configurations the same start (exclusion compares these)."""
+        return tuple(float(v) for v in np.asarray(config, float))
+
+    def validation_configs(self) -> np.ndarray:
+        """A fixed validation set, as large as the held-out one and disjoint from it: every
+        design choice (|D0|, the policy's settings) is made on it, and the held-out set
+        only ever measures the reported numbers. Collection excludes both."""
+        if getattr(self, "_validation", None) is None:
+            heldout = self.heldout_configs()
+            self._validation = self.sample_configs(
+                np.random.default_rng(VALIDATION_SEED), len(heldout),
+                exclude={self.layout_key(c) for c in heldout})
+        return self._validation
+
+    def reserved_layouts(self) -> set[tuple[float, ...]]:
+        """The held-out and validation starts, which collection never draws."""
+        return {self.layout_key(c) for c in (*self.heldout_configs(), *self.validation_configs())}
+
+    def symmetric_copies(self, observations: np.ndarray, actions: np.ndarray, kind: str
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """Demonstration samples and their copies under the task's symmetries (the
+        originals first), for data augmentation; a task without symmetries has none."""
+        raise NotImplementedError(f"{self.name} has no symmetries to augment with")
+
     @abstractmethod
     def observation_shape(self, kind: str) -> tuple[int, ...]:
         """The shape of one observation of ``kind`` (state or image)."""
@@ -185,8 +211,10 @@ class Task(ABC, Generic[StateT]):
         """The expert's action at each of a batch of single states (no rollout)."""
         return ExpertTrajectory(self.observe(states, kind), self.expert_actions(states), True)
 
-    def expert_demonstration(self, state: StateT, kind: str) -> ExpertTrajectory:
-        """Let the expert control a batch-of-one state until the episode ends."""
+    def expert_demonstration(self, state: StateT, kind: str,
+                             max_steps: int | None = None) -> ExpertTrajectory:
+        """Let the expert control a batch-of-one state until the episode ends (or for
+        ``max_steps`` steps)."""
         if state.batch != 1:
             raise ValueError("an expert demonstration runs one episode")
         observations: list[np.ndarray] = []
@@ -198,7 +226,7 @@ class Task(ABC, Generic[StateT]):
             actions.append(action[0])
             return action
 
-        state = drive(self, state, expert, expert=True)
+        state = drive(self, state, expert, expert=True, max_steps=max_steps)
         if not actions:
             raise ValueError("the expert was handed a finished episode")
         dtype = np.int64 if self.action_kind == "discrete" else np.float64

@@ -26,6 +26,7 @@ import numpy as np
 from diseil_ros.constraints import ConstraintStore
 from diseil_ros.constraints.checks import bfs_path
 from diseil_ros.tasks.base import InvalidConfiguration, Task, TaskState
+from diseil_ros.tasks.symmetry import dihedral_copies
 
 MOVES = np.array([[-1, 0], [1, 0], [0, -1], [0, 1]], dtype=np.int64)
 HELDOUT_SEED = 20_260_001
@@ -66,10 +67,17 @@ class GridWorld(Task[GridState]):
             flat = rng.choice(n_cells, size=2 + self.n_obstacles, replace=False)
             cells = np.stack([flat // self.cols, flat % self.cols], axis=1)
             config = cells.reshape(-1).astype(float)
-            if tuple(config) in exclude or self.checker.check(config) is not None:
+            if self.layout_key(config) in exclude or self.checker.check(config) is not None:
                 continue
             out.append(config)
         return np.stack(out)
+
+    def layout_key(self, config: np.ndarray) -> tuple[float, ...]:
+        """Start, goal, and the obstacles as a set (sorted): the same layout whatever order
+        its obstacles are listed in."""
+        c = np.asarray(config, float)
+        obstacles = sorted(map(tuple, c[4:].reshape(-1, 2).tolist()))
+        return (*c[:4].tolist(), *(v for cell in obstacles for v in cell))
 
     def heldout_configs(self) -> np.ndarray:
         """The fixed held-out starts, shared by every run and never used for collection."""
@@ -151,6 +159,17 @@ class GridWorld(Task[GridState]):
             rgb = rgb.repeat(self.cell_pixels, axis=2).repeat(self.cell_pixels, axis=3)
             return (rgb * 255).astype(np.uint8)
         raise ValueError(f"unknown observation kind {kind!r}; use one of {self.observation_kinds}")
+
+    def symmetric_copies(self, observations: np.ndarray, actions: np.ndarray, kind: str
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """The eight rotations and reflections of the agent-centred views (the view is
+        square and centred on the agent, so each is the view of the turned or mirrored
+        layout), with the moves relabelled: (8N, ...), (8N,)."""
+        obs = np.asarray(observations)
+        n, v = len(obs), self.view_size
+        views = obs.reshape(n, 2, v, v) if kind == "state" else obs
+        copies, labels = dihedral_copies(views, actions, MOVES)
+        return copies.reshape(len(copies), *obs.shape[1:]), labels
 
     # anchors, descriptor, expert -------------------------------------------------------
     def anchor(self, state: GridState) -> np.ndarray:

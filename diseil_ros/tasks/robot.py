@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 from abc import abstractmethod
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,8 +31,8 @@ IMAGE_SIZE = 84  # the policy's camera observation
 FRAME_SIZE = 256  # the frames shown to the vision-language model
 
 
-def make_robosuite_env(env_name: str, horizon: int, cameras: bool):
-    """A headless UR5e environment, reset once; with ``cameras``, the fast render settings."""
+def make_robosuite_env(env_name: str, horizon: int):
+    """A headless UR5e environment, reset once."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     import robosuite as suite
 
@@ -41,20 +42,24 @@ def make_robosuite_env(env_name: str, horizon: int, cameras: bool):
                      ignore_done=True, initialization_noise=None, reward_shaping=False,
                      seed=0)
     env.reset()
-    if cameras:
-        from robosuite.utils.binding_utils import MjRenderContextOffscreen
-
-        model = env.sim.model
-        model.vis.quality.offsamples = 0
-        model.vis.quality.shadowsize = 0
-        model.mat_reflectance[:] = 0.0
-        model.light_castshadow[:] = 0
-        # our own context, made after these settings so its framebuffer is small and plain
-        context = MjRenderContextOffscreen(env.sim, device_id=env.render_gpu_device_id,
-                                           max_width=FRAME_SIZE, max_height=FRAME_SIZE)
-        env.sim.add_render_context(context)
-        context.vopt.geomgroup[0] = 0
     return env
+
+
+def add_render_context(env) -> None:
+    """The fast render settings and our own offscreen context, made after them so its
+    framebuffer is small and plain. An OpenGL context is current in the thread that made
+    it only: make it, and render, on one thread (``RobosuiteTask._camera``)."""
+    from robosuite.utils.binding_utils import MjRenderContextOffscreen
+
+    model = env.sim.model
+    model.vis.quality.offsamples = 0
+    model.vis.quality.shadowsize = 0
+    model.mat_reflectance[:] = 0.0
+    model.light_castshadow[:] = 0
+    context = MjRenderContextOffscreen(env.sim, device_id=env.render_gpu_device_id,
+                                       max_width=FRAME_SIZE, max_height=FRAME_SIZE)
+    env.sim.add_render_context(context)
+    context.vopt.geomgroup[0] = 0
 
 
 @dataclass
@@ -76,6 +81,7 @@ class RobosuiteTask(Task[RobotState]):
         super().__init__(store)
         self.horizon = int(self.store.node("succ").properties["horizon"])
         self.cameras = cameras
+        self._renderer: ThreadPoolExecutor | None = None  # the one thread that renders
         self._env = None
         self._heldout: np.ndarray | None = None
 
@@ -87,7 +93,7 @@ class RobosuiteTask(Task[RobotState]):
         return self._env
 
     def _make_env(self):
-        env = make_robosuite_env(self.env_name, 10 * self.horizon, self.cameras)
+        env = make_robosuite_env(self.env_name, 10 * self.horizon)
         self._env = env
         self._bind()
         self.home_mujoco = env.sim.get_state().flatten()
@@ -195,7 +201,7 @@ class RobosuiteTask(Task[RobotState]):
             return np.round(np.stack([rng.uniform(lo, hi, count) for lo, hi in ranges], axis=1), 6)
 
         out = draw(n)
-        while exclude and (hits := [i for i, c in enumerate(out) if tuple(c) in exclude]):
+        while exclude and (hits := [i for i, c in enumerate(out) if self.layout_key(c) in exclude]):
             out[hits] = draw(len(hits))
         return out
 
@@ -260,9 +266,34 @@ class RobosuiteTask(Task[RobotState]):
         return np.stack(out)
 
     def _camera(self, size: int = IMAGE_SIZE) -> np.ndarray:
+        """The camera's picture of the simulator's current state, rendered on the task's
+        render thread (whatever thread asks: a node's callbacks run on several)."""
         if not self.cameras:
             raise RuntimeError(f"{self.name} was made without cameras (cameras=True renders)")
-        return self.env.sim.render(camera_name=CAMERA, width=size, height=size)
+        env = self.env
+        if self._renderer is None:
+            self._renderer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="render")
+            self._renderer.submit(add_render_context, env).result()
+        return self._renderer.submit(env.sim.render, camera_name=CAMERA, width=size,
+                                     height=size).result()
+
+    def simplify_for_live_view(self) -> None:
+        """Draw the arm with its collision shapes instead of its detailed visual meshes
+        (about 390,000 vertices, which Mesa's software renderer takes most of a frame's time
+        over): a live view at twice the rate, that looks the same from the front camera. For
+        a task instance that only renders (the teacher station's); observations and frames
+        of any other instance are unchanged."""
+        import mujoco
+
+        model = self.env.sim.model._model
+        for g in range(model.ngeom):
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or ""
+            mesh = model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH
+            if mesh and model.geom_group[g] == 1 and model.mesh_vertnum[model.geom_dataid[g]] > 5000:
+                model.geom_group[g] = 3  # hidden: the renderer's settings draw group 1
+            elif name.startswith(("robot0_", "fixed_mount0_")) and model.geom_group[g] == 0:
+                model.geom_group[g] = 1
+                model.geom_rgba[g] = (0.6, 0.6, 0.62, 1.0)
 
     def anchor(self, state: RobotState) -> np.ndarray:
         return np.concatenate([state.t[:, None].astype(float), state.config, state.sim], axis=1)

@@ -11,6 +11,7 @@ def _summary(method, seed, final, d0="aa", heldout="hh", used=2, stopped=None):
     return {"task": "gridworld", "obs": "state", "budget": 2, "method": method, "seed": seed,
             "d0_size": 20, "initial_success_rate": 0.5, "final_success_rate": final,
             "success_curve": [0.5, final], "demonstrations_used": used, "stopped_early": stopped,
+            "total_expert_steps": 5 * used,
             "wall_seconds": 1.0, "rounds": [{"goodness": 1.0, "n_failures": 3}],
             "fairness": {"d0_sha": d0, "heldout_sha": heldout, "expert": "e", "policy": "p"}}
 
@@ -33,6 +34,21 @@ def test_fairness_checks_catch_a_different_d0_heldout_or_budget():
     with pytest.raises(UnfairComparison, match="spent 1 of 2"):
         check_fairness([_summary("diseil", 0, 0.8, used=1)])
     check_fairness([_summary("diseil", 0, 0.8, used=1, stopped="round 2: no failure")])
+
+
+def test_fairness_checks_the_budget_in_its_unit():
+    steps = {**_summary("diseil", 0, 0.8), "budget": 10, "budget_unit": "expert_steps"}
+    check_fairness([steps])  # 2 demonstrations of 5 steps: 10 of 10
+    with pytest.raises(UnfairComparison, match="spent 15 of 10 expert_steps"):
+        check_fairness([{**steps, "total_expert_steps": 15}])
+    with pytest.raises(UnfairComparison, match="count their budget in"):
+        check_fairness([steps, _summary("a2-random", 0, 0.8)])
+    timed = {**_summary("diseil", 0, 0.8), "budget": 20, "budget_unit": "teacher_seconds",
+             "rounds": [{"timings": {"teacher_seconds": 12.0}}, {"timings": {"teacher_seconds": 9.0}}]}
+    check_fairness([timed])  # 21 s of 20: the last demonstration ran over by 1 s
+    short = {**timed, "rounds": [{"timings": {"teacher_seconds": 12.0}}]}
+    with pytest.raises(UnfairComparison, match="spent 12 of 20 teacher_seconds"):
+        check_fairness([short])
 
 
 def test_bench_runs_the_grid_and_resumes(tmp_path, monkeypatch):

@@ -1,9 +1,14 @@
 """Real processes on real DDS, each test on its own ROS domain, traffic kept on loopback."""
 import itertools
 import os
+import re
+import shutil
+import socket
 import subprocess
 import sys
 import time
+import urllib.error
+import urllib.request
 from pathlib import Path
 
 import pytest
@@ -67,3 +72,51 @@ def wait_for(predicate, timeout: float, what: str, detail=None) -> None:
             extra = f": {detail()}" if detail else ""
             raise AssertionError(f"timed out waiting for {what}{extra}")
         time.sleep(0.1)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def station(domain):
+    port = _free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "teach", "--port", str(port)],
+                            env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    try:
+        url = None
+        deadline = time.monotonic() + 60
+        while url is None:
+            line = proc.stdout.readline()
+            assert line or proc.poll() is None, "the station exited"
+            assert time.monotonic() < deadline, "the station printed no URL"
+            if (found := re.search(r"station: (http://127\.0\.0\.1:\d+/\?token=\S+)", line)):
+                url = found.group(1)
+        while True:  # serving?
+            try:
+                urllib.request.urlopen(url, timeout=2).read()
+                break
+            except (urllib.error.URLError, ConnectionError):
+                assert time.monotonic() < deadline
+                time.sleep(0.1)
+        yield url, port
+    finally:
+        proc.terminate()
+        proc.wait(20)
+
+
+def headless_chromium():
+    """Debian's chromium through selenium, headless, with a window a person would use."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    chromium, driver = shutil.which("chromium"), shutil.which("chromedriver")
+    assert chromium and driver, "scripts/setup.sh installs chromium and chromium-driver"
+    options = webdriver.ChromeOptions()
+    options.binary_location = chromium
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000"):
+        options.add_argument(flag)
+    return webdriver.Chrome(service=Service(driver), options=options)

@@ -109,6 +109,23 @@ def test_replay_reproduces_the_live_summary(graph_run, tmp_path):
     assert target.read_text() == (out / "summary.json").read_text()
 
 
+def test_a_step_budget_is_spent_exactly_through_the_graph(tmp_path, domain):
+    """B = 11 expert steps: the relay cuts the last demonstration at the steps left
+    (Demonstrate.max_steps), as the in-process run does; replay reads the unit back."""
+    out = tmp_path / "steps"
+    result = run_cli(["run", "--budget", "11", "--seed", "0", "--out", str(out),
+                      "--set", "budget_unit=expert_steps"], domain)
+    assert result.returncode == 0, result.stderr[-3000:]
+    graph = json.loads((out / "summary.json").read_text())
+    assert graph["budget_unit"] == "expert_steps" and graph["total_expert_steps"] == 11
+    local = run_in_process(load_config(overrides={"budget": 11, "seed": 0,
+                                                  "budget_unit": "expert_steps"}), progress=False)
+    assert decisions(graph) == decisions(local)
+    replayed = run_cli(["replay", str(out), "--out", str(tmp_path / "replayed.json")], domain)
+    assert replayed.returncode == 0, replayed.stderr
+    assert (tmp_path / "replayed.json").read_text() == (out / "summary.json").read_text()
+
+
 def test_unknown_coordinator_parameter_is_an_error(tmp_path, domain):
     exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
     result = subprocess.run([str(exe), "--ros-args", "-p", "budgett:=3", "-p", f"out:={tmp_path}"],

@@ -5,9 +5,6 @@ reloads in the middle of one. The bags then hold one ``teacher`` rejection and t
 demonstrations taught by the person, each as long as the keys pressed for it."""
 import json
 import os
-import re
-import shutil
-import socket
 import subprocess
 import sys
 import time
@@ -20,44 +17,9 @@ import pytest
 
 from diseil_ros.tasks import make_task
 
-from .conftest import our_node_processes, ros_env
+from .conftest import headless_chromium, our_node_processes, ros_env
 
-CHROMIUM, DRIVER = shutil.which("chromium"), shutil.which("chromedriver")
 REASON = "I would rather show a start nearer the goal"
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture
-def station(domain):
-    port = _free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "teach", "--port", str(port)],
-                            env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
-    try:
-        url = None
-        deadline = time.monotonic() + 60
-        while url is None:
-            line = proc.stdout.readline()
-            assert line or proc.poll() is None, "the station exited"
-            assert time.monotonic() < deadline, "the station printed no URL"
-            if (found := re.search(r"station: (http://127\.0\.0\.1:\d+/\?token=\S+)", line)):
-                url = found.group(1)
-        while True:  # serving?
-            try:
-                urllib.request.urlopen(url, timeout=2).read()
-                break
-            except (urllib.error.URLError, ConnectionError):
-                assert time.monotonic() < deadline
-                time.sleep(0.1)
-        yield url, port
-    finally:
-        proc.terminate()
-        proc.wait(20)
 
 
 def test_the_station_refuses_requests_without_its_token_and_sockets_from_elsewhere(station):
@@ -83,23 +45,16 @@ def test_the_station_refuses_requests_without_its_token_and_sockets_from_elsewhe
 
 def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
         station, domain, tmp_path):
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
-    assert CHROMIUM and DRIVER, "scripts/setup.sh installs chromium and chromium-driver"
     url, _ = station
     out = tmp_path / "taught"
     run = subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--seed", "0",
                             "--budget", "3", "--out", str(out), "--set", "expert=teacher"],
                            env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                            text=True)
-    options = webdriver.ChromeOptions()
-    options.binary_location = CHROMIUM
-    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000"):
-        options.add_argument(flag)
-    driver = webdriver.Chrome(service=Service(DRIVER), options=options)
+    driver = headless_chromium()
     task, arrows = make_task("gridworld"), [Keys.ARROW_UP, Keys.ARROW_DOWN, Keys.ARROW_LEFT,
                                             Keys.ARROW_RIGHT]
     answered, pressed, keys = set(), set(), {}  # request ids; (rollout, step); rollout -> keys

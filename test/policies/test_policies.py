@@ -88,3 +88,31 @@ def test_the_cnn_reads_its_input_scaled_and_cut_into_patches(gridworld):
     images = gridworld.observe(gridworld.reset(gridworld.heldout_configs()[:2]), "image")
     expected = cut_patches(torch.as_tensor(images, dtype=torch.float32) / 255.0, policy.patch)
     assert torch.equal(policy.tensor(images), expected)
+
+
+def test_symmetric_copies_train_the_policy_but_eta_is_calibrated_on_d(gridworld):
+    """With augment_symmetries the fit sees 8x the samples; the losses it reports (eta's
+    calibration) are the demonstrations' own, one per step taken."""
+    from functools import partial
+
+    from diseil_ros.acquisition.dataset import fit_policy
+
+    config = PolicyConfig(train_steps=60, augment_symmetries=True)
+    data = collect_demonstrations(gridworld, "state", gridworld.sample_configs(
+        np.random.default_rng(0), 6))
+    policy = make_policy("state", gridworld.observation_shape("state"), 4, config)
+    seen = []
+
+    def copies(obs, acts):
+        out = gridworld.symmetric_copies(obs, acts, "state")
+        seen.append(len(out[0]))
+        return out
+
+    policy.augment = copies
+    obs, acts = data.arrays()
+    report = policy.fit(obs, acts, seed=0)
+    assert seen == [8 * len(obs)] and len(report.training_losses) == len(obs)
+    eta, _ = fit_policy(policy, data, 0, 0.99)
+    assert eta == pytest.approx(np.quantile(policy.loss(obs, acts), 0.99))
+    policy.augment = partial(gridworld.symmetric_copies, kind="state")  # as the registry sets it
+    assert policy.fit(obs, acts, seed=0).samples == len(obs)

@@ -62,3 +62,19 @@ def test_sweep_rows_are_the_same_in_parallel_processes():
     assert parallel.per_seed == one_by_one.per_seed and parallel.chosen == one_by_one.chosen
     with pytest.raises(ValueError, match="jobs"):
         sweep_d0(cfg, sizes=(2,), seeds=1, jobs=0)
+
+
+@pytest.mark.parametrize("method", ["diseil", "a2-random", "safedagger", "thriftydagger",
+                                    "stagger"])
+def test_every_method_honours_a_step_budget(method):
+    """B = 13 expert steps: the last demonstration (or the last states to label) is cut at
+    the steps left, so every method spends exactly 13, whatever its demonstrations' lengths."""
+    from diseil_ros.analysis.aggregate import check_budget_spent
+
+    cfg = load_config(overrides={**SMALL, "budget": 13, "budget_unit": "expert_steps",
+                                 "method": method})
+    summary = run_in_process(cfg, progress=False)
+    assert summary["budget_unit"] == "expert_steps" and not summary["stopped_early"]
+    assert summary["total_expert_steps"] == 13 and summary["demonstrations_used"] >= 2
+    check_budget_spent(summary)
+    assert all(steps >= 1 for steps in summary["expert_steps"])

@@ -99,3 +99,58 @@ def test_observations(gridworld):
     assert image[0, :, 25, 25].tolist() == [0, 255, 0]  # the goal
     with pytest.raises(ValueError, match="observation kind"):
         gridworld.observe(state, "lidar")
+
+
+def test_a_layout_is_the_same_whatever_order_its_obstacles_are_listed_in(gridworld):
+    shuffled = [0, 0, 4, 4, 3, 3, 1, 1, 2, 2]
+    assert gridworld.layout_key(np.array(LAYOUT, float)) == gridworld.layout_key(np.array(shuffled, float))
+    assert gridworld.layout_key(np.array(LAYOUT, float)) != gridworld.layout_key(
+        np.array([0, 0, 4, 4, 1, 1, 2, 2, 3, 2], float))
+    # a draw excluded by its key is excluded in any obstacle order
+    excluded = {gridworld.layout_key(np.array(shuffled, float))}
+    drawn = gridworld.sample_configs(np.random.default_rng(3), 300, exclude=excluded)
+    assert not excluded & {gridworld.layout_key(c) for c in drawn}
+
+
+def test_validation_is_fixed_and_disjoint_from_heldout_and_collection(gridworld):
+    validation, heldout = gridworld.validation_configs(), gridworld.heldout_configs()
+    assert len(validation) == len(heldout) == 200
+    keys = {gridworld.layout_key(c) for c in validation}
+    assert len(keys) == 200 and not keys & {gridworld.layout_key(c) for c in heldout}
+    reserved = gridworld.reserved_layouts()
+    assert len(reserved) == 400
+    drawn = gridworld.sample_configs(np.random.default_rng(1), 500, exclude=reserved)
+    assert not reserved & {gridworld.layout_key(c) for c in drawn}
+    assert np.array_equal(validation, gridworld.validation_configs())
+
+
+@pytest.mark.parametrize("kind", ["state", "image"])
+def test_symmetric_copies_are_the_views_of_the_turned_and_mirrored_layouts(gridworld, kind):
+    """Turn or mirror the whole layout, observe it, and compare with the turned or mirrored
+    view of the original; the expert's move in the turned layout is the relabelled move
+    (on a layout with one shortest path, so the BFS tie-break cannot differ)."""
+    layout = np.array([[2, 0, 2, 4, 1, 2, 3, 2, 0, 0]], float)  # start (2,0), goal (2,4)
+    state = gridworld.reset(layout)
+    state = gridworld.step(state, np.array([RIGHT]))  # agent at (2,1): the path is (2,2)...
+    obs = gridworld.observe(state, kind)
+    copies, labels = gridworld.symmetric_copies(obs, np.array([RIGHT]), kind)
+    assert copies.shape == (8, *obs.shape[1:]) and np.array_equal(copies[0], obs[0])
+    n = gridworld.rows - 1
+
+    def turned(cell, k, flip):  # the same symmetry on absolute cells of the 5x5 grid
+        r, c = cell
+        if flip:
+            c = n - c
+        for _ in range(k):
+            r, c = n - c, r
+        return [r, c]
+
+    index = 0
+    for flip in (False, True):
+        for k in range(4):
+            cells = [turned(layout[0, 2 * i:2 * i + 2].astype(int), k, flip) for i in range(5)]
+            moved = gridworld.reset(np.array([sum(cells, [])], float))
+            moved.agent = np.array([turned(state.agent[0], k, flip)])
+            assert np.array_equal(gridworld.observe(moved, kind)[0], copies[index]), (k, flip)
+            assert gridworld.expert_actions(moved)[0] == labels[index], (k, flip)
+            index += 1
