@@ -42,6 +42,7 @@ PHASES = {TeachingRequest.IDLE: "idle", TeachingRequest.DECIDING: "deciding",
           TeachingRequest.DEMONSTRATING: "demonstrating"}
 GRID_CONTROLS = "arrow keys or WASD move the agent one cell"
 CONTROL_RATE_HZ = 20.0  # robosuite's control_freq in tasks/robot.py
+LIVE_FRAME = 192  # pixels a side of the live robot picture (the page shows it at 320)
 
 
 def png_uri(hwc: np.ndarray, scale: int = 1, jpeg: bool = False) -> str:
@@ -192,7 +193,7 @@ class Station:
                 if self.closed:
                     return
                 privileged, self.to_render, task = self.to_render, None, self.task
-            uri = png_uri(task.render_frames(np.array([privileged]))[0], jpeg=True)
+            uri = png_uri(task.render_frames(np.array([privileged]), LIVE_FRAME)[0], jpeg=True)
             with self.lock:
                 self.frame = uri
             self._update(frame=uri)

@@ -339,10 +339,10 @@ class RobosuiteTask(Task[RobotState]):
             out.append(self._expert())
         return np.stack(out)
 
-    def render_frames(self, anchors: np.ndarray) -> np.ndarray:
+    def render_frames(self, anchors: np.ndarray, size: int = FRAME_SIZE) -> np.ndarray:
         arr = np.atleast_2d(np.asarray(anchors, float))
         frames = []
         for a in arr:
             self._load(a[1 + self.config_length:])
-            frames.append(self._camera(FRAME_SIZE)[::-1].copy())
+            frames.append(self._camera(size)[::-1].copy())
         return np.stack(frames)
