@@ -62,11 +62,11 @@ def test_a_method_carries_its_state_and_one_without_state_refuses_any():
 
 
 def test_how_a_run_ended_is_read_from_its_bags_and_manifest(tmp_path):
-    assert run_end(tmp_path, 5, 5, None) is None  # all rounds there: completed
-    assert run_end(tmp_path, 2, 5, "round 3: no failure") is None  # stopped early
-    crashed = run_end(tmp_path, 2, 5, None)  # nothing written: the coordinator was killed
+    assert run_end(tmp_path, 5, True, None) is None  # all rounds there: completed
+    assert run_end(tmp_path, 2, False, "round 3: no failure") is None  # stopped early
+    crashed = run_end(tmp_path, 2, False, None)  # nothing written: the coordinator was killed
     assert (crashed.status, crashed.round, crashed.reason) == ("crashed", 3, NO_END_RECORD)
     (tmp_path / "manifest.json").write_text(json.dumps(
         {"ended": {"status": "interrupted", "round": 9, "reason": "interrupted (SIGINT)"}}))
-    interrupted = run_end(tmp_path, 2, 5, None)
+    interrupted = run_end(tmp_path, 2, False, None)
     assert (interrupted.status, interrupted.round) == ("interrupted", 3)  # the bags decide

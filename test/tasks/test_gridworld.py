@@ -79,9 +79,9 @@ def test_expert_solves_every_heldout_start_on_a_shortest_path(gridworld):
 def test_heldout_set_is_fixed_and_disjoint_from_collection(gridworld):
     heldout = gridworld.heldout_configs()
     assert len(heldout) == 200 and len({tuple(c) for c in heldout}) == 200
-    excluded = {tuple(c) for c in heldout}
+    excluded = {gridworld.layout_key(c) for c in heldout}  # exclusion compares layouts
     drawn = gridworld.sample_configs(np.random.default_rng(1), 500, exclude=excluded)
-    assert not excluded & {tuple(c) for c in drawn}
+    assert not excluded & {gridworld.layout_key(c) for c in drawn}
     assert all(gridworld.checker.check(c) is None for c in drawn)
 
 

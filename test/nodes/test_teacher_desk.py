@@ -1,0 +1,82 @@
+"""The relay's desk against hostile answers (issue 19's fuzzing, for the teacher's service):
+any AnswerTeacher request gets a response, only a well-formed answer to the open request
+is taken, and a refused one leaves the request open."""
+import threading
+
+import numpy as np
+import pytest
+import rclpy
+from hypothesis import given, strategies as st
+
+from diseil_ros.msg import Prescription as PrescriptionMsg, Start as StartMsg, TeachingRequest
+from diseil_ros.nodes.teacher_desk import TeacherDesk
+from diseil_ros.srv import AnswerTeacher, ConsultTeacher
+from diseil_ros.tasks import make_task
+
+from .test_fuzz import FUZZ, message
+
+GOOD = [0.0, 0.0, 4.0, 4.0, 1.0, 1.0, 2.0, 2.0, 3.0, 3.0]
+
+
+@pytest.fixture(scope="module")
+def desk():
+    mp = pytest.MonkeyPatch()
+    mp.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=230)
+    node = rclpy.create_node("desk_test", context=ctx)
+    desk = TeacherDesk(node, make_task("gridworld"), idle_timeout_s=0.0)
+    yield desk
+    desk.node.destroy_node()
+    node.destroy_node()
+    rclpy.try_shutdown(context=ctx)
+    mp.undo()
+
+
+def _open(desk: TeacherDesk) -> int:
+    """Make a request stand open at the desk (as a consult would) and return its id."""
+    with desk.lock:
+        desk.request = TeachingRequest(request_id=desk.request.request_id + 1,
+                                       phase=TeachingRequest.DECIDING, task="gridworld",
+                                       prescription=PrescriptionMsg(kind="SELECT"))
+        desk.answer = None
+        return desk.request.request_id
+
+
+@given(message(AnswerTeacher.Request), st.booleans())
+@FUZZ
+def test_any_answer_gets_a_response_and_only_a_valid_one_is_taken(desk, request, to_open):
+    open_id = _open(desk)
+    if to_open:  # half the answers name the open request
+        request.request_id = open_id
+    response = desk._answer(request, AnswerTeacher.Response())
+    valid = request.request_id == open_id and request.answer in (
+        request.ACCEPT, request.DECLINE)
+    if response.ok:
+        assert desk.answer is not None and request.request_id == open_id
+        assert request.answer in (request.ACCEPT, request.DECLINE, request.EDIT)
+    else:
+        assert desk.answer is None and response.message
+        assert not valid
+
+
+def test_a_consult_waits_for_the_first_valid_answer_and_refuses_the_rest(desk):
+    req = ConsultTeacher.Request(round_index=1, attempt=1, j_max=5,
+                                 prescription=PrescriptionMsg(kind="SELECT"))
+    result = {}
+    consult = threading.Thread(target=lambda: result.update(answer=desk.consult(req)))
+    consult.start()
+    while desk.request.phase != TeachingRequest.DECIDING:
+        threading.Event().wait(0.01)
+    open_id = desk.request.request_id
+    edit = AnswerTeacher.Request(request_id=open_id, answer=AnswerTeacher.Request.EDIT,
+                                 start=StartMsg(config=[float("nan")] * 10))
+    refused = desk._answer(edit, AnswerTeacher.Response())
+    assert not refused.ok and "refused" in refused.message
+    good = AnswerTeacher.Request(request_id=open_id, answer=AnswerTeacher.Request.EDIT,
+                                 start=StartMsg(config=GOOD), teacher="ana")
+    assert desk._answer(good, AnswerTeacher.Response()).ok
+    consult.join(10)
+    assert np.allclose(result["answer"].start.config, GOOD) and result["answer"].teacher == "ana"
+    again = desk._answer(good, AnswerTeacher.Response())
+    assert not again.ok and "not open" in again.message
