@@ -19,6 +19,32 @@ def mean_se(values) -> tuple[float, float]:
     return float(arr.mean()), se
 
 
+def paired(a: dict[str, Any], b: dict[str, Any]) -> dict[str, float] | None:
+    """Method a minus method b on the seeds both ran (their ``per_seed_final``): the mean
+    difference in points, its s.e., and the seeds a won, lost and tied; None with no
+    shared seed."""
+    b_by_seed = dict(zip(b["seeds"], b["per_seed_final"]))
+    diffs = [va - b_by_seed[seed] for seed, va in zip(a["seeds"], a["per_seed_final"])
+             if seed in b_by_seed]
+    if not diffs:
+        return None
+    m, se = mean_se(diffs)
+    return {"mean": m, "se": se, "won": sum(d > 0 for d in diffs),
+            "lost": sum(d < 0 for d in diffs), "n": len(diffs)}
+
+
+def ahead_of_all(name: str, methods: dict[str, dict[str, Any]]) -> bool:
+    """Whether ``name`` leads every other method, paired, by more than 2 s.e. (the only
+    sense in which a table calls a method best)."""
+    for other, stats in methods.items():
+        if other == name:
+            continue
+        d = paired(methods[name], stats)
+        if d is None or d["n"] < 2 or not d["mean"] > 2 * d["se"] or d["won"] < 1:
+            return False
+    return len(methods) > 1
+
+
 def _mean_known(values) -> float | None:
     """Mean of the values that were recorded (gated methods do not count failures)."""
     known = [v for v in values if v is not None]
@@ -112,6 +138,10 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
                     [float(s["total_expert_steps"]) for s in group]))),
                 "demonstrations": float(np.mean([s["demonstrations_used"] for s in group])),
             }
+        if "diseil" in methods:
+            for method, stats in methods.items():
+                if method != "diseil":
+                    stats["paired_vs_diseil"] = paired(stats, methods["diseil"])
         first = runs[0]
         out[key] = {"task": first["task"], "obs": first["obs"], "budget": first["budget"],
                     "budget_unit": first.get("budget_unit", "demonstrations"),

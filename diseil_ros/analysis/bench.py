@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from diseil_ros.analysis.aggregate import aggregate
-from diseil_ros.analysis.report import budget_figure, goodness_markdown, learning_curves, table_markdown
+from diseil_ros.analysis.report import (budget_figure, goodness_markdown, learning_curves,
+                                        paired_markdown, table_markdown)
 
 
 @dataclass(frozen=True)
@@ -116,7 +117,8 @@ def run_bench(jobs: list[Job], out: Path, workers: int = 2,
     (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "table.md").write_text(table_markdown(results))
     (out / "goodness.md").write_text(goodness_markdown(results))
+    (out / "paired.md").write_text(paired_markdown(results))
     figures = learning_curves(results, out) + budget_figure(results, out)
-    print(f"bench: wrote {out / 'results.json'}, table.md, goodness.md and "
+    print(f"bench: wrote {out / 'results.json'}, table.md, goodness.md, paired.md and "
           f"{len(figures)} figures in {time.perf_counter() - t0:.0f} s", file=sys.stderr)
     return results

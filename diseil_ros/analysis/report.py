@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from diseil_ros.analysis.aggregate import ahead_of_all
+
 PAPER_COLUMNS = ["safedagger", "dropoutdagger", "ensembledagger", "thriftydagger", "stagger",
                  "diffdagger", "diseil"]
 LABELS = {"safedagger": "Safe", "dropoutdagger": "Dropout", "ensembledagger": "Ensemble",
@@ -21,14 +23,15 @@ def _columns(results: dict[str, Any]) -> list[str]:
 
 
 def table_markdown(results: dict[str, Any]) -> str:
-    """Final held-out SR (%), mean ± s.e.; the best mean of each row in bold (ties too).
-    A dagger marks a method that stopped early for lack of failures in some seed."""
+    """Final held-out SR (%), mean ± s.e.; a method in bold leads every other one of its
+    row, paired by seed, by more than 2 s.e. (a row may have none). A dagger marks a method
+    that stopped early for lack of failures in some seed."""
     columns = _columns(results)
     head = ["Task", "Obs", "B", "\\|D0\\|", "Init SR"] + [LABELS.get(m, m) for m in columns]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for setting in results.values():
         methods = setting["methods"]
-        best = max(round(v["mean"], 1) for v in methods.values())
+        best = {m for m in methods if ahead_of_all(m, methods)}
         cells = [setting["task"], setting["obs"], str(setting["budget"]), str(setting["d0_size"]),
                  f"{setting['initial_sr']:.1f}"]
         for m in columns:
@@ -37,9 +40,37 @@ def table_markdown(results: dict[str, Any]) -> str:
                 continue
             v = methods[m]
             text = f"{v['mean']:.1f}±{v['se']:.1f}" + ("†" if v["stopped_early"] else "")
-            cells.append(f"**{text}**" if round(v["mean"], 1) == best else text)
+            cells.append(f"**{text}**" if m in best else text)
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def paired_markdown(results: dict[str, Any]) -> str:
+    """Each method minus DISEIL, paired by seed: mean ± s.e. in points of final held-out
+    success, and the seeds it won out of those both ran; then its expert steps per run."""
+    columns = [m for m in _columns(results) if m != "diseil"]
+    lines = ["| Task | Obs | B | DISEIL | " + " | ".join(LABELS.get(m, m) for m in columns) + " |",
+             "|" + "---|" * (4 + len(columns))]
+    for setting in results.values():
+        methods = setting["methods"]
+        ref = methods.get("diseil")
+        cells = [setting["task"], setting["obs"], str(setting["budget"]),
+                 f"{ref['mean']:.1f}±{ref['se']:.1f}" if ref else "--"]
+        for m in columns:
+            d = methods.get(m, {}).get("paired_vs_diseil")
+            cells.append(f"{d['mean']:+.1f}±{d['se']:.1f} ({d['won']}/{d['n']})" if d else "--")
+        lines.append("| " + " | ".join(cells) + " |")
+    effort = ["| Task | Obs | B | " + " | ".join(LABELS.get(m, m) for m in ["diseil", *columns]) + " |",
+              "|" + "---|" * (4 + len(columns))]
+    for setting in results.values():
+        cells = [setting["task"], setting["obs"], str(setting["budget"])]
+        for m in ["diseil", *columns]:
+            e = setting["methods"].get(m, {}).get("expert_steps")
+            cells.append(f"{e['mean']:.1f}±{e['se']:.1f}" if e else "--")
+        effort.append("| " + " | ".join(cells) + " |")
+    return ("Paired against DISEIL (points, mean ± s.e. over seeds; seeds won / seeds):\n\n"
+            + "\n".join(lines) + "\n\nExpert steps per run (mean ± s.e.):\n\n"
+            + "\n".join(effort) + "\n")
 
 
 def goodness_markdown(results: dict[str, Any]) -> str:

@@ -2,9 +2,9 @@ import json
 
 import pytest
 
-from diseil_ros.analysis.aggregate import UnfairComparison, aggregate, check_fairness
+from diseil_ros.analysis.aggregate import UnfairComparison, ahead_of_all, aggregate, check_fairness
 from diseil_ros.analysis.bench import Job, run_bench
-from diseil_ros.analysis.report import table_markdown
+from diseil_ros.analysis.report import paired_markdown, table_markdown
 
 
 def _summary(method, seed, final, d0="aa", heldout="hh", used=2, stopped=None):
@@ -23,7 +23,28 @@ def test_mean_se_and_bold_best_with_ties():
     stats = results["gridworld/state/B2"]["methods"]["diseil"]
     assert stats["mean"] == pytest.approx(85.0) and stats["se"] == pytest.approx(5.0)
     table = table_markdown(results)
-    assert table.count("**85.0±5.0**") == 2  # a tie is bolded on both sides
+    assert "**" not in table  # a tie: neither is ahead, so neither is called best
+
+
+def test_paired_differences_against_diseil_and_what_counts_as_best():
+    """Per-seed finals: DISEIL 80, 90, 70; A2 76, 84, 66 (behind on every seed: -4, -6, -4
+    -> -4.67 ± 0.67); Safe 90, 70, 80 (+10, -20, +10 -> 0.0 ± 10.0, won 2 of 3)."""
+    finals = {"diseil": (0.8, 0.9, 0.7), "a2-random": (0.76, 0.84, 0.66),
+              "safedagger": (0.9, 0.7, 0.8)}
+    runs = [_summary(m, seed, f) for m, fs in finals.items() for seed, f in enumerate(fs)]
+    results = aggregate(runs)["gridworld/state/B2"]["methods"]
+    a2 = results["a2-random"]["paired_vs_diseil"]
+    assert a2["mean"] == pytest.approx(-14 / 3) and a2["se"] == pytest.approx(2 / 3)
+    assert (a2["won"], a2["lost"], a2["n"]) == (0, 3, 3)
+    safe = results["safedagger"]["paired_vs_diseil"]
+    assert safe["mean"] == pytest.approx(0.0, abs=1e-9) and safe["se"] == pytest.approx(10.0)
+    assert (safe["won"], safe["n"]) == (2, 3)
+    # DISEIL leads A2 beyond 2 s.e. but not Safe: nobody is bold
+    assert not ahead_of_all("diseil", results)
+    two = {m: results[m] for m in ("diseil", "a2-random")}
+    assert ahead_of_all("diseil", two) and not ahead_of_all("a2-random", two)
+    text = paired_markdown(aggregate(runs))
+    assert "-4.7±0.7 (0/3)" in text and "+0.0±10.0 (2/3)" in text and "Expert steps" in text
 
 
 def test_fairness_checks_catch_a_different_d0_heldout_or_budget():
