@@ -4,7 +4,7 @@ symmetric copies, for state and image observations. The held-out set is not touc
 
     .venv/bin/python benchmarks/bc_scaling.py [--seeds 3] [--sizes 20,40,60,120]
         [--train-steps 400,1000] [--obs state,image] [--jobs 2]
-        [--out results/gridworld/bc_scaling_validation.json]
+        [--out results/bc_scaling_gridworld_validation.json]
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def main() -> None:
     parser.add_argument("--train-steps", type=csv(int), default=[400, 1000])
     parser.add_argument("--obs", type=csv(str), default=["state", "image"])
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=Path("results/gridworld/bc_scaling_validation.json"))
+    parser.add_argument("--out", type=Path, default=Path("results/bc_scaling_gridworld_validation.json"))
     args = parser.parse_args()
     rows = []
     for obs in args.obs:
