@@ -260,14 +260,10 @@ class Station:
             step = self.step
             if action is None or step is None:
                 return {"type": "key", "ok": False, "message": "no step is waiting for this key"}
-            where = (step["rollout_id"], step["step"])
-            if self.sent == where:
+            where = self._claim(step)
+            if where is None:
                 return {"type": "key", "ok": False, "message": "this step has its action already"}
-            self.sent, self.sent_at, self.step = where, time.monotonic(), None
-            self.driven[where[0]] = self.driven.get(where[0], 0) + 1
-        self.actions.publish(ActionBatch(rollout_id=where[0], step=where[1],
-                                         episode_ids=step["episode_ids"], action_dim=1,
-                                         actions=f64_field([float(action)])))
+        self._send(where, step["episode_ids"], np.array([float(action)]))
         self._update(step=None)
         return {"type": "key", "ok": True, "step": where[1], "action": action}
 
@@ -312,17 +308,28 @@ class Station:
                 step, teleop = self.step, self.teleop
                 if step is None or teleop is None or not teleop.moving:
                     continue
-                where = (step["rollout_id"], step["step"])
-                if self.sent == where:
+                where = self._claim(step)
+                if where is None:
                     self.step = None
                     continue
                 action = teleop.action()
-                self.sent, self.sent_at, self.step = where, time.monotonic(), None
-                self.driven[where[0]] = self.driven.get(where[0], 0) + 1
             last = time.monotonic()
-            self.actions.publish(ActionBatch(rollout_id=where[0], step=where[1],
-                                             episode_ids=step["episode_ids"],
-                                             action_dim=len(action), actions=f64_field(action)))
+            self._send(where, step["episode_ids"], action)
+
+    def _claim(self, step: dict[str, Any]) -> tuple[int, int] | None:
+        """(rollout, step) of the waiting ``step``, now taken by this station's action; None
+        when it has its action already. Call with the lock held."""
+        where = (step["rollout_id"], step["step"])
+        if self.sent == where:
+            return None
+        self.sent, self.sent_at, self.step = where, time.monotonic(), None
+        self.driven[where[0]] = self.driven.get(where[0], 0) + 1
+        return where
+
+    def _send(self, where: tuple[int, int], episode_ids: list[int], action: np.ndarray) -> None:
+        self.actions.publish(ActionBatch(rollout_id=where[0], step=where[1],
+                                         episode_ids=episode_ids, action_dim=len(action),
+                                         actions=f64_field(action)))
 
 
 def run_station(port: int, token: str, host: str = "127.0.0.1", teacher: str = "person",
