@@ -9,6 +9,9 @@
     seed: 0
     d0_size: 2            # |D0| from `diseil sweep-d0` (2: 58 %, 4: 64 %, 8: 69 %, 3 seeds; paper: 4)
     rollouts_per_round: 10  # fresh resets screened per round
+    policy:               # the gates' auxiliary MLPs (the policy is the diffusion one)
+      steps_per_sample: 0  # a fixed train_steps, as measured
+      augment_symmetries: false  # no symmetries on a robot task
     diffusion:
       chunk: 8
       diffusion_steps: 50

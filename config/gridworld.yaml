@@ -8,11 +8,14 @@
     method: diseil
     budget: 20            # B demonstrations, D = 1 per round, refit from scratch after each (m = 1)
     seed: 0
-    d0_size: 20           # |D0|, from `diseil sweep-d0 --task gridworld` (paper: 20)
+    d0_size: 3            # |D0|: validation success nearest 50 %, state and image averaged (paper: 20)
     rollouts_per_round: 60  # n fresh resets screened per round
     policy:
       hidden: 128
-      train_steps: 400
+      train_steps: 400      # the fewest steps of a fit; with steps_per_sample, the schedule
+      steps_per_sample: 10  # ... 10 steps per demonstration sample, from 400 up to 2000
+      max_train_steps: 2000
+      augment_symmetries: true  # the 8 rotations and reflections of the view (validation)
       batch_size: 64
       learning_rate: 0.003
       weight_decay: 0.0001
@@ -30,4 +33,4 @@
     prescribe:
       kappa: 3
       j_max: 5
-      prescriber: representative
+      prescriber: coverage  # SELECT or BRIDGE, the least covered by D (core.bridge)

@@ -224,7 +224,7 @@ def _sweep(args: argparse.Namespace) -> int:
     result = sweep_d0(cfg, args.sizes or DEFAULT_SIZES, seeds=args.seeds, target=args.target,
                       jobs=args.jobs)
     for size, rate in zip(result.sizes, result.success_rates):
-        print(f"|D0|={size:4d}  held-out SR {rate:.3f}")
+        print(f"|D0|={size:4d}  validation SR {rate:.3f}")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(result.__dict__, indent=2) + "\n")

@@ -5,6 +5,7 @@ name the offending field.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Literal
 
@@ -23,15 +24,29 @@ class PolicyConfig(_Strict):
     """Behaviour-cloning hyperparameters (shared by the MLP and the CNN)."""
 
     hidden: int = Field(128, ge=8, le=4096)
-    train_steps: int = Field(400, ge=1, le=100_000)
+    train_steps: int = Field(400, ge=1, le=100_000, description="optimizer steps of a fit "
+                             "(the fewest, with steps_per_sample)")
+    steps_per_sample: float = Field(
+        10.0, ge=0.0, le=1000.0, description="a schedule that scales with D: a fit takes "
+        "steps_per_sample x its demonstration samples, within [train_steps, max_train_steps]; "
+        "0: always train_steps")
+    max_train_steps: int = Field(2000, ge=1, le=100_000)
     batch_size: int = Field(64, ge=1, le=65_536)
     learning_rate: float = Field(3e-3, gt=0.0, le=1.0)
     weight_decay: float = Field(1e-4, ge=0.0, le=1.0)
     threads: int = Field(1, ge=1, le=64)
     augment_symmetries: bool = Field(
-        False, description="train on every demonstration sample and its copies under the "
+        True, description="train on every demonstration sample and its copies under the "
                            "task's symmetries (GridWorld: the 8 rotations and reflections "
                            "of the agent-centred view, moves relabelled)")
+
+    def steps_for(self, samples: int) -> int:
+        """Optimizer steps of a fit on ``samples`` demonstration samples (before any
+        augmentation)."""
+        if self.steps_per_sample == 0:
+            return self.train_steps
+        scaled = math.ceil(self.steps_per_sample * samples)
+        return max(self.train_steps, min(self.max_train_steps, scaled))
 
 
 class DiffusionConfig(_Strict):
@@ -89,9 +104,11 @@ class PrescribeConfig(_Strict):
 
     kappa: int = Field(3, ge=1, le=50)
     j_max: int = Field(5, ge=1, le=100)
-    prescriber: Literal["representative", "language_model"] = Field(
-        "representative", description="representative: the deterministic rule (A4); "
-        "language_model: the reasoning stack's prescription model")
+    prescriber: Literal["coverage", "representative", "language_model"] = Field(
+        "coverage", description="coverage: the deterministic rule, the SELECT or BRIDGE of "
+        "the target mode least covered by D (core.bridge); representative: SELECT the "
+        "target's representative (A4); language_model: the reasoning stack's prescription "
+        "model")
     label_failures: bool = Field(
         False, description="label cited failures with the reasoning stack even when the "
         "prescriber is the deterministic rule (A4 keeps labelling)")
@@ -152,7 +169,8 @@ class RunConfig(_Strict):
                                       "steps left), or the teacher's seconds (the last one may "
                                       "run over)")
     seed: int = Field(0, ge=0, le=2**31 - 1)
-    d0_size: int = Field(20, ge=1, le=10_000)
+    d0_size: int = Field(3, ge=1, le=10_000, description="|D0|: the default task's (GridWorld) "
+                         "validation success nearest 50 %")
     rollouts_per_round: int = Field(60, ge=1, le=100_000)
     heldout_limit: int | None = Field(None, ge=1, le=100_000,
                                       description="evaluate on the first N held-out starts only "

@@ -7,6 +7,8 @@ float32[] state            # row-major (length, state_dim); empty for image obse
 sensor_msgs/Image[] images # one rgb8 frame per step for image observations
 uint32 action_dim
 float64[] actions          # row-major (length, action_dim)
+uint32 privileged_dim
+float64[] privileged       # row-major (length, privileged_dim): the task's state at each step
 uint32 expert_steps        # steps under expert control (counted against the teacher's time)
 bool success
 Start start                # where the expert started

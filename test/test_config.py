@@ -5,7 +5,11 @@ from diseil_ros.config import ConfigError, RunConfig, load_config
 
 def test_defaults_are_the_papers_values():
     cfg = load_config()
-    assert (cfg.budget, cfg.d0_size, cfg.prescribe.kappa, cfg.prescribe.j_max) == (20, 20, 3, 5)
+    # |D0| is the paper's rule (validation success nearest 50 %), not its 20: our learner
+    # reaches 50 % from 3 demonstrations (results/README.md, GridWorld learner)
+    assert (cfg.budget, cfg.d0_size, cfg.prescribe.kappa, cfg.prescribe.j_max) == (20, 3, 3, 5)
+    assert (cfg.policy.augment_symmetries, cfg.policy.steps_for(40), cfg.policy.steps_for(400)) \
+        == (True, 400, 2000)
     assert (cfg.partition.min_to_cluster, cfg.partition.k_cap) == (4, 6)
     assert cfg == RunConfig(**cfg.model_dump())
 

@@ -20,6 +20,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.prescribe import Prescription
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import CallCost, Query
@@ -65,9 +66,10 @@ class Stages(Protocol):
         """Partition, prioritise with the cluster memory ``memory`` (the run's, which the
         loop carries from round to round), add the target to it, build the context set."""
 
-    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure]
-                  ) -> tuple[Prescription, Sequence[CallCost]]:
-        """The propose-verify-revise loop; the prescription and the model calls it made."""
+    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure],
+                  coverage: CoverageRecord) -> tuple[Prescription, Sequence[CallCost]]:
+        """The propose-verify-revise loop, given what D already demonstrates; the
+        prescription and the model calls it made."""
 
     def prepare_watch(self, round_index: int, fit_seed: int) -> None:
         """Fit the method's watch (a gate's models) on D under the round's policy."""
@@ -86,6 +88,7 @@ class RoundContext:
     rng: np.random.Generator  # the method's own seeded stream
     rollouts_per_pool: int = 1
     memory: ClusterMemory = field(default_factory=ClusterMemory)  # M, the run's
+    coverage: CoverageRecord = field(default_factory=CoverageRecord)  # what D demonstrates
 
 
 @dataclass

@@ -18,6 +18,7 @@ class Diseil(ScreeningMethod):
 
     def decide(self, ctx: RoundContext, failures: list[Failure]) -> Acquisition:
         allocation = ctx.stages.allocate(ctx.round_index, failures, ctx.memory)
-        prescription, calls = ctx.stages.prescribe(ctx.round_index, allocation, failures)
+        prescription, calls = ctx.stages.prescribe(ctx.round_index, allocation, failures,
+                                                   ctx.coverage)
         return Acquisition(prescription, failures=failures, allocation=allocation,
                            calls=list(calls))

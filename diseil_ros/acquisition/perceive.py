@@ -8,8 +8,13 @@ from collections.abc import Callable, Sequence
 from diseil_ros.acquisition.rollout import Episode
 from diseil_ros.config import RunConfig
 from diseil_ros.core.flagging import flag_step
+import numpy as np
+
+from diseil_ros.core.bridge import CoveragePrescriber
+from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.prescribe import (Candidate, Prescriber, PrescriptionRequest,
-                                       RepresentativePrescriber, Verifier, verify_candidate)
+                                       RepresentativePrescriber, StoreCheck, Verifier,
+                                       verify_candidate)
 from diseil_ros.core.prioritize import ClusterMemory, MemoryEntry
 from diseil_ros.core.types import Allocation, Failure
 from diseil_ros.tasks.base import Task
@@ -62,10 +67,17 @@ def store_checks_on(cfg: RunConfig) -> bool:
 
 def make_prescriber(cfg: RunConfig, task: Task) -> tuple[Prescriber, ReasoningStack | None]:
     """The configured prescriber, and the reasoning stack behind it when it uses models."""
+    if cfg.prescribe.prescriber == "coverage" and not cfg.prescribe.uses_models:
+        admits = admitted(cfg, task)
+        return CoveragePrescriber(task.bridge_starts, task.start_descriptor,
+                                  lambda config: admits(config) is None), None
     if not cfg.prescribe.uses_models:
         if cfg.prescribe.prescriber != "representative":
             raise ValueError(f"unknown prescriber {cfg.prescribe.prescriber!r}")
         return RepresentativePrescriber(), None
+    if cfg.prescribe.prescriber == "coverage":
+        raise ValueError("the coverage rule does not label failures; label_failures runs "
+                         "with prescriber representative (A4) or language_model")
     from diseil_ros.reasoning.stack import make_reasoning_prescriber
 
     return make_reasoning_prescriber(task, cfg.prescribe, cfg.reasoning)
@@ -91,18 +103,45 @@ def new_memory(cfg: RunConfig, entries: Sequence[MemoryEntry] = ()) -> ClusterMe
 
 
 def prescription_request(cfg: RunConfig, task: Task, round_index: int, alloc: Allocation,
-                         failures: list[Failure]) -> PrescriptionRequest:
+                         failures: list[Failure], coverage: CoverageRecord | None = None
+                         ) -> PrescriptionRequest:
     """What the prescriber sees this round (a mode set that came over the graph is checked
     against its failures first: ``nodes.validate.mode_set``)."""
     return PrescriptionRequest(round_index, alloc.target, [failures[i] for i in alloc.context],
                                failures, alloc.partition, task.config_length,
-                               bridging_allowed=bridging_allowed(cfg, task))
+                               bridging_allowed=bridging_allowed(cfg, task),
+                               coverage=coverage or CoverageRecord())
+
+
+def admitted(cfg: RunConfig, task: Task) -> StoreCheck:
+    """V_K for a new start (the store's checks, unless A6 removed them), and whatever the
+    store says, no start from the held-out or validation set: a demonstration there would
+    leak the sets that measure the policy into its training data."""
+    store_check = task.checker.check if store_checks_on(cfg) else None
+    reserved: set[tuple[float, ...]] = set()
+
+    def check(config: np.ndarray) -> tuple[str, str] | None:
+        verdict = store_check(config) if store_check is not None else None
+        if verdict is not None:
+            return verdict
+        if not reserved:
+            reserved.update(task.reserved_layouts())
+        if task.layout_key(config) in reserved:
+            return ("reserved", "this layout belongs to the held-out or validation set, "
+                    "which no demonstration may use")
+        return None
+
+    return check
 
 
 def make_verifier(cfg: RunConfig, task: Task, solves: Callable[[Candidate], bool]) -> Verifier:
     """eq:verify with the run's store setting; ``solves`` is the solvability screen (a
     rollout of the round's policy here or through sim_bridge), raising Rejected when the
-    simulator cannot build the start."""
+    simulator cannot build the start. A SELECT restores a recorded failure of a
+    collection start, so only a new start is checked against the reserved sets."""
     store_check = task.checker.check if store_checks_on(cfg) else None
+    new_start_check = admitted(cfg, task)
     deterministic = policy_acts_deterministically(task)
-    return lambda candidate: verify_candidate(candidate, store_check, solves, deterministic)
+    return lambda candidate: verify_candidate(
+        candidate, store_check if candidate.from_anchor else new_start_check, solves,
+        deterministic)

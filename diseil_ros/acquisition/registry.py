@@ -46,7 +46,10 @@ _METHODS: dict[str, Entry] = {
     "stagger": Entry("states", "stagger.StaggerWatch"),
     # the reasoning stack: these need an OpenAI-compatible server
     "diseil-llm": _lm(),
-    "a4-rule-prescription": Entry("diseil", changes={"prescribe.label_failures": True}),
+    "a4-select-representative": Entry("diseil", changes={"prescribe.prescriber": "representative"}),
+    "a7-rule-no-bridge": Entry("diseil", changes={"prescribe.bridging": False}),
+    "a4-rule-prescription": Entry("diseil", changes={"prescribe.prescriber": "representative",
+                                                     "prescribe.label_failures": True}),
     "a5-no-vlm": _lm(**{"reasoning.use_vlm": False}),
     "a6-no-constraints": _lm(**{"reasoning.use_constraints": False}),
     "a7-no-bridge": _lm(**{"prescribe.bridging": False}),

@@ -43,7 +43,8 @@ class SafetyCritic:
         loss_fn = nn.BCEWithLogitsLoss()
         self.model.train_minibatches(
             net, generator, (x, a, torch.as_tensor(y)),
-            lambda xb, ab, tb: loss_fn(net(xb).gather(1, ab[:, None]).squeeze(1), tb))
+            lambda xb, ab, tb: loss_fn(net(xb).gather(1, ab[:, None]).squeeze(1), tb),
+            self.model.config.train_steps)
         net.eval()
         self.model.net = net
 

@@ -15,6 +15,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.types import Failure, FailureMode, Partition, Start
 
 
@@ -106,6 +107,7 @@ class PrescriptionRequest:
     config_length: int
     bridging_allowed: bool = True
     target_label: str | None = None  # set by a prescriber that labels the failures
+    coverage: CoverageRecord = field(default_factory=CoverageRecord)  # what D demonstrates
 
 
 @dataclass

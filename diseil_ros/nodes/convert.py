@@ -71,6 +71,9 @@ def demonstration_msg(traj: ExpertTrajectory, round_index: int, begin: Start) ->
                         expert_steps=traj.expert_steps, success=traj.success,
                         start=start_msg(begin), actions=actions)
     pack_observations(traj.observations, msg)
+    if traj.states.size:
+        msg.privileged_dim = traj.states.shape[1]
+        msg.privileged = f64_field(np.asarray(traj.states, float).ravel())
     return msg
 
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition, Stages, WatchResult as Found
 from diseil_ros.config import RunConfig
+from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.prescribe import Prescription
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import CallCost, Checkpoint, RoundRecord, RunStart
@@ -226,6 +227,9 @@ class GraphBackend:
                                   label_states=np.asarray(states, float).ravel().tolist())
         return self.recorder.live("/diseil/demonstration", self.call("demonstrate", req).demonstration)
 
+    def visited_states(self, demo: Demonstration) -> np.ndarray:
+        return rows(demo.privileged, demo.privileged_dim)
+
     def goodness(self, demo: Demonstration) -> float:
         return float(self.call("loss", TrajectoryLoss.Request(trajectory=demo)).mean_loss)
 
@@ -281,11 +285,14 @@ class GraphBackend:
         memory.entries = memory_entries(res.memory)
         return allocation(res.mode_set)
 
-    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure]
-                  ) -> tuple[Prescription, Sequence[CallCost]]:
+    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure],
+                  coverage: CoverageRecord) -> tuple[Prescription, Sequence[CallCost]]:
+        covered = np.asarray(coverage.descriptors, float)
         res = self.call("prescribe", Prescribe.Request(
             round_index=round_index, mode_set=self.round_msgs["mode_set"],
-            failures=self.round_msgs["failures"]))
+            failures=self.round_msgs["failures"],
+            coverage_dim=covered.shape[1] if covered.size else 0,
+            coverage=covered.ravel().tolist()))
         for call_msg in res.calls:
             self.recorder.live("/diseil/reasoning_calls", call_msg)
         self.round_msgs["prescription"] = self.recorder.live("/diseil/prescription", res.prescription)

@@ -51,6 +51,9 @@ class RecordedInProcess:
         self.demo_msgs[id(demo)] = demonstration_msg(demo, round_index, begin)
         return demo
 
+    def visited_states(self, demo: ExpertTrajectory) -> np.ndarray:
+        return self.inner.visited_states(demo)
+
     def goodness(self, demo: ExpertTrajectory) -> float:
         return self.inner.goodness(demo)
 

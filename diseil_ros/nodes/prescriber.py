@@ -77,7 +77,8 @@ class PrescriberNode(Node):
         try:
             failures = validate.failure_records(req.failures, self.task)
             request = prescription_request(self.cfg, self.task, req.round_index,
-                                           validate.mode_set(req.mode_set, failures), failures)
+                                           validate.mode_set(req.mode_set, failures), failures,
+                                           validate.coverage(req, failures))
             if self.stack is not None:
                 self.stack.begin_round(req.round_index)
             verify = self.verify

@@ -161,6 +161,7 @@ class SimBridge(Node):
         lengths = np.zeros(b, np.int64)
         recorded_obs: list[np.ndarray] = []
         recorded_actions: list[np.ndarray] = []
+        recorded_states: list[np.ndarray] = []
         step = 0
 
         def controller(state: TaskState, live: np.ndarray) -> np.ndarray:
@@ -176,6 +177,7 @@ class SimBridge(Node):
             if req.record_trajectory:
                 recorded_obs.extend(obs)
                 recorded_actions.extend(actions)
+                recorded_states.extend(privileged)
             lengths[live] += 1
             step += 1
             return actions
@@ -194,7 +196,7 @@ class SimBridge(Node):
             if not recorded_actions:
                 raise ValueError("the episode was already finished")
             traj = ExpertTrajectory(np.stack(recorded_obs), np.asarray(recorded_actions),
-                                    bool(state.success[0]))
+                                    bool(state.success[0]), np.stack(recorded_states))
             res.trajectory = demonstration_msg(traj, 0, starts[0])
 
     def _reset(self, req: ResetToConfig.Request, res: ResetToConfig.Response):

@@ -14,9 +14,10 @@ from typing import Any
 
 import numpy as np
 
+from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.core.prioritize import MemoryEntry
-from diseil_ros.recording.decode import allocation, failure, trajectory
+from diseil_ros.recording.decode import allocation, failure, rows, trajectory
 from diseil_ros.recording.decode import memory_entries as memory_entries_of, start as start_of
 from diseil_ros.tasks.base import ExpertTrajectory, Task
 
@@ -60,6 +61,8 @@ def demonstration(msg: Any, task: Task[Any], obs_kind: str) -> ExpertTrajectory:
     actions = np.asarray(msg.actions, float)
     if not np.all(np.isfinite(actions)):
         raise ValueError("demonstration.actions holds values that are not finite")
+    if not np.all(np.isfinite(np.asarray(msg.privileged, float))):
+        raise ValueError("demonstration.privileged holds values that are not finite")
     if task.action_kind == "discrete" and (
             np.any(actions != np.round(actions)) or actions.min() < 0
             or actions.max() >= task.n_actions):
@@ -93,6 +96,27 @@ def failure_records(msgs: Sequence[Any], task: Task[Any] | None = None) -> list[
         if task is not None:  # InvalidConfiguration (a ValueError) names the check
             task.validate(f.start_config)
     return failures
+
+
+MAX_COVERAGE_VALUES = 10_000_000
+"""The most descriptor values a Prescribe request's coverage record may carry."""
+
+
+def coverage(req: Any, failures: Sequence[Failure]) -> CoverageRecord:
+    """A Prescribe request's coverage record: rows as wide as the failures' descriptors,
+    finite, and of a bounded size."""
+    if len(req.coverage) > MAX_COVERAGE_VALUES:
+        raise ValueError(f"coverage holds {len(req.coverage)} values, more than "
+                         f"{MAX_COVERAGE_VALUES}")
+    covered = rows(req.coverage, req.coverage_dim)
+    if covered.size and failures and covered.shape[1] != len(failures[0].descriptor):
+        raise ValueError(f"coverage_dim is {req.coverage_dim}; the failures' descriptors "
+                         f"have {len(failures[0].descriptor)} values")
+    if not np.all(np.isfinite(covered)):
+        raise ValueError("coverage holds values that are not finite")
+    record = CoverageRecord()
+    record.add(covered)
+    return record
 
 
 def mode_set(msg: Any, failures: Sequence[Failure]) -> Allocation:

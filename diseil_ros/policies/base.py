@@ -72,19 +72,20 @@ class DiscretePolicy:
         x, y = self.training_tensors(train_obs, train_actions)
         net, generator = self.initialise(seed)
         criterion = nn.CrossEntropyLoss()
-        self.train_minibatches(net, generator, (x, y), lambda xb, yb: criterion(net(xb), yb))
+        self.train_minibatches(net, generator, (x, y), lambda xb, yb: criterion(net(xb), yb),
+                               self.config.steps_for(len(observations)))
         return self.finish(net, observations, actions, start)
 
     def train_minibatches(self, net: nn.Module, generator: torch.Generator,
                           tensors: tuple[torch.Tensor, ...],
-                          loss_of: Callable[..., torch.Tensor]) -> None:
-        """``train_steps`` optimizer steps, each on a minibatch drawn with replacement from
-        the rows of ``tensors`` and scored by ``loss_of(*minibatch)``."""
+                          loss_of: Callable[..., torch.Tensor], steps: int) -> None:
+        """``steps`` optimizer steps, each on a minibatch drawn with replacement from the
+        rows of ``tensors`` and scored by ``loss_of(*minibatch)``."""
         optimizer = self.optimizer(net.parameters())
         net.train()
         n = len(tensors[0])
         batch = self.batch_for(n)
-        for _ in range(self.config.train_steps):
+        for _ in range(steps):
             idx = torch.randint(0, n, (batch,), generator=generator)
             optimizer.zero_grad(set_to_none=True)
             loss_of(*(t.index_select(0, idx) for t in tensors)).backward()

@@ -58,7 +58,10 @@ def trajectory(msg: Any) -> ExpertTrajectory:
     actions = unpack_actions(msg.actions, msg.action_dim)
     if len(obs) != len(actions):
         raise ValueError(f"a demonstration has {len(obs)} observations but {len(actions)} actions")
-    return ExpertTrajectory(obs, actions, bool(msg.success))
+    states = rows(msg.privileged, msg.privileged_dim)
+    if states.size and len(states) != len(actions):
+        raise ValueError(f"a demonstration has {len(actions)} actions but {len(states)} states")
+    return ExpertTrajectory(obs, actions, bool(msg.success), states)
 
 
 def failure(msg: Any) -> Failure:

@@ -41,6 +41,10 @@ class Backend(Protocol[DemoT]):
     def label_states(self, round_index: int, states: np.ndarray) -> DemoT:
         """The expert's actions at single privileged states (Q, P), no rollout (STAGGER)."""
 
+    def visited_states(self, demo: DemoT) -> np.ndarray:
+        """(T, P) the privileged states ``demo`` visited, one per step (the coverage
+        record's source); (0, 0) for a demonstration recorded without them."""
+
     def goodness(self, demo: DemoT) -> float:
         """Mean per-step loss of the current policy on ``demo``, before it is trained on."""
 

@@ -16,6 +16,7 @@ from diseil_ros.acquisition.registry import make_watch
 from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome, run_watched
 from diseil_ros.acquisition.watch import PolicySide
 from diseil_ros.config import RunConfig
+from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.prescribe import Candidate, Prescriber, Prescription, Rejected, prescribe
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import CallCost, Checkpoint, RoundRecord, RunStart
@@ -57,6 +58,9 @@ class InProcess:
 
     def label_states(self, round_index: int, states: np.ndarray) -> ExpertTrajectory:
         return self.task.expert_labels(self.task.restore(states), self.obs_kind)
+
+    def visited_states(self, demo: ExpertTrajectory) -> np.ndarray:
+        return demo.states
 
     def goodness(self, demo: ExpertTrajectory) -> float:
         losses = self.policy.loss(demo.observations, self.policy.targets(demo.actions))
@@ -110,13 +114,14 @@ class InProcess:
             raise Rejected("simulator", f"the simulator refused this configuration: {err}") from None
         return bool(run_to_outcome(self.task, self.policy, self.obs_kind, state)[0])
 
-    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure]
-                  ) -> tuple[Prescription, Sequence[CallCost]]:
+    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure],
+                  coverage: CoverageRecord) -> tuple[Prescription, Sequence[CallCost]]:
         if self.prescriber is None:
             self.prescriber, self.stack = make_prescriber(self.cfg, self.task)
         if self.stack is not None:
             self.stack.begin_round(round_index)
-        request = prescription_request(self.cfg, self.task, round_index, allocation, failures)
+        request = prescription_request(self.cfg, self.task, round_index, allocation, failures,
+                                       coverage)
         result = prescribe(self.prescriber, request, make_verifier(self.cfg, self.task, self._solves),
                            self.cfg.prescribe.j_max)
         return result, list(self.stack.transcript) if self.stack is not None else []

@@ -23,6 +23,7 @@ from diseil_ros.acquisition.perceive import new_memory, policy_class_name
 from diseil_ros.acquisition.registry import effective_config, make_method
 from diseil_ros.config import RunConfig
 from diseil_ros.core.budget import Budget
+from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import (Checkpoint, Fairness, RoundRecord, RoundTimings, RunStart,
                                      RunSummary, round_record, run_summary)
@@ -95,7 +96,7 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
         round_index = len(rounds) + 1
         ctx = RoundContext(round_index, eta, run.streams.policy_seed(round_index - 1),
                            backend.stages, sample_resets, run.streams.method,
-                           cfg.rollouts_per_round, run.memory)
+                           cfg.rollouts_per_round, run.memory, run.coverage)
         try:
             done = run.round(backend, ctx, budget, heldout)
         except TeacherAbsent as absent:
@@ -110,6 +111,7 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
         spent = budget.spent
         budget.spend(demo.expert_steps, record.timings.teacher_seconds)
         rounds.append(record)
+        run.cover(backend, [demo])
         backend.record_round(record, acquisition, demo,
                              run.checkpoint(round_index, budget.used, eta_after),
                              elapsed0 + time.perf_counter() - wall0)
@@ -133,6 +135,7 @@ def _round_zero(cfg: RunConfig, backend: Backend[Any], run: _Run, heldout: np.nd
     t0 = time.perf_counter()
     run.dataset = [backend.demonstrate(0, Start(np.asarray(c, float))) for c in d0_configs]
     expert_seconds = time.perf_counter() - t0
+    run.cover(backend, run.dataset)
     t_shared = time.perf_counter()
     eta, fit_seconds = backend.fit(run.streams.policy_seed(0), run.dataset, new_dataset=True)
     initial = backend.evaluate(0, heldout)
@@ -158,7 +161,15 @@ class _Run:
                  memory: ClusterMemory) -> None:
         self.cfg, self.streams, self.method, self.memory = cfg, streams, method, memory
         self.dataset: list[Any] = []
+        self.coverage = CoverageRecord()  # phi of every state D's demonstrations visited
         self.answered: dict[bytes, Any] = {}  # the expert's answers of a round run again
+
+    def cover(self, backend: Backend[Any], demos: list[Any]) -> None:
+        """Add what ``demos`` demonstrate to the coverage record."""
+        for demo in demos:
+            states = backend.visited_states(demo)
+            if states.size:
+                self.coverage.add(backend.task.demonstrated_descriptors(states))
 
     def checkpoint(self, rounds_done: int, demonstrations_used: int, eta: float) -> Checkpoint:
         resets, method = self.streams.state()
@@ -177,6 +188,8 @@ class _Run:
         c = resume.checkpoint
         self.restore(c)
         self.dataset = list(resume.demos)
+        self.coverage = CoverageRecord()
+        self.cover(backend, self.dataset)
         eta, _ = backend.fit(self.streams.policy_seed(c.rounds_done), self.dataset,
                              new_dataset=True)
         if not np.isclose(eta, c.eta, rtol=1e-9, atol=1e-12):

@@ -10,7 +10,7 @@ episode is a batch of one. Shapes:
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
@@ -52,6 +52,9 @@ class ExpertTrajectory:
     observations: np.ndarray  # (T, *obs_shape)
     actions: np.ndarray  # (T,)
     success: bool
+    states: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    """(T, P) the privileged state at each step (what the coverage record describes);
+    (0, 0) where a source did not keep them."""
 
     @property
     def expert_steps(self) -> int:
@@ -191,6 +194,24 @@ class Task(ABC, Generic[StateT]):
     @abstractmethod
     def descriptor(self, anchor: np.ndarray, t_star: int, episode_length: int) -> np.ndarray: ...
 
+    def demonstrated_descriptors(self, states: np.ndarray) -> np.ndarray:
+        """phi of every state a demonstration visited, (T, d), its progress the step's share
+        of the demonstration (as a failure's is t*/T_i): the rows a demonstration adds to
+        the coverage record."""
+        n = len(states)
+        return np.stack([self.descriptor(s, i, n) for i, s in enumerate(states)])
+
+    def bridge_starts(self, first: np.ndarray, second: np.ndarray) -> np.ndarray:
+        """Candidate new start configurations (n, L) built from two failures' anchored
+        states, for the deterministic BRIDGE rule; a task without a construction offers
+        none, and the rule then only selects."""
+        return np.zeros((0, self.config_length))
+
+    def start_descriptor(self, config: np.ndarray) -> np.ndarray:
+        """phi of a configuration's start state (t* = 0)."""
+        return self.descriptor(self.anchor(self.reset(np.asarray(config, float)[None]))[0], 0,
+                               self.horizon)
+
     @abstractmethod
     def expert_actions(self, state: StateT) -> np.ndarray: ...
 
@@ -209,7 +230,8 @@ class Task(ABC, Generic[StateT]):
 
     def expert_labels(self, states: StateT, kind: str) -> ExpertTrajectory:
         """The expert's action at each of a batch of single states (no rollout)."""
-        return ExpertTrajectory(self.observe(states, kind), self.expert_actions(states), True)
+        return ExpertTrajectory(self.observe(states, kind), self.expert_actions(states), True,
+                                self.anchor(states))
 
     def expert_demonstration(self, state: StateT, kind: str,
                              max_steps: int | None = None) -> ExpertTrajectory:
@@ -219,9 +241,11 @@ class Task(ABC, Generic[StateT]):
             raise ValueError("an expert demonstration runs one episode")
         observations: list[np.ndarray] = []
         actions: list[np.ndarray] = []
+        states: list[np.ndarray] = []
 
         def expert(state: StateT, live: np.ndarray) -> np.ndarray:
             observations.append(self.observe(state, kind)[0])
+            states.append(self.anchor(state)[0])
             action = self.expert_actions(state)
             actions.append(action[0])
             return action
@@ -231,7 +255,7 @@ class Task(ABC, Generic[StateT]):
             raise ValueError("the expert was handed a finished episode")
         dtype = np.int64 if self.action_kind == "discrete" else np.float64
         return ExpertTrajectory(np.stack(observations), np.asarray(actions, dtype=dtype),
-                                bool(state.success[0]))
+                                bool(state.success[0]), np.stack(states))
 
 
 def batch_actions(task: Task[Any], batch: int, live: np.ndarray, actions: np.ndarray) -> np.ndarray:

@@ -217,6 +217,25 @@ class GridWorld(Task[GridState]):
         progress = t_star / max(1, episode_length)
         return np.array([row, col, d_row, d_col, progress, abs(d_row) + abs(d_col)], dtype=float)
 
+    def bridge_starts(self, first: np.ndarray, second: np.ndarray) -> np.ndarray:
+        """New starts between two failures: every cell of the rectangle spanned by their
+        agent cells at t*, as the start of either failure's layout (its goal and
+        obstacles), where the store admits it (distinct cells, separation, a path)."""
+        a, b = (np.asarray(x, float).astype(np.int64) for x in (first, second))
+        (r0, r1), (c0, c1) = sorted((a[0], b[0])), sorted((a[1], b[1]))
+        out = []
+        for layout in (a[3:], b[3:]):
+            for row in range(r0, r1 + 1):
+                for col in range(c0, c1 + 1):
+                    config = np.concatenate([[row, col], layout[2:]]).astype(float)
+                    if self.checker.check(config) is None:
+                        out.append(config)
+        return np.array(out).reshape(-1, self.config_length)
+
+    def start_descriptor(self, config: np.ndarray) -> np.ndarray:
+        c = np.asarray(config, float)
+        return self.descriptor(np.concatenate([c[:2], [0.0], c]), 0, self.horizon)
+
     def render_frames(self, anchors: np.ndarray, pixels: int = 16) -> np.ndarray:
         """A top-down picture of the whole grid, ``pixels`` per cell: black floor, grey
         obstacles, green goal, blue start cell, red agent, a dark grid line between cells."""

@@ -137,8 +137,17 @@ def test_the_prescriber_refuses_malformed_rounds(graph):  # noqa: F811
     for field, bad in {"anchor_state": nan_anchor, "outside": outside, "more than once": repeated}.items():
         res = call(prescribe, Prescribe.Request(round_index=1, mode_set=modes, failures=bad), 30)
         assert not res.ok and field in res.message, (field, res.message)
+    bad_coverage = {"not finite": (6, [NAN] * 6), "coverage_dim": (5, [0.0] * 10),
+                    "rows of 6": (6, [0.0] * 7)}
+    for field, (dim, values) in bad_coverage.items():
+        res = call(prescribe, Prescribe.Request(round_index=1, mode_set=modes, failures=failures,
+                                                coverage_dim=dim, coverage=values), 30)
+        assert not res.ok and field in res.message, (field, res.message)
     good = call(prescribe, Prescribe.Request(round_index=1, mode_set=modes, failures=failures), 60)
     assert good.ok and good.prescription.kind in ("SELECT", "FALLBACK")
+    covered = call(prescribe, Prescribe.Request(round_index=1, mode_set=modes, failures=failures,
+                                                coverage_dim=6, coverage=[0.0] * 12), 60)
+    assert covered.ok and covered.prescription.kind in ("SELECT", "BRIDGE", "FALLBACK")
     assert children.dead() is None
 
 

@@ -1,14 +1,15 @@
-"""The round loop reproduces what the committed code decided (46b87cb, before the loop was
-written once): DISEIL, GridWorld, seed 0, B = 3, state and image. A change that moves these
-numbers changes the method's results and must say so."""
+"""The round loop reproduces what the committed code decides: DISEIL, GridWorld, seed 0,
+B = 3, state and image. A change that moves these numbers changes the method's results and
+must say so. Last moved by issue 21: |D0| = 3, the symmetric copies and the step schedule
+(chosen on the validation set), and the coverage rule's SELECT or BRIDGE."""
 import pytest
 
 from diseil_ros.config import load_config
 from diseil_ros.runner.loop import run_in_process
 
 COMMITTED = {  # success curve, expert steps, cited episode per round
-    "state": ([0.6, 0.635, 0.645, 0.67], [3, 4, 4], [[0], [35], [57]]),
-    "image": ([0.55, 0.555, 0.635, 0.62], [4, 5, 4], [[33], [43], [20]]),
+    "state": ([0.645, 0.735, 0.705, 0.79], [2, 4, 6], [[9], [55, 2], [52, 18]]),
+    "image": ([0.57, 0.655, 0.62, 0.565], [3, 3, 6], [[33, 4], [45], [29]]),
 }
 
 

@@ -1,5 +1,6 @@
 import json
 
+import numpy as np
 import pytest
 
 from diseil_ros.config import load_config
@@ -78,3 +79,23 @@ def test_every_method_honours_a_step_budget(method):
     assert summary["total_expert_steps"] == 13 and summary["demonstrations_used"] >= 2
     check_budget_spent(summary)
     assert all(steps >= 1 for steps in summary["expert_steps"])
+
+
+def test_the_coverage_record_holds_every_state_d_demonstrates():
+    from diseil_ros.core.types import Start
+    from diseil_ros.runner.in_process import InProcess
+    from diseil_ros.runner.loop import _Run
+
+    cfg = load_config()
+    backend = InProcess(cfg)
+    task = backend.task
+    configs = task.sample_configs(np.random.default_rng(1), 2)
+    demos = [backend.demonstrate(0, Start(c)) for c in configs]
+    run = _Run(cfg, None, None, None)  # type: ignore[arg-type]
+    run.cover(backend, demos)
+    assert len(run.coverage) == sum(d.expert_steps for d in demos)
+    first = demos[0]
+    # the first state is the start (agent on the start cell, t = 0), progress 0
+    assert run.coverage.descriptors[0].tolist() == task.start_descriptor(configs[0]).tolist()
+    assert np.allclose(run.coverage.descriptors[:len(first.actions)],
+                       task.demonstrated_descriptors(first.states))

@@ -154,3 +154,22 @@ def test_symmetric_copies_are_the_views_of_the_turned_and_mirrored_layouts(gridw
             assert np.array_equal(gridworld.observe(moved, kind)[0], copies[index]), (k, flip)
             assert gridworld.expert_actions(moved)[0] == labels[index], (k, flip)
             index += 1
+
+
+def test_bridge_starts_fill_the_rectangle_between_two_failures(gridworld):
+    # failure A: agent at (0, 2) in the layout goal (4, 4), obstacles on the diagonal;
+    # failure B: agent at (1, 0) in the layout goal (0, 4), obstacles (2,1), (2,3), (3,2).
+    layout_a = [0, 0, 4, 4, 1, 1, 2, 2, 3, 3]
+    layout_b = [4, 0, 0, 4, 2, 1, 2, 3, 3, 2]
+    a = np.array([0, 2, 3, *layout_a], float)
+    b = np.array([1, 0, 5, *layout_b], float)
+    starts = gridworld.bridge_starts(a, b)
+    # the rectangle rows 0-1 x cols 0-2, in A's layout then B's; refused: (1, 1), an
+    # obstacle of A, and (0, 2), 2 moves from B's goal (the store asks for 3)
+    cells_a = [(0, 0), (0, 1), (0, 2), (1, 0), (1, 2)]
+    cells_b = [(0, 0), (0, 1), (1, 0), (1, 1), (1, 2)]
+    expected = [[*c, *layout_a[2:]] for c in cells_a] + [[*c, *layout_b[2:]] for c in cells_b]
+    assert starts.tolist() == expected
+    assert all(gridworld.checker.check(s) is None for s in starts)
+    # the start descriptor: cell, offset to the goal, progress 0, Manhattan distance
+    assert gridworld.start_descriptor(starts[1]).tolist() == [0, 1, 4, 3, 0, 7]
