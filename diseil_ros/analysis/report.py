@@ -13,7 +13,8 @@ LABELS = {"safedagger": "Safe", "dropoutdagger": "Dropout", "ensembledagger": "E
           "thriftydagger": "Thrifty", "stagger": "Stagger", "diffdagger": "Diff-DAgger",
           "diseil": "DISEIL (ours)", "a2-random": "A2 random", "a3-greedy": "A3 greedy",
           "a8-fallback": "A8 fallback", "a1-no-memory": "A1 no memory", "a11-k2": "A11 k=2",
-          "a11-k3": "A11 k=3", "a11-k4": "A11 k=4", "a11-k5": "A11 k=5"}
+          "a11-k3": "A11 k=3", "a11-k4": "A11 k=4", "a11-k5": "A11 k=5",
+          "a4-select-representative": "A4 representative", "a7-rule-no-bridge": "A7 no bridge"}
 
 
 def _columns(results: dict[str, Any]) -> list[str]:

@@ -37,6 +37,8 @@ def fit_stacked(members: Sequence[Policy], datasets: list[tuple[np.ndarray, np.n
     Stackable members (the MLP) must share their class, shapes and config. Members are
     fitted one by one instead where their class is not ``stackable`` (the CNN, the
     diffusion policy) or their minibatch sizes differ (a dataset smaller than the batch).
+    Under a step schedule (``steps_per_sample``) every member takes the steps of the largest
+    dataset, since they train in one loop.
     """
     if not (len(members) == len(datasets) == len(seeds)):
         raise ValueError(f"need one dataset and one seed per member, got {len(members)} "

@@ -33,7 +33,9 @@ def _weights(policy):
 
 
 def test_stacked_mlp_members_equal_sequential_fits(gridworld, demonstrations):
-    cfg = PolicyConfig(train_steps=60, batch_size=32)
+    # a fixed step count: under a schedule, the stacked members all take the steps of the
+    # largest resample (one loop), where one by one each would take its own
+    cfg = PolicyConfig(train_steps=60, batch_size=32, steps_per_sample=0)
     datasets = _resamples(demonstrations["state"], 3)
     seeds = [7, 8, 9]
     sequential = _members(gridworld, "state", cfg, 3)
