@@ -44,6 +44,7 @@ if [[ "$(cat "$REQ_STAMP" 2>/dev/null)" != "$req_hash" ]]; then
   log "installing pinned requirements"
   pip_q install -r requirements.txt
   pip_q install --no-deps "robosuite==1.5.2"
+  pip_q install --no-deps "gym-pusht==0.1.8"
   echo "$req_hash" > "$REQ_STAMP"
 fi
 

@@ -42,6 +42,17 @@ def bfs_path(rows: int, cols: int, blocked: set[tuple[int, int]], start: tuple[i
     return None
 
 
+def polygon_distance(point: np.ndarray, polygon: np.ndarray) -> float:
+    """Distance from a point to a convex polygon (n, 2), 0 inside it."""
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    edge = b - a
+    t = np.clip(((point - a) * edge).sum(1) / (edge * edge).sum(1), 0.0, 1.0)
+    nearest = float(np.min(np.linalg.norm(a + edge * t[:, None] - point, axis=1)))
+    cross = edge[:, 0] * (point[1] - a[:, 1]) - edge[:, 1] * (point[0] - a[:, 0])
+    inside = bool((cross >= 0).all() or (cross <= 0).all())
+    return 0.0 if inside else nearest
+
+
 class SymbolicChecker:
     """V_K for one task's store."""
 
@@ -62,7 +73,24 @@ class SymbolicChecker:
 
     def _check_box(self, values: np.ndarray) -> tuple[str, str] | None:
         named = dict(zip(self.fields, values))
-        return self._check_ranges(named) or self._check_reach(named)
+        return self._check_ranges(named) or self._check_reach(named) or self._check_clearance(named)
+
+    def _check_clearance(self, named: dict[str, float]) -> tuple[str, str] | None:
+        """Clearance nodes: a point (``point_fields``) at least ``min_distance`` from a body
+        made of ``polygons`` (its own frame) posed at ``body_fields`` (x, y, angle)."""
+        for node in self.store.nodes_of("Clearance"):
+            props = node.properties
+            bx, by, angle = (named[f] for f in props["body_fields"])
+            px, py = (named[f] for f in props["point_fields"])
+            c, s = np.cos(angle), np.sin(angle)
+            dx, dy = px - bx, py - by
+            local = np.array([c * dx + s * dy, -s * dx + c * dy])  # the point in the body's frame
+            gap = min(polygon_distance(local, np.asarray(poly, float)) for poly in props["polygons"])
+            if gap < float(props["min_distance"]):
+                return ("clearance", f"({', '.join(props['point_fields'])}) = ({px:.4g}, {py:.4g}) "
+                        f"is {max(gap, 0.0):.1f} from the body's outline, less than "
+                        f"{float(props['min_distance']):.1f} ({node.label})")
+        return None
 
     def _check_reach(self, named: dict[str, float]) -> tuple[str, str] | None:
         """Robot nodes with ``base_xy``, ``reach_m`` and ``reach_fields`` (the x, y config

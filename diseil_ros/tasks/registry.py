@@ -32,8 +32,14 @@ def _wipe(cameras: bool = False) -> Task:
     return Wipe(load_store(config_dir() / "constraints" / "wipe.json"), cameras=cameras)
 
 
+def _pusht(cameras: bool = False) -> Task:
+    from diseil_ros.tasks.pusht import PushT
+
+    return PushT(load_store(config_dir() / "constraints" / "pusht.json"), cameras=cameras)
+
+
 _TASKS: dict[str, Callable[..., Task]] = {"gridworld": _gridworld, "lift": _lift, "door": _door,
-                                          "wipe": _wipe}
+                                          "wipe": _wipe, "pusht": _pusht}
 
 
 def task_names() -> list[str]:

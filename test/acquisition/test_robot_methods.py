@@ -58,3 +58,13 @@ def test_dropoutdagger_spread_on_the_diffusion_policy():
     far = obs[:5] + 5.0  # far off the data, the samples disagree more
     fires, signal = gate.gate(ctx, far, None, None, None)
     assert signal.mean() > spread.mean() and fires.dtype == bool
+
+
+@pytest.mark.parametrize("method", ["diseil", "a2-random"])
+def test_one_round_of_pusht_with_the_diffusion_policy(method):
+    tiny = {**TINY_LIFT, "task": "pusht", "method": method}
+    summary = run_in_process(load_config(task="pusht", overrides=tiny), progress=False)
+    assert summary["fairness"]["policy"] == "DiffusionPolicy" and summary["heldout_size"] == 2
+    (round_,) = summary["rounds"]
+    assert round_["expert_steps"] >= 1 and round_["prescription_kind"] == "SELECT"
+    assert len(round_["start_config"]) == 5

@@ -1,7 +1,8 @@
+import numpy as np
 import pytest
 
 from diseil_ros.constraints import ConstraintStore, SymbolicChecker
-from diseil_ros.constraints.checks import bfs_path
+from diseil_ros.constraints.checks import bfs_path, polygon_distance
 
 
 @pytest.fixture(scope="module")
@@ -48,3 +49,28 @@ def test_box_workspace_checks_named_ranges(grid_store):
     assert checker.check([-0.12, -0.35, -1.7]) is None
     verdict = checker.check([-0.10, -0.35, -1.7])
     assert verdict[0] == "workspace" and "x=-0.1 is outside [-0.135, -0.108]" in verdict[1]
+
+
+def test_polygon_distance_by_hand():
+    square = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]])
+    assert polygon_distance(np.array([1.0, 1.0]), square) == 0.0  # inside
+    assert polygon_distance(np.array([5.0, 1.0]), square) == pytest.approx(3.0)  # off an edge
+    assert polygon_distance(np.array([5.0, 6.0]), square) == pytest.approx(5.0)  # off a corner (3-4-5)
+
+
+def test_clearance_keeps_a_point_off_a_posed_body(grid_store):
+    data = grid_store.model_dump()
+    data["metadata"].update(config_kind="box", config_fields=["bx", "by", "btheta", "px", "py"])
+    data["nodes"] = [n for n in data["nodes"] if n["id"] != "ws_layout"] + [
+        {"id": "ws", "type": "Workspace", "label": "range", "properties": {"bx": [-10, 10]}},
+        {"id": "clear", "type": "Clearance", "label": "Pusher clear of the bar",
+         "properties": {"body_fields": ["bx", "by", "btheta"], "point_fields": ["px", "py"],
+                        "polygons": [[[0, -1], [4, -1], [4, 1], [0, 1]]], "min_distance": 2.0}}]
+    data["relations"] = [r for r in data["relations"] if "ws_layout" not in (r["source"], r["target"])]
+    checker = SymbolicChecker(ConstraintStore.model_validate(data))
+    # the bar (0..4 along its x, 2 wide) at (1, 1), turned 90 degrees: it covers x in [0, 2], y in [1, 5]
+    assert checker.check([1.0, 1.0, np.pi / 2, 1.0, 8.0]) is None  # 3 above its far end
+    verdict = checker.check([1.0, 1.0, np.pi / 2, 3.5, 4.5])  # 1.5 right of its side
+    assert verdict[0] == "clearance" and "is 1.5 from the body's outline" in verdict[1]
+    # unturned, the bar covers x in [1, 5], y in [0, 2]: the same point is 2.5 above it
+    assert checker.check([1.0, 1.0, 0.0, 3.5, 4.5]) is None

@@ -27,3 +27,22 @@ def test_one_lift_round_through_the_graph(tmp_path, domain):
     actions = np.asarray(demo.actions).reshape(demo.length, 7)
     assert np.abs(actions).max() <= 1.0 and len(np.unique(actions[:, 6])) >= 1
     assert summary["rounds"][0]["expert_steps"] == demo.expert_steps
+
+
+def test_one_pusht_image_round_through_the_graph_and_replay(tmp_path, domain):
+    out = tmp_path / "run"
+    result = run_cli(["run", "--task", "pusht", "--obs", "image", "--budget", "1", "--seed", "0",
+                      "--out", str(out), *TINY], domain, timeout=400)
+    assert result.returncode == 0, result.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["task"] == "pusht" and summary["obs"] == "image"
+    assert summary["demonstrations_used"] == 1 and not our_node_processes(domain)
+    (demo,) = read_bag(out / "round_001")["/diseil/demonstration"]
+    assert demo.action_dim == 2 and len(demo.actions) == 2 * demo.length
+    assert np.abs(np.asarray(demo.actions)).max() <= 1.0
+    replayed = run_cli(["replay", str(out)], domain, timeout=200)
+    assert replayed.returncode == 0, replayed.stderr[-3000:]
+    rebuilt = json.loads((out / "summary.json").read_text())
+    assert rebuilt["success_curve"] == summary["success_curve"]
+    assert rebuilt["rounds"][0]["start_config"] == summary["rounds"][0]["start_config"]
+    assert rebuilt["rounds"][0]["expert_steps"] == demo.expert_steps
