@@ -1,5 +1,5 @@
-"""Diffusion policy cost on this machine (Lift): training time per refit and rollout
-throughput, state and image observations.
+"""Diffusion policy cost on this machine (Lift, or ``--task``): training time per refit and
+rollout throughput, state and image observations.
 
 It collects ``--demos`` scripted-expert demonstrations from the first held-out starts,
 fits the diffusion policy from scratch (the per-refit cost, m = 1), then rolls the policy
@@ -8,7 +8,7 @@ out on ``--episodes`` other held-out starts in one batch twice: with the per-ste
 with actions only (as the held-out evaluation and the solvability screen), and reports
 episodes per minute and the success rate of each.
 
-    .venv/bin/python benchmarks/diffusion_speed.py [--demos 8] [--episodes 10] [--obs state image]
+    .venv/bin/python benchmarks/diffusion_speed.py [--task lift] [--demos 8] [--episodes 10] [--obs state image]
 """
 from __future__ import annotations
 
@@ -35,8 +35,8 @@ def collect(task, obs_kind: str, configs: np.ndarray, chunk: int):
     return np.concatenate(observations), np.concatenate(chunks), steps
 
 
-def setting(obs_kind: str, demos: int, episodes: int, cfg: DiffusionConfig) -> dict:
-    task = make_task("lift", cameras=obs_kind == "image")
+def setting(task_name: str, obs_kind: str, demos: int, episodes: int, cfg: DiffusionConfig) -> dict:
+    task = make_task(task_name, cameras=obs_kind == "image")
     heldout = task.heldout_configs()
     t0 = time.perf_counter()
     obs, chunks, steps = collect(task, obs_kind, heldout[:demos], cfg.chunk)
@@ -65,13 +65,17 @@ def setting(obs_kind: str, demos: int, episodes: int, cfg: DiffusionConfig) -> d
 
 def main() -> None:
     parser = argparse.ArgumentParser()
+    parser.add_argument("--task", default="lift")
     parser.add_argument("--demos", type=int, default=8)
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--obs", nargs="+", default=["state", "image"])
-    parser.add_argument("--out", default="results/diffusion_speed")
+    parser.add_argument("--out", default=None,
+                        help="results/diffusion_speed (Lift) or results/diffusion_speed_<task>")
     args = parser.parse_args()
     cfg = DiffusionConfig()
-    rows = [setting(o, args.demos, args.episodes, cfg) for o in args.obs]
+    rows = [setting(args.task, o, args.demos, args.episodes, cfg) for o in args.obs]
+    if args.out is None:
+        args.out = "results/diffusion_speed" + ("" if args.task == "lift" else f"_{args.task}")
     out = Path(args.out)
     out.with_suffix(".json").write_text(json.dumps({"config": cfg.model_dump(), "rows": rows},
                                                    indent=2) + "\n")

@@ -31,7 +31,8 @@ from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call
 from diseil_ros.nodes.teacher_desk import LATCHED
 from diseil_ros.recording.decode import rows
 from diseil_ros.srv import AnswerTeacher
-from diseil_ros.station.teleop import CONTROLS as ROBOT_CONTROLS, GRIPPER_KEY, Teleop
+from diseil_ros.station.teleop import (CONTROLS as ROBOT_CONTROLS, GRIPPER_KEY, POINTER_CONTROLS,
+                                      PointerTeleop, Teleop)
 from diseil_ros.tasks import make_task
 from diseil_ros.tasks.robot import RobosuiteTask
 
@@ -73,7 +74,7 @@ class Station:
         self.lock = threading.Lock()
         self.stepped = threading.Condition(self.lock)  # a step waits, or the keys changed
         self.task: Any = None
-        self.teleop: Teleop | None = None  # robot tasks
+        self.teleop: Teleop | PointerTeleop | None = None  # continuous-action tasks
         self.closed = False
         self.push: Any = lambda message: None  # set by the web side: send to every page
         self.request: dict[str, Any] = {"phase": "idle", "request_id": 0}
@@ -113,8 +114,9 @@ class Station:
 
     def _controls(self) -> dict[str, Any]:
         """How the person drives this task (known from the first request on)."""
-        return {"controls": ROBOT_CONTROLS if self.teleop else GRID_CONTROLS,
-                "continuous": self.teleop is not None,
+        pointer = isinstance(self.teleop, PointerTeleop)
+        return {"controls": POINTER_CONTROLS if pointer else ROBOT_CONTROLS if self.teleop else GRID_CONTROLS,
+                "continuous": self.teleop is not None, "pointer": pointer,
                 "gripper": "closed" if self.teleop and self.teleop.gripper_closed else "open"}
 
     def _update(self, **parts: Any) -> None:
@@ -128,7 +130,8 @@ class Station:
             with self.lock:
                 self.task = task
                 if task.action_kind == "continuous":
-                    self.teleop = Teleop(task.action_width)
+                    self.teleop = (PointerTeleop(task.action_width) if task.teleop_kind == "pointer"
+                                   else Teleop(task.action_width))
         p = msg.prescription
         request = {
             "request_id": msg.request_id, "phase": PHASES.get(msg.phase, str(msg.phase)),
@@ -230,6 +233,8 @@ class Station:
             return self._key(str(message.get("key", "")))
         if kind == "held":
             return self._held(message.get("keys", []))
+        if kind == "pointer":
+            return self._pointer(message)
         return {"type": "error", "message": f"unknown message type {kind!r}"}
 
     def _answer(self, message: dict[str, Any]) -> dict[str, Any]:
@@ -290,6 +295,18 @@ class Station:
             self.teleop.hold([str(k) for k in keys])
             self.stepped.notify_all()
         return {"type": "held", "ok": True}
+
+    def _pointer(self, message: dict[str, Any]) -> dict[str, Any]:
+        if not isinstance(self.teleop, PointerTeleop):
+            return {"type": "pointer", "ok": False, "message": "this task is not driven by the mouse"}
+        try:
+            x, y, down = float(message.get("x", -1)), float(message.get("y", -1)), bool(message.get("down"))
+            with self.lock:
+                self.teleop.point(x, y, down)
+                self.stepped.notify_all()
+        except (TypeError, ValueError) as err:
+            return {"type": "pointer", "ok": False, "message": str(err)}
+        return {"type": "pointer", "ok": True}
 
     def _drive(self) -> None:
         """Answer each waiting step of a robot demonstration with the held keys' action, no

@@ -76,3 +76,49 @@ class Teleop:
         if self.settle > 0 and not self.held:
             self.settle -= 1
         return np.clip(out, -1.0, 1.0)
+
+
+POINTER_CONTROLS = ("hold the mouse button down on the picture: the pusher goes where the "
+                    "pointer is; let go to pause (the simulator waits)")
+
+
+@dataclass
+class PointerTeleop:
+    """One person's mouse for a task whose action is a target position in the picture
+    (Push-T: where the pusher's PD loop drives it), in the spirit of gym-pusht's own mouse
+    teleop. While the button is held on the picture each step takes the pointer as its
+    target; released, no step is taken."""
+
+    width: int = 2
+    pointer: tuple[float, float] | None = None  # (x, y) in [0, 1] of the picture, while held
+    gripper_closed: bool = False  # no gripper; kept for the station's status line
+
+    def point(self, x: float, y: float, down: bool) -> None:
+        """The pointer at (x, y) of the picture (0..1 from its left and top edges)."""
+        if not (np.isfinite(x) and np.isfinite(y) and 0.0 <= x <= 1.0 and 0.0 <= y <= 1.0):
+            raise ValueError("a pointer position is two numbers in [0, 1]")
+        self.pointer = (float(x), float(y)) if down else None
+
+    def hold(self, keys: list[str]) -> None:
+        """Keys do nothing here (the page sends none for a pointer task)."""
+
+    def toggle_gripper(self) -> None:
+        """No gripper."""
+
+    def release(self) -> None:
+        self.pointer = None
+
+    def new_demonstration(self) -> None:
+        self.release()
+
+    @property
+    def moving(self) -> bool:
+        return self.pointer is not None
+
+    def action(self) -> np.ndarray:
+        """(2,) the target as the task's action, (2 x - 1, 2 y - 1): the picture spans the
+        task's whole [-1, 1] action range, x to the right and y down (gym-pusht draws its
+        arena with y growing downward)."""
+        if self.pointer is None:
+            raise RuntimeError("no step is taken while the pointer is up")
+        return np.clip(2.0 * np.asarray(self.pointer) - 1.0, -1.0, 1.0)

@@ -88,6 +88,10 @@ class Task(ABC, Generic[StateT]):
         @property
         def action_dim(self) -> int: ...
 
+    teleop_kind: str = "keys"
+    """How a person at the station drives a continuous-action task: ``keys`` (held keys
+    make end-effector deltas) or ``pointer`` (the mouse on the picture is the target)."""
+
     state_observation_bound: float = 1e6
     """No component of a state observation of this task exceeds this magnitude: a
     demonstration that holds one did not come from it (and would swamp the fit)."""

@@ -66,6 +66,7 @@ class PushT(Task[PushTState]):
     observation_kinds = ("state", "image")
     action_dim = 2  # type: ignore[misc]
     state_observation_bound = 2.0
+    teleop_kind = "pointer"  # the station's mouse sets the pusher's target
     heldout_seed = 20_260_101
     heldout_size = 100
 

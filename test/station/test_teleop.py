@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from diseil_ros.station.teleop import SETTLE_STEPS, TRANSLATION_SPEED, Teleop
 
@@ -30,3 +31,21 @@ def test_a_task_without_a_gripper_gets_six_values():
     assert not teleop.moving
     teleop.hold(["q"])
     assert teleop.action().shape == (6,) and teleop.action()[5] > 0
+
+
+def test_the_pointer_is_the_pushers_target_while_the_button_is_held():
+    from diseil_ros.station.teleop import PointerTeleop
+
+    teleop = PointerTeleop()
+    assert not teleop.moving
+    teleop.point(0.25, 0.75, down=True)  # a quarter from the left, three quarters down
+    assert teleop.moving
+    np.testing.assert_allclose(teleop.action(), [-0.5, 0.5])  # target (128, 384) px of 512
+    teleop.point(0.25, 0.75, down=False)
+    assert not teleop.moving
+    for bad in ((1.5, 0.5), (float("nan"), 0.5), (0.5, -0.1)):
+        with pytest.raises(ValueError, match="in \\[0, 1\\]"):
+            teleop.point(*bad, down=True)
+    teleop.point(0.5, 0.5, down=True)
+    teleop.new_demonstration()
+    assert not teleop.moving
