@@ -227,7 +227,13 @@ def _sweep(args: argparse.Namespace) -> int:
         print(f"|D0|={size:4d}  validation SR {rate:.3f}")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(result.__dict__, indent=2) + "\n")
+        args.out.write_text(json.dumps({**result.__dict__, "in_band": result.in_band}, indent=2) + "\n")
+    if not result.in_band:
+        print(f"warning: no size puts {cfg.task} in the starting-competence band "
+              f"({100 * (result.target - result.BAND_HALF_WIDTH):.0f}-"
+              f"{100 * (result.target + result.BAND_HALF_WIDTH):.0f} %): the closest, "
+              f"|D0| = {result.chosen}, reaches {100 * result.chosen_success_rate:.1f} %; try "
+              "larger sizes or a stronger learner", file=sys.stderr)
     print(f"chosen |D0| = {result.chosen}")
     return 0
 

@@ -30,6 +30,21 @@ class SweepResult:
     chosen: int
     target: float
 
+    BAND_HALF_WIDTH = 0.25
+    """How far from the target the chosen size's success may sit and still be inside the
+    starting-competence band (the paper's round-zero rates span 43-67 %)."""
+
+    @property
+    def chosen_success_rate(self) -> float:
+        return self.success_rates[self.sizes.index(self.chosen)]
+
+    @property
+    def in_band(self) -> bool:
+        """Whether the chosen |D0| starts the policy inside the band: when no size does,
+        every method would start from (nearly) all-failure or all-success, and a bench at
+        that |D0| cannot tell methods apart."""
+        return abs(self.chosen_success_rate - self.target) <= self.BAND_HALF_WIDTH
+
 
 def sweep_d0(cfg: RunConfig, sizes: tuple[int, ...] = DEFAULT_SIZES, seeds: int = 3,
              target: float = 0.5, jobs: int = 1) -> SweepResult:

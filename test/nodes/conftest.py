@@ -59,6 +59,43 @@ def our_shm_files(domain: int) -> list[str]:
     return names
 
 
+def taught_run(task: str, out, domain: int, settings: list[str]) -> subprocess.Popen:
+    """A B = 1 run of ``task`` (seed 0) whose expert is the teacher station, started in the
+    background with its output piped: the station tests play the person meanwhile."""
+    return subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--task", task,
+                             "--seed", "0", "--budget", "1", "--out", str(out),
+                             "--set", "expert=teacher", *settings],
+                            env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+
+
+def person_at_the_page(driver, run: subprocess.Popen, look: str, timeout: float,
+                       shots: dict[str, bytes]):
+    """Play the person at the station while ``run`` goes on: poll the page (``look`` is the
+    script that reads what they look at), accept the first request (its screenshot goes to
+    ``shots``), and yield every other view for the test to act on; a person's reaction time
+    passes between polls."""
+    from selenium.webdriver.common.by import By
+
+    deadline = time.monotonic() + timeout
+    accepted = False
+    view: dict = {}
+    while run.poll() is None:
+        if time.monotonic() > deadline:
+            run.kill()
+            raise AssertionError(f"the taught run did not finish: {run.stdout.read()[-2000:]}"
+                                 f"\npage: {view.get('request', {}).get('phase')} step "
+                                 f"{(view.get('step') or {}).get('step')}")
+        view = driver.execute_script(look)
+        if view["request"]["phase"] == "deciding" and not accepted:
+            shots["request"] = driver.get_screenshot_as_png()
+            driver.find_element(By.ID, "accept").click()
+            accepted = True
+        else:
+            yield view
+        time.sleep(0.05)  # a person's reaction time, and the CPU left to render
+
+
 def run_cli(args: list[str], domain: int, timeout: float = 240) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "diseil_ros.cli", *args], env=ros_env(domain),
                           capture_output=True, text=True, timeout=timeout)

@@ -5,9 +5,6 @@ ends. The bag then holds one demonstration taught by the person whose actions ar
 pointer's positions, one per step the station drove."""
 import json
 import os
-import subprocess
-import sys
-import time
 import urllib.request
 from pathlib import Path
 
@@ -16,7 +13,7 @@ import numpy as np
 from diseil_ros.recording.replay import read_bag
 from diseil_ros.tasks import make_task
 
-from .conftest import headless_chromium, our_node_processes, ros_env
+from .conftest import headless_chromium, our_node_processes, person_at_the_page, taught_run
 from .test_graph_robot import TINY
 
 LOOK = ("const v = window.station; return {request: {phase: v.request.phase, "
@@ -29,34 +26,18 @@ def test_a_person_pushes_the_t_with_the_mouse(station, domain, tmp_path):
 
     url, _ = station
     out = tmp_path / "pusht"
-    run = subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--task", "pusht",
-                            "--seed", "0", "--budget", "1", "--out", str(out),
-                            "--set", "expert=teacher", *TINY],
-                           env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                           text=True)
+    run = taught_run("pusht", out, domain, TINY)
     task = make_task("pusht")
     driver = headless_chromium()
     shots: dict[str, bytes] = {}
     pressed = False
     try:
         driver.get(url)
-        deadline = time.monotonic() + 400
-        accepted = False
-        view: dict = {}
-        while run.poll() is None:
-            if time.monotonic() > deadline:
-                run.kill()
-                raise AssertionError(f"the taught run did not finish: {run.stdout.read()[-2000:]}")
-            view = driver.execute_script(LOOK)
+        for view in person_at_the_page(driver, run, LOOK, 400, shots):
             request, step = view["request"], view.get("step")
-            if request["phase"] == "deciding" and not accepted:
-                shots["request"] = driver.get_screenshot_as_png()
-                driver.find_element(By.ID, "accept").click()
-                accepted = True
-            elif request["phase"] == "demonstrating" and step:
+            if request["phase"] == "demonstrating" and step:
                 live = driver.find_element(By.ID, "live")
                 if not live.is_displayed():
-                    time.sleep(0.05)
                     continue
                 action = task.expert_actions_at(np.array([step["privileged"]]))[0]
                 width, height = live.size["width"], live.size["height"]
@@ -72,7 +53,6 @@ def test_a_person_pushes_the_t_with_the_mouse(station, domain, tmp_path):
             elif pressed:
                 ActionChains(driver).release().perform()  # let go: the simulator waits
                 pressed = False
-            time.sleep(0.05)
         state_url = url.replace("/?token=", "/state?token=")
         driven = json.loads(urllib.request.urlopen(state_url, timeout=10).read())["driven"]
     finally:

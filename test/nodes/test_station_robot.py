@@ -5,8 +5,6 @@ holds one demonstration taught by the person, as long as the steps the station d
 the page's picture kept up with the arm at 10 frames a second or more."""
 import json
 import os
-import subprocess
-import sys
 import time
 import urllib.request
 from pathlib import Path
@@ -17,7 +15,7 @@ from diseil_ros.recording.replay import read_bag
 from diseil_ros.station.teleop import MOTION_KEYS, STILL_KEY
 from diseil_ros.tasks import make_task
 
-from .conftest import headless_chromium, our_node_processes, ros_env
+from .conftest import headless_chromium, our_node_processes, person_at_the_page, taught_run
 from .test_graph_robot import TINY
 
 DEADBAND = (0.25, 0.25, 0.25, 0.15, 0.15, 0.15)  # of the expert's action, per component
@@ -44,11 +42,7 @@ def test_a_person_teleoperates_lift_through_the_page(station, domain, tmp_path):
 
     url, _ = station
     out = tmp_path / "lift"
-    run = subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--task", "lift",
-                            "--seed", "0", "--budget", "1", "--out", str(out),
-                            "--set", "expert=teacher", *TINY],
-                           env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                           text=True)
+    run = taught_run("lift", out, domain, TINY)
     task = make_task("lift")
     driver = headless_chromium()
     shots: dict[str, bytes] = {}
@@ -57,22 +51,9 @@ def test_a_person_teleoperates_lift_through_the_page(station, domain, tmp_path):
     try:
         driver.get(url)
         body = driver.find_element(By.TAG_NAME, "body")
-        deadline = time.monotonic() + 500
-        accepted = False
-        view: dict = {}
-        while run.poll() is None:
-            if time.monotonic() > deadline:
-                run.kill()
-                raise AssertionError(f"the taught run did not finish: {run.stdout.read()[-2000:]}"
-                                     f"\npage: {view.get('request', {}).get('phase')} step "
-                                     f"{(view.get('step') or {}).get('step')} held {held}")
-            view = driver.execute_script(LOOK)
+        for view in person_at_the_page(driver, run, LOOK, 500, shots):
             request, step = view["request"], view.get("step")
-            if request["phase"] == "deciding" and not accepted:
-                shots["request"] = driver.get_screenshot_as_png()
-                driver.find_element(By.ID, "accept").click()
-                accepted = True
-            elif request["phase"] == "demonstrating" and step:
+            if request["phase"] == "demonstrating" and step:
                 action = task.expert_actions_at(np.array([step["privileged"]]))[0]
                 want = keys_for(action)
                 if (action[6] > 0) != (view["gripper"] == "closed"):
@@ -91,7 +72,6 @@ def test_a_person_teleoperates_lift_through_the_page(station, domain, tmp_path):
             elif request["phase"] != "demonstrating" and held:
                 ActionChains(driver).release().perform()
                 held = set()
-            time.sleep(0.05)  # a person's reaction time, and the CPU left to render
         frame_times = driver.execute_script("return window.stationFrames")
         state_url = url.replace("/?token=", "/state?token=")
         driven = json.loads(urllib.request.urlopen(state_url, timeout=10).read())["driven"]

@@ -99,3 +99,12 @@ def test_the_coverage_record_holds_every_state_d_demonstrates():
     assert run.coverage.descriptors[0].tolist() == task.start_descriptor(configs[0]).tolist()
     assert np.allclose(run.coverage.descriptors[:len(first.actions)],
                        task.demonstrated_descriptors(first.states))
+
+
+def test_a_sweep_says_when_no_size_reaches_the_competence_band():
+    from diseil_ros.runner.sweep import SweepResult
+
+    inside = SweepResult([2, 4], [0.3, 0.6], [[0.3, 0.6]], chosen=4, target=0.5)
+    assert inside.chosen_success_rate == 0.6 and inside.in_band
+    nowhere = SweepResult([20, 40], [0.0, 0.0], [[0.0, 0.0]], chosen=20, target=0.5)
+    assert nowhere.chosen_success_rate == 0.0 and not nowhere.in_band  # Push-T's sweep
