@@ -7,7 +7,7 @@
     method: diseil
     budget: 20            # B (Table 1)
     seed: 0
-    d0_size: 20           # |D0| (the paper's, Table tab:hparams)
+    d0_size: 20           # the paper's |D0|; sweep-d0 finds no size in the band here (0 % at 20-80)
     rollouts_per_round: 10  # fresh resets screened per round
     policy:               # the gates' auxiliary MLPs (the policy is the diffusion one)
       steps_per_sample: 0  # a fixed train_steps, as measured

@@ -52,6 +52,15 @@ ROUND_NEEDS = (["loss", "failures", "partition", "prescribe", "prepare_watch", "
                 (topics.EPISODE_EVENTS, "subscribers", 1)])
 
 
+# A fit or a rollout waits for as long as its work needs, whatever the service timeout: up to
+# this much per optimizer step of each learner a fit trains (an image fit takes about 35 ms
+# a step on this CPU) and per episode-step a rollout runs (a camera frame about 30 ms). A
+# node that dies is noticed at once either way (``alive``).
+SECONDS_PER_TRAIN_STEP = 0.5
+LEARNERS_PER_FIT = 3  # the policy and SafeDAgger's two cross-fitted safety learners
+SECONDS_PER_EPISODE_STEP = 0.1
+
+
 def live_publishers(node: Any) -> dict[str, Any]:
     """A publisher per recorded topic, on the coordinator: a person can watch a round as it
     happens in any ROS tool. RunInfo and the round report are latched (a late viewer sees
@@ -125,8 +134,8 @@ class GraphBackend:
 
     def call(self, name: str, request: Any, meanwhile: Callable[[], None] | None = None) -> Any:
         try:
-            response = call(self.clients[name], request, self.deadline(name), self.alive,
-                            meanwhile)
+            response = call(self.clients[name], request, self.deadline(name, request),
+                            self.alive, meanwhile)
         except PeerDied as err:
             self._recover(err)
         if not getattr(response, "ok", True):
@@ -135,12 +144,23 @@ class GraphBackend:
             raise RunFailed(f"{self.clients[name].srv_name} refused the request: {response.message}")
         return response
 
-    def deadline(self, name: str) -> float:
+    def deadline(self, name: str, request: Any = None) -> float:
         """Seconds to wait for a service; a prescription with models may make 2 kappa + J_max
         calls, each allowed the client's timeout and retries; a teacher answers and
-        demonstrates in their own time."""
+        demonstrates in their own time; a fit or a rollout gets what its size needs."""
         if self.cfg.expert == "teacher" and name in ("prescribe", "demonstrate"):
             return TEACHER_WAIT_S
+        if name == "fit":
+            steps = (self.cfg.diffusion.train_steps if self.task.action_kind == "continuous"
+                     else self.cfg.policy.max_train_steps)
+            return max(self.timeout, SECONDS_PER_TRAIN_STEP * LEARNERS_PER_FIT * steps)
+        if name == "rollout" and request is not None:
+            width = request.config_length if len(request.configs) else request.anchor_length
+            episodes = len(request.configs or request.anchors) // max(1, width)
+            steps = request.max_steps or (self.task.expert_step_limit
+                                          if request.controller == Rollout.Request.EXPERT
+                                          else self.task.horizon)
+            return max(self.timeout, SECONDS_PER_EPISODE_STEP * episodes * steps)
         if name != "prescribe" or not self.cfg.prescribe.uses_models:
             return self.timeout
         r = self.cfg.reasoning
