@@ -40,9 +40,7 @@ def test_one_pusht_image_round_through_the_graph_and_replay(tmp_path, domain):
     (demo,) = read_bag(out / "round_001")["/diseil/demonstration"]
     assert demo.action_dim == 2 and len(demo.actions) == 2 * demo.length
     assert np.abs(np.asarray(demo.actions)).max() <= 1.0
-    replayed = run_cli(["replay", str(out)], domain, timeout=200)
+    target = tmp_path / "replayed.json"
+    replayed = run_cli(["replay", str(out), "--out", str(target)], domain, timeout=200)
     assert replayed.returncode == 0, replayed.stderr[-3000:]
-    rebuilt = json.loads((out / "summary.json").read_text())
-    assert rebuilt["success_curve"] == summary["success_curve"]
-    assert rebuilt["rounds"][0]["start_config"] == summary["rounds"][0]["start_config"]
-    assert rebuilt["rounds"][0]["expert_steps"] == demo.expert_steps
+    assert json.loads(target.read_text()) == summary  # rebuilt from the bags alone
