@@ -78,6 +78,7 @@ class Task(ABC, Generic[StateT]):
         self.store = store
         self.checker = SymbolicChecker(store)
         self._accepted: set[bytes] = set()
+        self._heldout: np.ndarray | None = None
 
     @property
     def action_width(self) -> int:
@@ -143,8 +144,20 @@ class Task(ABC, Generic[StateT]):
     def sample_configs(self, rng: np.random.Generator, n: int,
                        exclude: set[tuple[float, ...]] | None = None) -> np.ndarray: ...
 
-    @abstractmethod
-    def heldout_configs(self) -> np.ndarray: ...
+    heldout_seed = 20_260_101
+    heldout_size = 100
+
+    def heldout_configs(self) -> np.ndarray:
+        """The fixed held-out starts: ``heldout_size`` drawn with ``heldout_seed``."""
+        if self._heldout is None:
+            self._heldout = self.sample_configs(np.random.default_rng(self.heldout_seed), self.heldout_size)
+        return self._heldout.copy()
+
+    def workspace(self) -> dict[str, tuple[float, float]]:
+        """Each configuration field's range, from whichever of the store's Workspace nodes
+        bounds it (a box-configured task)."""
+        bounds = {k: v for node in self.store.nodes_of("Workspace") for k, v in node.properties.items()}
+        return {f: (float(bounds[f][0]), float(bounds[f][1])) for f in self.store.metadata.config_fields}
 
     def layout_key(self, config: np.ndarray) -> tuple[float, ...]:
         """What makes two configurations the same start (exclusion compares these)."""

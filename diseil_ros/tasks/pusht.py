@@ -67,8 +67,6 @@ class PushT(Task[PushTState]):
     action_dim = 2  # type: ignore[misc]
     state_observation_bound = 2.0
     teleop_kind = "pointer"  # the station's mouse sets the pusher's target
-    heldout_seed = 20_260_101
-    heldout_size = 100
 
     def __init__(self, store: ConstraintStore, cameras: bool = False) -> None:
         super().__init__(store)
@@ -82,7 +80,6 @@ class PushT(Task[PushTState]):
         self.env._setup()
         self.env.goal_pose = self.goal_pose.copy()
         self.planner = PushPlanner(self.goal_pose, self._planning_space)
-        self._heldout: np.ndarray | None = None
 
     # the simulator ---------------------------------------------------------------------
     def _load(self, sim: np.ndarray) -> None:
@@ -129,11 +126,6 @@ class PushT(Task[PushTState]):
         return float(self.env._get_coverage())
 
     # configurations --------------------------------------------------------------------
-    def workspace(self) -> dict[str, tuple[float, float]]:
-        """Each configuration field's range, from whichever Workspace node bounds it."""
-        bounds = {k: v for node in self.store.nodes_of("Workspace") for k, v in node.properties.items()}
-        return {f: (float(bounds[f][0]), float(bounds[f][1])) for f in self.store.metadata.config_fields}
-
     def sample_configs(self, rng: np.random.Generator, n: int,
                        exclude: set[tuple[float, ...]] | None = None) -> np.ndarray:
         """n starts drawn uniformly from the store's workspace (rounded to 0.01 px / 1e-4
@@ -148,11 +140,6 @@ class PushT(Task[PushTState]):
                   and not (exclude and self.layout_key(c) in exclude)]
             out = np.concatenate([out, np.array(ok).reshape(-1, self.config_length)])
         return out[:n]
-
-    def heldout_configs(self) -> np.ndarray:
-        if self._heldout is None:
-            self._heldout = self.sample_configs(np.random.default_rng(self.heldout_seed), self.heldout_size)
-        return self._heldout.copy()
 
     # the batched interface ---------------------------------------------------------------
     def reset(self, configs: np.ndarray) -> PushTState:

@@ -83,7 +83,6 @@ class RobosuiteTask(Task[RobotState]):
         self.cameras = cameras
         self._renderer: ThreadPoolExecutor | None = None  # the one thread that renders
         self._env = None
-        self._heldout: np.ndarray | None = None
 
     # the simulator ---------------------------------------------------------------------
     @property
@@ -183,10 +182,6 @@ class RobosuiteTask(Task[RobotState]):
         """The scripted expert's action at the simulator's current state (closed loop)."""
 
     # configurations --------------------------------------------------------------------
-    def workspace(self) -> dict[str, tuple[float, float]]:
-        props = self.store.nodes_of("Workspace")[0].properties
-        return {f: (float(props[f][0]), float(props[f][1])) for f in self.store.metadata.config_fields}
-
     def native_ranges(self) -> dict[str, tuple[float, float]]:
         """The task's own reset distribution (the store's workspace is this, padded)."""
         return self.workspace()
@@ -204,14 +199,6 @@ class RobosuiteTask(Task[RobotState]):
         while exclude and (hits := [i for i, c in enumerate(out) if self.layout_key(c) in exclude]):
             out[hits] = draw(len(hits))
         return out
-
-    def heldout_configs(self) -> np.ndarray:
-        if self._heldout is None:
-            self._heldout = self.sample_configs(np.random.default_rng(self.heldout_seed), self.heldout_size)
-        return self._heldout.copy()
-
-    heldout_seed = 20_260_101
-    heldout_size = 100
 
     # the batched interface ---------------------------------------------------------------
     def reset(self, configs: np.ndarray) -> RobotState:
