@@ -3,6 +3,8 @@
     diseil run --in-process --task gridworld --obs state --method diseil --budget 20 --seed 0 --out DIR
     diseil run --task gridworld --obs state --method diseil --budget 20 --seed 0 --out DIR   (node graph)
     diseil replay DIR --out FILE
+    diseil render DIR --round N --episode E --out FILE.gif
+    diseil report DIR   (a run's bags, or a bench folder)
     diseil sweep-d0 --task gridworld --obs state
 """
 from __future__ import annotations
@@ -145,6 +147,30 @@ def _parser() -> argparse.ArgumentParser:
                        help="robot tasks: control steps per second while a key is held "
                             "(default 20, the simulator's control rate)")
 
+    render = sub.add_parser("render", help="animate a recorded failure or demonstration "
+                                           "(GIF or MP4) from its round's bag alone")
+    render.add_argument("run_dir", type=Path)
+    render.add_argument("--round", dest="round_index", type=int, required=True,
+                        help="the round whose bag holds the episode (0: D0)")
+    render.add_argument("--episode", type=int, default=None,
+                        help="the failure's episode id; with --demonstration, which of the "
+                             "round's demonstrations (default 0)")
+    render.add_argument("--demonstration", action="store_true",
+                        help="render the round's demonstration instead of a failure")
+    render.add_argument("--out", type=Path, default=None,
+                        help="a .gif or .mp4 (default RUN_DIR/render/round_NNN_....gif)")
+    render.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
+    render.add_argument("--stride", type=int, default=1,
+                        help="render every N-th step (t* and the last step always; default 1)")
+
+    report = sub.add_parser("report", help="one self-contained HTML report of a run (from its "
+                                           "bags alone) or of a bench (its results beside the "
+                                           "paper's)")
+    report.add_argument("folder", type=Path, help="a run folder (round_NNN bags) or a bench "
+                                                  "folder (results.json)")
+    report.add_argument("--out", type=Path, default=None,
+                        help="the HTML file (default FOLDER/report.html)")
+
     sweep = sub.add_parser("sweep-d0", help="behaviour-cloning sweep that picks |D0|")
     _common(sweep)
     sweep.add_argument("--seeds", type=int, default=3)
@@ -250,6 +276,30 @@ def _replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def _render(args: argparse.Namespace) -> int:
+    from diseil_ros.analysis.render import render_recorded
+
+    print(render_recorded(args.run_dir, args.round_index, args.episode, args.demonstration,
+                          args.out, args.fps, args.stride))
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    folder = args.folder
+    if (folder / "results.json").is_file():
+        from diseil_ros.analysis.bench_report import write_bench_report
+
+        print(write_bench_report(folder, args.out))
+    elif any(folder.glob("round_*")):
+        from diseil_ros.analysis.run_report import write_run_report
+
+        print(write_run_report(folder, args.out))
+    else:
+        raise ConfigError(f"{folder} is neither a run folder (round_NNN bags) nor a bench "
+                          "folder (results.json)")
+    return 0
+
+
 def _expert_eval(args: argparse.Namespace) -> int:
     from diseil_ros.runner.expert_eval import evaluate_expert
     from diseil_ros.tasks import make_task
@@ -286,7 +336,8 @@ def _bench(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay, "bench": _bench,
-                "expert-eval": _expert_eval, "teach": _teach}
+                "expert-eval": _expert_eval, "teach": _teach, "render": _render,
+                "report": _report}
     try:
         return commands[args.command](args)
     except KeyboardInterrupt:

@@ -12,5 +12,9 @@ float64[] start_config     # the configuration the episode was reset to
 float64[] descriptor       # phi_i, the task's 6-D geometric descriptor
 float64 peak_loss          # max_t loss
 float64[] loss_trace       # per-step loss l_t for t in [0, T_i)
+uint32 state_dim           # the trajectory, for offline analysis (diseil render, diseil report):
+float64[] states          # row-major (T_i, state_dim): privileged state before each step
+uint32 action_dim
+float64[] actions         # row-major (T_i, action_dim): the policy's action at each step
 string root_cause          # from the task store's vocabulary; empty when unlabelled
 string phase

@@ -4,3 +4,5 @@ uint32 rollout_id
 uint32 step
 uint32[] episode_ids
 float64[] losses
+uint32 action_dim          # the actions the losses are of (the failure monitor records them)
+float64[] actions          # row-major (B, action_dim)

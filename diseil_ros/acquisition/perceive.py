@@ -35,7 +35,7 @@ def perceive(task: Task, episodes: list[Episode], eta: float, run_length: int) -
             episode_id=ep.episode_id, start_config=ep.config, loss_trace=ep.losses,
             t_star=flag.t_star, crossed=flag.crossed, anchor_state=anchor,
             descriptor=task.descriptor(anchor, flag.t_star, ep.length), episode_length=ep.length,
-            final_state=ep.final_state,
+            final_state=ep.final_state, states=ep.anchors, actions=ep.actions,
         ))
     return failures
 

@@ -89,56 +89,111 @@ def goodness_markdown(results: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _pyplot():
-    """matplotlib's pyplot on the headless Agg backend."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+BASELINES = frozenset(PAPER_COLUMNS) - {"diseil"}
 
 
-def _save(plt, fig, ax, path: Path) -> Path:
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+def strongest(methods: dict[str, Any], pool: str) -> str | None:
+    """The method of ``pool`` ("baselines": the paper's comparisons; "controls": every
+    other non-DISEIL method) with the highest final mean, or None."""
+    names = [m for m in methods if m != "diseil" and ((m in BASELINES) == (pool == "baselines"))]
+    return max(names, key=lambda m: (methods[m]["mean"], m)) if names else None
+
+
+def strongest_comparison(methods: dict[str, Any]) -> str | None:
+    """The strongest of the baselines and the controls together."""
+    names = [m for m in methods if m != "diseil"]
+    return max(names, key=lambda m: (methods[m]["mean"], m)) if names else None
+
+
+def curve_panels(methods: dict[str, Any]) -> list[tuple[str, list[str]]]:
+    """What each learning-curve panel shows (at most 6 curves each): DISEIL with the
+    strongest baseline and the strongest control, then the other baselines, then the other
+    controls (each with DISEIL for reference)."""
+    top_b, top_c = strongest(methods, "baselines"), strongest(methods, "controls")
+    head = [m for m in ("diseil", top_b, top_c) if m and m in methods]
+    rest_b = [m for m in _columns({"_": {"methods": methods}}) if m in BASELINES and m != top_b]
+    rest_c = [m for m in _columns({"_": {"methods": methods}})
+              if m not in BASELINES and m not in ("diseil", top_c)]
+    panels = [("DISEIL, the strongest baseline and the strongest control", head)]
+    for title, rest in (("the other baselines", rest_b), ("the other controls", rest_c)):
+        for i in range(0, len(rest), 5):
+            panels.append((title, ["diseil", *rest[i:i + 5]] if "diseil" in methods else rest[i:i + 5]))
+    return [(t, ms) for t, ms in panels if ms]
+
+
+def _colour(method: str, methods: dict[str, Any], n: int) -> str:
+    from diseil_ros.analysis.figures import (DISEIL_COLOUR, OTHER_COLOURS,
+                                             STRONGEST_BASELINE_COLOUR, STRONGEST_CONTROL_COLOUR)
+
+    if method == "diseil":
+        return DISEIL_COLOUR
+    if method == strongest(methods, "baselines"):
+        return STRONGEST_BASELINE_COLOUR
+    if method == strongest(methods, "controls"):
+        return STRONGEST_CONTROL_COLOUR
+    return OTHER_COLOURS[n % len(OTHER_COLOURS)]
 
 
 def learning_curves(results: dict[str, Any], out_dir: Path) -> list[Path]:
+    """One figure per setting: panels of at most 6 curves (``curve_panels``), mean ± 1 s.e.
+    over seeds, n stated per curve; legends under the axes, clear of the bands."""
     import numpy as np
 
-    plt = _pyplot()
+    from diseil_ros.analysis.figures import pyplot, save_png
+
+    plt = pyplot()
     paths = []
-    for key, setting in results.items():
-        fig, ax = plt.subplots(figsize=(7, 4.5))
-        colours = plt.get_cmap("tab20").colors
-        for n, m in enumerate(_columns({key: setting})):
-            v = setting["methods"][m]
-            mean, se = np.asarray(v["mean_curve"]), np.asarray(v["se_curve"])
-            x = np.arange(len(mean))
-            style = "-" if m in PAPER_COLUMNS else "--"  # baselines solid, controls dashed
-            colour = "black" if m == "diseil" else colours[n % len(colours)]
-            ax.plot(x, mean, style, color=colour, label=LABELS.get(m, m),
-                    linewidth=2.4 if m == "diseil" else 1.1)
-            ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.12)
-        ax.xaxis.get_major_locator().set_params(integer=True)
-        ax.set_xlabel("demonstrations collected")
-        ax.set_ylabel("held-out success rate (%)")
-        ax.set_title(f"{setting['task']} ({setting['obs']}), B = {setting['budget']}")
-        ax.legend(fontsize=7, ncol=2)
-        paths.append(_save(plt, fig, ax, out_dir / f"curve_{setting['task']}_{setting['obs']}_"
-                                              f"B{setting['budget']}.png"))
+    for setting in results.values():
+        methods = setting["methods"]
+        panels = curve_panels(methods)
+        fig, axes = plt.subplots(1, len(panels), figsize=(4.3 * len(panels), 4.4), sharey=True,
+                                 squeeze=False)
+        for ax, (title, names) in zip(axes[0], panels):
+            for n, m in enumerate(names):
+                v = methods[m]
+                mean, se = np.asarray(v["mean_curve"]), np.asarray(v["se_curve"])
+                x = np.arange(len(mean))
+                colour = _colour(m, methods, n)
+                style = "-" if m in PAPER_COLUMNS else "--"  # baselines solid, controls dashed
+                ax.plot(x, mean, style, color=colour, linewidth=2.4 if m == "diseil" else 1.4,
+                        label=f"{LABELS.get(m, m)} (n = {len(v['seeds'])})")
+                ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.15, linewidth=0)
+            ax.set_title(title, fontsize=9)
+            ax.set_xlabel("demonstrations collected")
+            ax.xaxis.get_major_locator().set_params(integer=True)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
+                      frameon=False)
+        axes[0][0].set_ylabel("held-out success rate (%)")
+        fig.suptitle(f"{setting['task']} ({setting['obs']}), B = {setting['budget']}: mean over "
+                     "n seeds; band ±1 s.e. over seeds; solid: baselines, dashed: controls",
+                     fontsize=10)
+        paths.append(save_png(fig, out_dir / f"curve_{setting['task']}_{setting['obs']}_"
+                                            f"B{setting['budget']}.png"))
     return paths
 
 
+def budget_margins(settings: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per budget: DISEIL's final mean minus the strongest comparison's (baselines and
+    controls together), and which that was."""
+    out = []
+    for s in settings:
+        rival = strongest_comparison({m: v for m, v in s["methods"].items()})
+        if rival is None or "diseil" not in s["methods"]:
+            continue
+        out.append({"budget": s["budget"], "rival": rival,
+                    "margin": s["methods"]["diseil"]["mean"] - s["methods"][rival]["mean"],
+                    "baseline": strongest(s["methods"], "baselines")})
+    return out
+
+
 def budget_figure(results: dict[str, Any], out_dir: Path) -> list[Path]:
-    """Final SR against B per (task, obs) with DISEIL's margin over the strongest baseline."""
-    plt = _pyplot()
-    baselines = {"safedagger", "dropoutdagger", "ensembledagger", "thriftydagger", "stagger",
-                 "diffdagger"}
+    """Final SR against B per (task, obs): DISEIL, the strongest baseline and the strongest
+    control (mean ± 1 s.e. over seeds), the other methods as a grey range, and above each
+    budget DISEIL's margin over the strongest comparison there, naming it."""
+    from diseil_ros.analysis.figures import GREY, pyplot, save_png
+
+    plt = pyplot()
     groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for setting in results.values():
         groups.setdefault((setting["task"], setting["obs"]), []).append(setting)
@@ -147,24 +202,36 @@ def budget_figure(results: dict[str, Any], out_dir: Path) -> list[Path]:
         settings.sort(key=lambda s: s["budget"])
         if len(settings) < 2 or not all("diseil" in s["methods"] for s in settings):
             continue
-        fig, ax = plt.subplots(figsize=(6, 4))
+        common = set.intersection(*(set(s["methods"]) for s in settings))
+        pooled = {m: {"mean": sum(s["methods"][m]["mean"] for s in settings)} for m in common}
+        shown = [m for m in ("diseil", strongest(pooled, "baselines"), strongest(pooled, "controls"))
+                 if m]
+        fig, ax = plt.subplots(figsize=(6.4, 4.6))
         budgets = [s["budget"] for s in settings]
-        for m in _columns({str(i): s for i, s in enumerate(settings)}):
-            if all(m in s["methods"] for s in settings):
-                ax.errorbar(budgets, [s["methods"][m]["mean"] for s in settings],
-                            yerr=[s["methods"][m]["se"] for s in settings], marker="o",
-                            capsize=3, label=LABELS.get(m, m),
-                            linewidth=2.2 if m == "diseil" else 1.0)
-        for s in settings:
-            rivals = [v["mean"] for m, v in s["methods"].items() if m in baselines]
-            if rivals:
-                margin = s["methods"]["diseil"]["mean"] - max(rivals)
-                ax.annotate(f"{margin:+.1f}", (s["budget"], s["methods"]["diseil"]["mean"]),
-                            textcoords="offset points", xytext=(0, 8), ha="center", fontsize=8)
+        rest = sorted(common - set(shown))
+        if rest:
+            lows = [min(s["methods"][m]["mean"] for m in rest) for s in settings]
+            highs = [max(s["methods"][m]["mean"] for m in rest) for s in settings]
+            ax.fill_between(budgets, lows, highs, color=GREY, alpha=0.25, linewidth=0,
+                            label=f"range of the other {len(rest)} methods")
+        for n, m in enumerate(shown):
+            ax.errorbar(budgets, [s["methods"][m]["mean"] for s in settings],
+                        yerr=[s["methods"][m]["se"] for s in settings], marker="o", capsize=3,
+                        color=_colour(m, pooled, n), linewidth=2.2 if m == "diseil" else 1.3,
+                        label=f"{LABELS.get(m, m)} (n = {len(settings[0]['methods'][m]['seeds'])})")
+        for margin in budget_margins(settings):
+            ax.annotate(f"{margin['margin']:+.1f}\nvs {LABELS.get(margin['rival'], margin['rival'])}",
+                        (margin["budget"], 1.0), xycoords=("data", "axes fraction"),
+                        textcoords="offset points", xytext=(0, 4), ha="center", va="bottom",
+                        fontsize=8)
         ax.set_xticks(budgets)
         ax.set_xlabel("budget B (demonstrations)")
         ax.set_ylabel("final held-out success rate (%)")
-        ax.set_title(f"{task} ({obs}): DISEIL's margin over the strongest baseline")
-        ax.legend(fontsize=7)
-        paths.append(_save(plt, fig, ax, out_dir / f"budget_{task}_{obs}.png"))
+        ax.set_title(f"{task} ({obs}): mean ± 1 s.e. over seeds\n"
+                     "above: DISEIL minus the strongest comparison (baselines and controls)",
+                     fontsize=9, pad=30)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2,
+                  frameon=False)
+        paths.append(save_png(fig, out_dir / f"budget_{task}_{obs}.png"))
     return paths

@@ -25,6 +25,8 @@ class Failure:
     root_cause: str | None = None
     phase: str | None = None
     final_state: np.ndarray | None = None  # privileged state when the episode ended
+    states: np.ndarray | None = None  # (T, P) privileged state before each step
+    actions: np.ndarray | None = None  # (T,) discrete or (T, A) continuous: the policy's
 
     @property
     def peak_loss(self) -> float:

@@ -2,6 +2,7 @@
 made here."""
 from __future__ import annotations
 
+import copy
 import math
 from array import array
 from typing import Any
@@ -85,7 +86,25 @@ def failure_msg(f: Failure, round_index: int, eta: float) -> FailureRecord:
         final_state=f64(f.final_state).tolist() if f.final_state is not None else [],
         start_config=f64(f.start_config).tolist(), descriptor=f64(f.descriptor).tolist(),
         peak_loss=f.peak_loss, loss_trace=f64(f.loss_trace).tolist(),
-        root_cause=f.root_cause or "", phase=f.phase or "")
+        root_cause=f.root_cause or "", phase=f.phase or "", **trajectory_fields(f))
+
+
+def trajectory_fields(f: Failure) -> dict[str, Any]:
+    """A failure's step trajectory as FailureRecord fields (none when it has none)."""
+    if f.states is None or f.actions is None:
+        return {}
+    states = np.asarray(f.states, float)
+    action_dim, actions = pack_actions(f.actions)
+    return {"state_dim": states.shape[1], "states": f64_field(states.ravel()),
+            "action_dim": action_dim, "actions": actions}
+
+
+def without_trajectory(record: FailureRecord) -> FailureRecord:
+    """A copy of ``record`` without its step trajectory: what the clusterer and the
+    prescriber are sent (they read the anchors and the loss trace only)."""
+    light = copy.copy(record)
+    light.state_dim, light.states, light.action_dim, light.actions = 0, array("d"), 0, array("d")
+    return light
 
 
 # modes ----------------------------------------------------------------------------------

@@ -18,7 +18,7 @@ from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.msg import EpisodeEvents, FailureRecord, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics, validate
 from diseil_ros.nodes.convert import failure_msg
-from diseil_ros.recording.decode import rows
+from diseil_ros.recording.decode import rows, unpack_actions
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.services import serve
@@ -33,6 +33,7 @@ from diseil_ros.tasks import make_task
 class EpisodeTrace:
     config: np.ndarray | None = None
     losses: dict[int, float] = field(default_factory=dict)
+    actions: dict[int, np.ndarray] = field(default_factory=dict)
     anchors: dict[int, np.ndarray] = field(default_factory=dict)
     final_state: np.ndarray | None = None
     ended: bool = False
@@ -80,14 +81,20 @@ class FailureMonitor(Node):
                 self.traces[msg.rollout_id][episode_id].anchors[msg.step] = anchors[i]
 
     def _on_loss(self, msg: StepLossBatch) -> None:
-        if len(msg.losses) != len(msg.episode_ids):
+        if len(msg.losses) != len(msg.episode_ids) or (
+                msg.action_dim and len(msg.actions) != msg.action_dim * len(msg.episode_ids)):
             raise ValueError(f"step {msg.step} of rollout {msg.rollout_id}: {len(msg.losses)} "
-                             f"losses for {len(msg.episode_ids)} episodes")
+                             f"losses and {len(msg.actions)} action values for "
+                             f"{len(msg.episode_ids)} episodes")
         with self.lock:
             if msg.rollout_id in self.ignored:
                 return
-            for episode_id, loss in zip(msg.episode_ids, msg.losses):
-                self.traces[msg.rollout_id][episode_id].losses[msg.step] = float(loss)
+            actions = unpack_actions(msg.actions, msg.action_dim) if msg.action_dim else None
+            for i, (episode_id, loss) in enumerate(zip(msg.episode_ids, msg.losses)):
+                trace = self.traces[msg.rollout_id][episode_id]
+                trace.losses[msg.step] = float(loss)
+                if actions is not None:
+                    trace.actions[msg.step] = actions[i]
 
     def _on_events(self, msg: EpisodeEvents) -> None:
         with self.lock:
@@ -152,7 +159,9 @@ class FailureMonitor(Node):
     def _episode(episode_id: int, trace: EpisodeTrace) -> Episode:
         steps = range(trace.length)
         assert trace.config is not None  # a complete trace has its configuration
-        return Episode(episode_id, trace.config, np.zeros(trace.length, np.int64),
+        actions = (np.stack([trace.actions[t] for t in steps]) if len(trace.actions) == trace.length
+                   else np.zeros(trace.length, np.int64))  # a policy that sent none
+        return Episode(episode_id, trace.config, actions,
                        np.array([trace.losses[t] for t in steps], float),
                        np.stack([trace.anchors[t] for t in steps]), trace.success,
                        trace.final_state)

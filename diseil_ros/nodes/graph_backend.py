@@ -25,7 +25,7 @@ from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.msg import Demonstration, RunInfo
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.children import Children
-from diseil_ros.nodes.convert import memory_msgs, start_msg
+from diseil_ros.nodes.convert import f64_field, memory_msgs, start_msg, without_trajectory
 from diseil_ros.nodes.restarts import Restarts
 from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S
 from diseil_ros.nodes.services import PeerDied, RunFailed, call
@@ -251,7 +251,9 @@ class GraphBackend:
         return rows(demo.privileged, demo.privileged_dim)
 
     def goodness(self, demo: Demonstration) -> float:
-        return float(self.call("loss", TrajectoryLoss.Request(trajectory=demo)).mean_loss)
+        scored = self.call("loss", TrajectoryLoss.Request(trajectory=demo))
+        demo.step_loss = f64_field(scored.losses)  # recorded with the demonstration
+        return float(scored.mean_loss)
 
     def fit(self, seed: int, demos: list[Demonstration],
             new_dataset: bool = False) -> tuple[float, float]:
@@ -296,10 +298,14 @@ class GraphBackend:
         self.round_msgs["failures"] = list(records)
         return [failure(f) for f in records]
 
+    def light_failures(self) -> list[Any]:
+        """The round's failure records without their trajectories (the bag keeps those)."""
+        return [without_trajectory(r) for r in self.round_msgs["failures"]]
+
     def allocate(self, round_index: int, failures: list[Failure],
                  memory: ClusterMemory) -> Allocation:
         res = self.call("partition", Partition.Request(
-            round_index=round_index, failures=self.round_msgs["failures"],
+            round_index=round_index, failures=self.light_failures(),
             memory=memory_msgs(memory.entries)))
         self.round_msgs["mode_set"] = self.recorder.live("/diseil/mode_set", res.mode_set)
         memory.entries = memory_entries(res.memory)
@@ -310,7 +316,7 @@ class GraphBackend:
         covered = np.asarray(coverage.descriptors, float)
         res = self.call("prescribe", Prescribe.Request(
             round_index=round_index, mode_set=self.round_msgs["mode_set"],
-            failures=self.round_msgs["failures"],
+            failures=self.light_failures(),
             coverage_dim=covered.shape[1] if covered.size else 0,
             coverage=covered.ravel().tolist()))
         for call_msg in res.calls:

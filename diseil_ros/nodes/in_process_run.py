@@ -55,7 +55,9 @@ class RecordedInProcess:
         return self.inner.visited_states(demo)
 
     def goodness(self, demo: ExpertTrajectory) -> float:
-        return self.inner.goodness(demo)
+        losses = self.inner.step_losses(demo)
+        self.demo_msgs[id(demo)].step_loss = losses.tolist()  # recorded with the demonstration
+        return float(np.mean(losses))
 
     def fit(self, seed: int, demos: list[ExpertTrajectory],
             new_dataset: bool = False) -> tuple[float, float]:

@@ -95,7 +95,9 @@ class PolicyNode(Node):
                 self.get_logger().error(f"no failure monitor matched to {topics.STEP_LOSS}; "
                                         f"the losses of rollout {msg.rollout_id} are lost")
             self.loss_pub.publish(StepLossBatch(rollout_id=msg.rollout_id, step=msg.step,
-                                                episode_ids=ids, losses=f64_field(losses)))
+                                                episode_ids=ids, losses=f64_field(losses),
+                                                action_dim=self.action_width,
+                                                actions=f64_field(actions)))
 
     def _watch_step(self, msg: ObservationBatch, observations: np.ndarray, actions: np.ndarray,
                     losses: np.ndarray) -> None:

@@ -56,6 +56,7 @@ class RoundRecorder:
         self.info: RunInfo | None = None
         self.last_bag: Path | None = None
         self.round_in_progress = 0  # the round whose bag comes next
+        self.bag_seconds: dict[int, float] = {}  # round -> time spent serializing and writing
 
     def resume(self, run: RecordedRun) -> None:
         from rclpy.serialization import deserialize_message
@@ -72,6 +73,7 @@ class RoundRecorder:
         return msg
 
     def _bag(self, round_index: int, messages: list[tuple[str, Any]]) -> None:
+        t0 = time.perf_counter()
         with RoundBag(self.out, round_index) as bag:
             self.live("/diseil/run_info", self.info)
             bag.write("/diseil/run_info", serialize(self.info), stamp_ns(self.info))
@@ -79,6 +81,7 @@ class RoundRecorder:
                 self.live(topic, msg)
                 bag.write(topic, serialize(msg), stamp_ns(msg))
         self.published.clear()
+        self.bag_seconds[round_index] = time.perf_counter() - t0
         self.last_bag = bag.path
         self.round_in_progress = round_index + 1
 

@@ -90,8 +90,8 @@ def failure_records(msgs: Sequence[Any], task: Task[Any] | None = None) -> list[
     if len(set(ids)) != len(ids):
         raise ValueError(f"failures name episode ids more than once: {sorted(ids)}")
     for f in failures:
-        for field in ("start_config", "anchor_state", "descriptor", "loss_trace"):
-            if not np.all(np.isfinite(getattr(f, field))):
+        for field in ("start_config", "anchor_state", "descriptor", "loss_trace", "states"):
+            if getattr(f, field) is not None and not np.all(np.isfinite(getattr(f, field))):
                 raise ValueError(f"failure of episode {f.episode_id}: {field} is not finite")
         if task is not None:  # InvalidConfiguration (a ValueError) names the check
             task.validate(f.start_config)

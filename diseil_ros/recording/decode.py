@@ -75,7 +75,19 @@ def failure(msg: Any) -> Failure:
                    anchor_state=f64(msg.anchor_state), descriptor=f64(msg.descriptor),
                    episode_length=msg.episode_length, root_cause=msg.root_cause or None,
                    phase=msg.phase or None,
-                   final_state=f64(msg.final_state) if len(msg.final_state) else None)
+                   final_state=f64(msg.final_state) if len(msg.final_state) else None,
+                   **failure_trajectory(msg))
+
+
+def failure_trajectory(msg: Any) -> dict[str, np.ndarray]:
+    """A FailureRecord's step trajectory as Failure fields ({} when it carries none)."""
+    if not len(getattr(msg, "states", ())):
+        return {}
+    states, actions = rows(msg.states, msg.state_dim), unpack_actions(msg.actions, msg.action_dim)
+    if not len(states) == len(actions) == len(msg.loss_trace):
+        raise ValueError(f"episode {msg.episode_id}: {len(states)} states and {len(actions)} "
+                         f"actions for a {len(msg.loss_trace)}-step loss trace")
+    return {"states": states, "actions": actions}
 
 
 def allocation(msg: Any) -> Allocation:

@@ -63,8 +63,12 @@ class InProcess:
         return demo.states
 
     def goodness(self, demo: ExpertTrajectory) -> float:
-        losses = self.policy.loss(demo.observations, self.policy.targets(demo.actions))
-        return float(np.mean(losses))
+        return float(np.mean(self.step_losses(demo)))
+
+    def step_losses(self, demo: ExpertTrajectory) -> np.ndarray:
+        """(T,) the current policy's per-step loss on ``demo`` (goodness is its mean)."""
+        return np.asarray(self.policy.loss(demo.observations, self.policy.targets(demo.actions)),
+                          float)
 
     def fit(self, seed: int, demos: list[ExpertTrajectory],
             new_dataset: bool = False) -> tuple[float, float]:
