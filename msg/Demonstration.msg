@@ -9,8 +9,9 @@ uint32 action_dim
 float64[] actions          # row-major (length, action_dim)
 uint32 privileged_dim
 float64[] privileged       # row-major (length, privileged_dim): the task's state at each step
-float64[] step_loss        # the round policy's per-step loss on it before the refit (goodness is
+float32[] step_loss        # the round policy's per-step loss on it before the refit (goodness is
                            # its mean); empty for D0 and for a demonstration not yet scored
+                           # (float32: an empty float64[] can misalign rosbags' CDR reader)
 uint32 expert_steps        # steps under expert control (counted against the teacher's time)
 bool success
 Start start                # where the expert started

@@ -131,7 +131,7 @@ def _colour(method: str, methods: dict[str, Any], n: int) -> str:
         return STRONGEST_BASELINE_COLOUR
     if method == strongest(methods, "controls"):
         return STRONGEST_CONTROL_COLOUR
-    return OTHER_COLOURS[n % len(OTHER_COLOURS)]
+    return OTHER_COLOURS[(n - 1) % len(OTHER_COLOURS)]  # n = 0 is DISEIL's place
 
 
 def learning_curves(results: dict[str, Any], out_dir: Path) -> list[Path]:
@@ -214,8 +214,10 @@ def budget_figure(results: dict[str, Any], out_dir: Path) -> list[Path]:
             highs = [max(s["methods"][m]["mean"] for m in rest) for s in settings]
             ax.fill_between(budgets, lows, highs, color=GREY, alpha=0.25, linewidth=0,
                             label=f"range of the other {len(rest)} methods")
+        dodge = 0.012 * (budgets[-1] - budgets[0])  # error bars side by side, not on top
         for n, m in enumerate(shown):
-            ax.errorbar(budgets, [s["methods"][m]["mean"] for s in settings],
+            ax.errorbar([b + (n - (len(shown) - 1) / 2) * dodge for b in budgets],
+                        [s["methods"][m]["mean"] for s in settings],
                         yerr=[s["methods"][m]["se"] for s in settings], marker="o", capsize=3,
                         color=_colour(m, pooled, n), linewidth=2.2 if m == "diseil" else 1.3,
                         label=f"{LABELS.get(m, m)} (n = {len(settings[0]['methods'][m]['seeds'])})")

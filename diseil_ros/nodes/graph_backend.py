@@ -25,7 +25,7 @@ from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.msg import Demonstration, RunInfo
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.children import Children
-from diseil_ros.nodes.convert import f64_field, memory_msgs, start_msg, without_trajectory
+from diseil_ros.nodes.convert import f32_field, memory_msgs, start_msg, without_trajectory
 from diseil_ros.nodes.restarts import Restarts
 from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S
 from diseil_ros.nodes.services import PeerDied, RunFailed, call
@@ -252,7 +252,7 @@ class GraphBackend:
 
     def goodness(self, demo: Demonstration) -> float:
         scored = self.call("loss", TrajectoryLoss.Request(trajectory=demo))
-        demo.step_loss = f64_field(scored.losses)  # recorded with the demonstration
+        demo.step_loss = f32_field(scored.losses)  # recorded with the demonstration
         return float(scored.mean_loss)
 
     def fit(self, seed: int, demos: list[Demonstration],

@@ -13,7 +13,7 @@ from diseil_ros.acquisition.base import Acquisition
 from diseil_ros.config import RunConfig
 from diseil_ros.core.records import Checkpoint, RoundRecord, RunStart
 from diseil_ros.core.types import Start
-from diseil_ros.nodes.convert import (demonstration_msg, failure_msg, mode_set_msg,
+from diseil_ros.nodes.convert import (demonstration_msg, f32_field, failure_msg, mode_set_msg,
                                       reasoning_call_msg)
 from diseil_ros.nodes.round_recorder import RoundRecorder, evaluation_msg
 from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, open_run_folder,
@@ -56,7 +56,7 @@ class RecordedInProcess:
 
     def goodness(self, demo: ExpertTrajectory) -> float:
         losses = self.inner.step_losses(demo)
-        self.demo_msgs[id(demo)].step_loss = losses.tolist()  # recorded with the demonstration
+        self.demo_msgs[id(demo)].step_loss = f32_field(losses)  # recorded with it
         return float(np.mean(losses))
 
     def fit(self, seed: int, demos: list[ExpertTrajectory],

@@ -66,9 +66,9 @@ class InProcess:
         return float(np.mean(self.step_losses(demo)))
 
     def step_losses(self, demo: ExpertTrajectory) -> np.ndarray:
-        """(T,) the current policy's per-step loss on ``demo`` (goodness is its mean)."""
-        return np.asarray(self.policy.loss(demo.observations, self.policy.targets(demo.actions)),
-                          float)
+        """(T,) the current policy's per-step loss on ``demo``, in the policy's precision
+        (goodness is its mean, taken in that precision as the policy node takes it)."""
+        return np.asarray(self.policy.loss(demo.observations, self.policy.targets(demo.actions)))
 
     def fit(self, seed: int, demos: list[ExpertTrajectory],
             new_dataset: bool = False) -> tuple[float, float]:
