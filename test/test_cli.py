@@ -69,3 +69,20 @@ def test_an_out_that_cannot_hold_a_run_is_refused_before_any_work(tmp_path):
         assert result.returncode == 2 and reason in result.stderr, (out, result.stderr)
         assert "Traceback" not in result.stderr
     assert (earlier / "summary.json").read_text() == "{}"
+
+
+def test_render_and_report_name_what_is_wrong(tmp_path, capsys):
+    assert main(["report", str(tmp_path)]) == 2
+    assert "neither a run folder (round_NNN bags) nor a bench folder" in capsys.readouterr().err
+    assert main(["render", str(tmp_path), "--round", "1", "--episode", "3"]) == 2
+    assert "has no bag for round 1" in capsys.readouterr().err
+    run = tmp_path / "run"
+    assert main(["run", "--in-process", "--no-progress", "--budget", "1", "--out", str(run)]) == 0
+    capsys.readouterr()
+    assert main(["render", str(run), "--round", "1"]) == 2
+    assert "name the failure with --episode E" in capsys.readouterr().err
+    assert main(["render", str(run), "--round", "1", "--demonstration", "--episode", "4"]) == 2
+    assert "holds 1 demonstration(s); there is no demonstration 4" in capsys.readouterr().err
+    assert main(["render", str(run), "--round", "1", "--demonstration", "--out",
+                 str(tmp_path / "x.png")]) == 2
+    assert "write a .gif or an .mp4" in capsys.readouterr().err
