@@ -15,6 +15,7 @@ import pytest
 
 _DOMAINS = itertools.count(100 + os.getpid() % 60)
 VENV_BIN = Path(sys.executable).parent
+GRAPH_RUN_BUDGET = 20  # the README default
 
 
 def ros_env(domain: int) -> dict[str, str]:
@@ -157,3 +158,19 @@ def headless_chromium():
     for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000"):
         options.add_argument(flag)
     return webdriver.Chrome(service=Service(driver), options=options)
+
+
+@pytest.fixture(scope="session")
+def graph_run(tmp_path_factory):
+    """The README's default run, through the installed coordinator (what `ros2 run` executes),
+    once per session: test_graph and test_report read it."""
+    domain = next(_DOMAINS)
+    out = tmp_path_factory.mktemp("graph") / "run"
+    exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
+    assert exe.is_file(), "run scripts/setup.sh: it installs lib/diseil_ros/<node>"
+    result = subprocess.run([str(exe), "--ros-args", "-p", "task:=gridworld", "-p", "obs:=state",
+                             "-p", "method:=diseil", "-p", f"budget:={GRAPH_RUN_BUDGET}", "-p", "seed:=0",
+                             "-p", f"out:={out}"], env=ros_env(domain), capture_output=True,
+                            text=True, timeout=300, cwd=out.parent)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return out, result, domain

@@ -7,7 +7,6 @@ import time
 from contextlib import contextmanager
 from pathlib import Path
 
-import pytest
 
 from diseil_ros.config import load_config
 from diseil_ros.core.records import decisions
@@ -17,24 +16,7 @@ from diseil_ros.runner.loop import run_in_process
 
 from .conftest import VENV_BIN, our_node_processes, our_shm_files, ros_env, run_cli, wait_for
 
-BUDGET = 20  # the README default
-
-
-@pytest.fixture(scope="module")
-def graph_run(tmp_path_factory):
-    """The README's default run, through the installed coordinator (what `ros2 run` executes)."""
-    from .conftest import _DOMAINS
-
-    domain = next(_DOMAINS)
-    out = tmp_path_factory.mktemp("graph") / "run"
-    exe = VENV_BIN.parent / "lib" / "diseil_ros" / "coordinator"
-    assert exe.is_file(), "run scripts/setup.sh: it installs lib/diseil_ros/<node>"
-    result = subprocess.run([str(exe), "--ros-args", "-p", "task:=gridworld", "-p", "obs:=state",
-                             "-p", "method:=diseil", "-p", f"budget:={BUDGET}", "-p", "seed:=0",
-                             "-p", f"out:={out}"], env=ros_env(domain), capture_output=True,
-                            text=True, timeout=300, cwd=out.parent)
-    assert result.returncode == 0, result.stderr[-3000:]
-    return out, result, domain
+from .conftest import GRAPH_RUN_BUDGET as BUDGET  # the README default
 
 
 def test_run_writes_summary_manifest_and_one_bag_per_round(graph_run):

@@ -18,12 +18,12 @@ from diseil_ros.recording.decode import rows
 from diseil_ros.recording.replay import read_bag, round_bags
 
 from .conftest import headless_chromium, run_cli
-from .test_graph import BUDGET, graph_run  # noqa: F401  (the module's graph run)
+from .conftest import GRAPH_RUN_BUDGET as BUDGET
 
 SHOTS = os.environ.get("DISEIL_REPORT_SHOTS")
 
 
-def test_bags_hold_every_failures_and_demonstrations_trajectory(graph_run):  # noqa: F811
+def test_bags_hold_every_failures_and_demonstrations_trajectory(graph_run):
     out, _, _ = graph_run
     for bag_dir in round_bags(out)[1:]:
         bag = read_bag(bag_dir)
@@ -37,7 +37,7 @@ def test_bags_hold_every_failures_and_demonstrations_trajectory(graph_run):  # n
         assert np.mean(demo.step_loss) == pytest.approx(report.goodness)
 
 
-def test_both_backends_record_the_same_trajectories(graph_run, tmp_path):  # noqa: F811
+def test_both_backends_record_the_same_trajectories(graph_run, tmp_path):
     out, _, _ = graph_run
     local = tmp_path / "local"
     run_in_process_recorded(load_config(overrides={"budget": 3, "seed": 0}), local, progress=False)
@@ -50,7 +50,7 @@ def test_both_backends_record_the_same_trajectories(graph_run, tmp_path):  # noq
         assert np.allclose(g.step_loss, h.step_loss, rtol=1e-6, atol=1e-9)
 
 
-def test_render_a_failure_from_its_bag(graph_run, tmp_path):  # noqa: F811
+def test_render_a_failure_from_its_bag(graph_run, tmp_path):
     out, _, domain = graph_run
     failure = read_bag(out / "round_001")["/diseil/failures"][0]
     gif = tmp_path / "failure.gif"
@@ -84,7 +84,7 @@ def test_render_a_failure_from_its_bag(graph_run, tmp_path):  # noqa: F811
         shutil.copy(gif, Path(SHOTS) / "failure_round1.gif")
 
 
-def test_run_report_from_the_bags_alone_in_a_browser(graph_run, tmp_path):  # noqa: F811
+def test_run_report_from_the_bags_alone_in_a_browser(graph_run, tmp_path):
     out, _, domain = graph_run
     run = tmp_path / "run"
     shutil.copytree(out, run)
