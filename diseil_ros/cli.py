@@ -1,12 +1,4 @@
-"""``diseil``: the command-line entry point.
-
-    diseil run --in-process --task gridworld --obs state --method diseil --budget 20 --seed 0 --out DIR
-    diseil run --task gridworld --obs state --method diseil --budget 20 --seed 0 --out DIR   (node graph)
-    diseil replay DIR --out FILE
-    diseil render DIR --round N --episode E --out FILE.gif
-    diseil report DIR   (a run's bags, or a bench folder)
-    diseil sweep-d0 --task gridworld --obs state
-"""
+"""``diseil``: the command-line entry point (one subcommand per job; ``diseil CMD --help``)."""
 from __future__ import annotations
 
 import argparse
@@ -24,11 +16,14 @@ from diseil_ros.paths import default_run_dir
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--task", default="gridworld")
-    parser.add_argument("--obs", choices=["state", "image"], default=None)
+    parser.add_argument("--task", default="gridworld",
+                        help="gridworld, pusht, lift, door or wipe (default gridworld)")
+    parser.add_argument("--obs", choices=["state", "image"], default=None,
+                        help="what the policy observes (default: the task config's)")
     parser.add_argument("--config", type=Path, default=None,
                         help="YAML run config (default: config/<task>.yaml)")
-    parser.add_argument("--seed", type=int, default=None)
+    parser.add_argument("--seed", type=int, default=None,
+                        help="the run's seed (default: the config's, 0 as shipped)")
     parser.add_argument("--set", dest="settings", action="append", default=[],
                         metavar="KEY=VALUE",
                         help="override one config value, e.g. reasoning.base_url=http://h:8000/v1 "
@@ -87,19 +82,38 @@ def _overrides(args: argparse.Namespace, names: Sequence[str]) -> dict[str, Any]
     return out
 
 
+EXAMPLES = """examples:
+  diseil run --task gridworld --obs state --method diseil --budget 20 --seed 0 --out DIR
+  diseil run --in-process --task lift --budget 2 --out DIR      (no node graph)
+  diseil replay DIR --out summary.json
+  diseil render DIR --round 3 --episode 17 --out failure.gif
+  diseil report DIR                                            (a run, or a bench folder)
+  diseil bench --task gridworld --obs state,image --seeds 9 --out results/bench
+  diseil sweep-d0 --task gridworld --obs state
+"""
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="diseil", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="diseil", epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="DISEIL as a ROS 2 teaching station: run, replay, render and report "
+                    "interactive imitation-learning runs.")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run Algorithm 1 and write DIR/summary.json")
     _common(run)
-    run.add_argument("--method", default=None)
-    run.add_argument("--budget", type=int, default=None)
+    run.add_argument("--method", default=None,
+                     help="diseil, a baseline (safedagger, dropoutdagger, ensembledagger, "
+                          "thriftydagger, stagger, diffdagger), a control (a2-random, "
+                          "a3-greedy, a8-fallback, ...) or a knockout (default: the config's, "
+                          "diseil as shipped)")
+    run.add_argument("--budget", type=int, default=None,
+                     help="the budget beyond D0, in the config's budget_unit (demonstrations as "
+                          "shipped; default: the config's)")
     run.add_argument("--out", type=Path, default=None, help="output folder (default bags/<run_id>)")
     run.add_argument("--in-process", action="store_true",
                      help="run the loop in this process (no ROS graph)")
-    run.add_argument("--no-progress", action="store_true")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--attach", action="store_true",
                      help="use nodes already running on this ROS domain instead of starting them")
     run.add_argument("--resume", type=Path, default=None, metavar="DIR",

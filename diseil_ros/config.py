@@ -261,6 +261,9 @@ def validate_config(data: dict[str, Any], source: str = "config") -> RunConfig:
 def load_config(path: str | Path | None = None, task: str = "gridworld",
                 overrides: dict[str, Any] | None = None) -> RunConfig:
     """Read ``path`` (default config/<task>.yaml), apply ``overrides``, validate."""
+    if path is None and not (config_dir() / f"{task}.yaml").is_file():
+        known = ", ".join(sorted(p.stem for p in config_dir().glob("*.yaml")))
+        raise ConfigError(f"unknown task {task!r}; the tasks are: {known}")
     path = Path(path) if path is not None else config_dir() / f"{task}.yaml"
     try:
         data = yaml.safe_load(path.read_text()) or {}
