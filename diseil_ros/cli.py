@@ -127,15 +127,21 @@ def _parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="run a grid of methods and seeds, then aggregate")
     csv = lambda cast: (lambda text: [cast(v) for v in text.split(",") if v])  # noqa: E731
-    bench.add_argument("--task", type=csv(str), default=["gridworld"])
-    bench.add_argument("--obs", type=csv(str), default=["state"])
+    bench.add_argument("--task", type=csv(str), default=["gridworld"],
+                       help="comma-separated tasks: gridworld, pusht, lift, door, wipe "
+                            "(default gridworld)")
+    bench.add_argument("--obs", type=csv(str), default=["state"],
+                       help="comma-separated observations: state, image (default state)")
     bench.add_argument("--methods", default="all",
                        help="comma-separated method names, 'all' (every method for the task "
                             "that needs no model server) or 'models' (those that do)")
-    bench.add_argument("--seeds", type=int, default=9)
-    bench.add_argument("--budget", type=csv(int), default=[20])
-    bench.add_argument("--jobs", type=int, default=2)
-    bench.add_argument("--out", type=Path, required=True)
+    bench.add_argument("--seeds", type=int, default=9, help="seeds 0..N-1 per cell (default 9)")
+    bench.add_argument("--budget", type=csv(int), default=[20],
+                       help="comma-separated budgets, e.g. 10,20,40 (default 20)")
+    bench.add_argument("--jobs", type=int, default=2,
+                       help="runs at once, one process each (default 2)")
+    bench.add_argument("--out", type=Path, required=True,
+                       help="the bench folder: runs/, results.json, tables, figures")
     bench.add_argument("--graph", action="store_true",
                        help="run every job through the ROS 2 node graph (one domain per "
                             "running job) instead of in process")
@@ -146,12 +152,14 @@ def _parser() -> argparse.ArgumentParser:
                             "(repeatable; VALUE is read as YAML)")
 
     expert = sub.add_parser("expert-eval", help="success rate of the task's scripted expert")
-    expert.add_argument("--task", required=True)
-    expert.add_argument("--episodes", type=int, default=100)
+    expert.add_argument("--task", required=True, help="lift, door, wipe or pusht")
+    expert.add_argument("--episodes", type=int, default=100,
+                        help="held-out starts (or takeovers) to try (default 100)")
     expert.add_argument("--takeover", action="store_true",
                         help="start the expert from anchored mid-episode states reached by "
                              "random perturbation of held-out starts")
-    expert.add_argument("--seed", type=int, default=0)
+    expert.add_argument("--seed", type=int, default=0,
+                        help="seed of the takeover perturbations (default 0)")
 
     teach = sub.add_parser("teach", help="serve the teacher station: a web page on 127.0.0.1 "
                                          "that answers a run's requests (--set expert=teacher)")
@@ -187,8 +195,10 @@ def _parser() -> argparse.ArgumentParser:
 
     sweep = sub.add_parser("sweep-d0", help="behaviour-cloning sweep that picks |D0|")
     _common(sweep)
-    sweep.add_argument("--seeds", type=int, default=3)
-    sweep.add_argument("--target", type=float, default=0.5)
+    sweep.add_argument("--seeds", type=int, default=3, help="seeds per size (default 3)")
+    sweep.add_argument("--target", type=float, default=0.5,
+                       help="the validation success |D0| should give (default 0.5; the band "
+                            "is ±0.25 around it)")
     sweep.add_argument("--sizes", type=lambda s: tuple(int(v) for v in s.split(",")), default=None,
                        help="comma-separated prefix sizes")
     sweep.add_argument("--jobs", type=int, default=1, help="seeds swept at once, one process each")
@@ -338,6 +348,8 @@ def _bench(args: argparse.Namespace) -> int:
             return [m for m in methods_for(task, with_models=args.methods == "models")
                     if args.methods == "all" or needs_models(m)]
         return args.methods.split(",")
+    for task in args.task:  # an unknown task is named here, before any run starts
+        load_config(task=task)
     methods = {t: named(t) for t in args.task}
     jobs = [job for t in args.task
             for job in grid([t], args.obs, methods[t], args.seeds, args.budget)]

@@ -88,3 +88,10 @@ def test_render_and_report_name_what_is_wrong(tmp_path, capsys):
     assert main(["render", str(run), "--round", "1", "--demonstration", "--out",
                  str(tmp_path / "x.png")]) == 2
     assert "write a .gif or an .mp4" in capsys.readouterr().err
+
+
+def test_a_bench_with_an_unknown_task_stops_before_any_run(tmp_path, capsys):
+    out = tmp_path / "bench"
+    assert main(["bench", "--task", "gridworld,chess", "--out", str(out)]) == 2
+    assert "unknown task 'chess'; the tasks are:" in capsys.readouterr().err
+    assert not out.exists()
