@@ -272,7 +272,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.config, task=args.task, overrides=_overrides(args, ["obs", "seed"]))
     result = sweep_d0(cfg, args.sizes or DEFAULT_SIZES, seeds=args.seeds, target=args.target,
-                      jobs=args.jobs)
+                      jobs=args.jobs, progress=True)
     for size, rate in zip(result.sizes, result.success_rates):
         print(f"|D0|={size:4d}  validation SR {rate:.3f}")
     if args.out:

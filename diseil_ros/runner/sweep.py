@@ -7,6 +7,7 @@ closest to the target (50 %) is chosen, ties to the smaller.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,9 +48,10 @@ class SweepResult:
 
 
 def sweep_d0(cfg: RunConfig, sizes: tuple[int, ...] = DEFAULT_SIZES, seeds: int = 3,
-             target: float = 0.5, jobs: int = 1) -> SweepResult:
+             target: float = 0.5, jobs: int = 1, progress: bool = False) -> SweepResult:
     """Sweep ``seeds`` D0 pools (run seeds cfg.seed, cfg.seed + 1, ...), ``jobs`` of them at
-    once in separate processes; a pool's row does not depend on which process fits it."""
+    once in separate processes; a pool's row does not depend on which process fits it.
+    ``progress`` shows a bar (with an ETA) over the (seed, size) fits on stderr."""
     if not sizes or min(sizes) < 1:
         raise ValueError(f"prefix sizes must be positive, got {sizes}")
     if seeds < 1:
@@ -58,20 +60,32 @@ def sweep_d0(cfg: RunConfig, sizes: tuple[int, ...] = DEFAULT_SIZES, seeds: int 
         raise ValueError(f"jobs must be at least 1, got {jobs}")
     sizes = tuple(sorted(set(sizes)))
     offsets = range(seeds)
+    from tqdm import tqdm
+
+    bar = tqdm(total=seeds * len(sizes), desc=f"sweep-d0 {cfg.task}/{cfg.obs}", unit="fit",
+               disable=not progress)
     if jobs == 1 or seeds == 1:
-        per_seed = [sweep_row(cfg, sizes, offset) for offset in offsets]
+        per_seed = [sweep_row(cfg, sizes, offset, lambda: bar.update(1)) for offset in offsets]
     else:
-        from concurrent.futures import ProcessPoolExecutor
+        from concurrent.futures import ProcessPoolExecutor, as_completed
 
         with ProcessPoolExecutor(min(jobs, seeds)) as pool:
-            per_seed = list(pool.map(sweep_row, [cfg] * seeds, [sizes] * seeds, offsets))
+            futures = {pool.submit(sweep_row, cfg, sizes, offset): offset for offset in offsets}
+            rows: dict[int, list[float]] = {}
+            for future in as_completed(futures):
+                rows[futures[future]] = future.result()
+                bar.update(len(sizes))
+            per_seed = [rows[offset] for offset in offsets]
+    bar.close()
     means = np.mean(per_seed, axis=0)
     chosen = sizes[int(np.argmin(np.abs(means - target)))]
     return SweepResult(list(sizes), [float(m) for m in means], per_seed, chosen, target)
 
 
-def sweep_row(cfg: RunConfig, sizes: tuple[int, ...], offset: int) -> list[float]:
-    """Validation success of behaviour cloning on each prefix of run seed cfg.seed + offset's pool."""
+def sweep_row(cfg: RunConfig, sizes: tuple[int, ...], offset: int,
+              fitted: Callable[[], object] | None = None) -> list[float]:
+    """Validation success of behaviour cloning on each prefix of run seed cfg.seed + offset's
+    pool; ``fitted`` is called after each size is fitted and evaluated."""
     task = make_task(cfg.task, cameras=needs_cameras(cfg))
     excluded = task.reserved_layouts()
     validation = task.validation_configs()[:cfg.heldout_limit]
@@ -83,4 +97,6 @@ def sweep_row(cfg: RunConfig, sizes: tuple[int, ...], offset: int) -> list[float
         policy = make_task_policy(task, cfg.obs, cfg)
         fit_policy(policy, data, streams.policy_seed(0), cfg.flag.eta_quantile)
         row.append(success_rate(task, policy, cfg.obs, validation))
+        if fitted is not None:
+            fitted()
     return row
