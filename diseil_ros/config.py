@@ -23,18 +23,24 @@ class _Strict(BaseModel):
 class PolicyConfig(_Strict):
     """Behaviour-cloning hyperparameters (shared by the MLP and the CNN)."""
 
-    hidden: int = Field(128, ge=8, le=4096)
+    hidden: int = Field(128, ge=8, le=4096,
+                        description="hidden units per layer of the MLP / CNN head")
     train_steps: int = Field(400, ge=1, le=100_000, description="optimizer steps of a fit "
                              "(the fewest, with steps_per_sample)")
     steps_per_sample: float = Field(
         10.0, ge=0.0, le=1000.0, description="a schedule that scales with D: a fit takes "
         "steps_per_sample x its demonstration samples, within [train_steps, max_train_steps]; "
         "0: always train_steps")
-    max_train_steps: int = Field(2000, ge=1, le=100_000)
-    batch_size: int = Field(64, ge=1, le=65_536)
-    learning_rate: float = Field(3e-3, gt=0.0, le=1.0)
-    weight_decay: float = Field(1e-4, ge=0.0, le=1.0)
-    threads: int = Field(1, ge=1, le=64)
+    max_train_steps: int = Field(2000, ge=1, le=100_000,
+                                 description="the most optimizer steps of a fit (the schedule's cap)")
+    batch_size: int = Field(64, ge=1, le=65_536,
+                            description="samples per optimizer step")
+    learning_rate: float = Field(3e-3, gt=0.0, le=1.0,
+                                 description="Adam learning rate")
+    weight_decay: float = Field(1e-4, ge=0.0, le=1.0,
+                                description="Adam weight decay")
+    threads: int = Field(1, ge=1, le=64,
+                         description="torch threads of a fit and of inference")
     augment_symmetries: bool = Field(
         True, description="train on every demonstration sample and its copies under the "
                            "task's symmetries (GridWorld: the 8 rotations and reflections "
@@ -55,21 +61,27 @@ class DiffusionConfig(_Strict):
     chunk: int = Field(8, ge=1, le=64, description="actions predicted per inference")
     diffusion_steps: int = Field(50, ge=2, le=1000, description="DDPM training steps T")
     sampling_steps: int = Field(4, ge=1, le=1000, description="DDIM steps at rollout")
-    hidden: int = Field(256, ge=16, le=4096)
-    train_steps: int = Field(5000, ge=1, le=1_000_000)
-    batch_size: int = Field(128, ge=1, le=65_536)
+    hidden: int = Field(256, ge=16, le=4096,
+                        description="hidden units of the denoiser")
+    train_steps: int = Field(5000, ge=1, le=1_000_000,
+                             description="optimizer steps of a fit")
+    batch_size: int = Field(128, ge=1, le=65_536,
+                            description="samples per optimizer step")
     learning_rate: float = Field(1e-3, gt=0.0, le=1.0, description="peak learning rate")
     lr_schedule: Literal["cosine", "constant"] = Field(
         "cosine", description="cosine: linear warm-up over warmup_steps, then cosine decay to 0 "
                               "(Diffusion Policy's schedule); constant: the peak rate throughout")
-    warmup_steps: int = Field(250, ge=0, le=1_000_000)
-    weight_decay: float = Field(1e-6, ge=0.0, le=1.0)
+    warmup_steps: int = Field(250, ge=0, le=1_000_000,
+                              description="learning-rate warm-up steps")
+    weight_decay: float = Field(1e-6, ge=0.0, le=1.0,
+                                description="AdamW weight decay")
     loss_samples: int = Field(10, ge=1, le=1000,
                               description="diffusion steps (spread over T) averaged in the "
                                           "per-step loss")
     loss_seed: int = Field(0, ge=0, le=2**31 - 1,
                            description="fixes the loss's noise, so the loss is deterministic")
-    threads: int = Field(1, ge=1, le=64)
+    threads: int = Field(1, ge=1, le=64,
+                         description="torch threads of a fit and of inference")
     ema_decay: float = Field(0.0, ge=0.0, lt=1.0,
                              description="exponential moving average of the weights the policy "
                                          "acts with (0: the last iterate; 0.995 measured no "
@@ -79,31 +91,43 @@ class DiffusionConfig(_Strict):
 class FlagConfig(_Strict):
     """eq:flag: eta is this quantile of the training-loss distribution; K the run length."""
 
-    eta_quantile: float = Field(0.99, gt=0.0, lt=1.0)
-    run_length: int = Field(2, ge=1, le=1000)
+    eta_quantile: float = Field(0.99, gt=0.0, lt=1.0,
+                                description="eta is this quantile of the per-step loss on D (eq:flag)")
+    run_length: int = Field(2, ge=1, le=1000,
+                            description="steps the loss must stay above eta to flag t* (eq:flag)")
 
 
 class PartitionConfig(_Strict):
     """eq:kstar."""
 
-    min_to_cluster: int = Field(4, ge=3, le=1000)
-    k_cap: int = Field(6, ge=2, le=100)
-    fixed_k: int | None = Field(None, ge=2, le=100)
+    min_to_cluster: int = Field(4, ge=3, le=1000,
+                                description="fewer failures than this are singletons, not clustered")
+    k_cap: int = Field(6, ge=2, le=100,
+                       description="the largest k the silhouette sweep tries (eq:kstar)")
+    fixed_k: int | None = Field(None, ge=2, le=100,
+                                description="a fixed k instead of the silhouette choice (A11); "
+                                "unset: adaptive")
 
 
 class MemoryConfig(_Strict):
     """Cluster memory (see diseil_ros.core.prioritize for the formula)."""
 
-    weight: float = Field(0.5, ge=0.0, le=1.0)
-    recency: float = Field(0.8, gt=0.0, le=1.0)
-    bandwidth: float = Field(1.0, gt=0.0, le=100.0)
+    weight: float = Field(0.5, ge=0.0, le=1.0,
+                          description="lambda: how much the cluster memory discounts a "
+                          "corrected mode (A1: 0)")
+    recency: float = Field(0.8, gt=0.0, le=1.0,
+                           description="per-round decay of a memory entry's weight")
+    bandwidth: float = Field(1.0, gt=0.0, le=100.0,
+                             description="kernel bandwidth matching a mode to memory, in standardized units")
 
 
 class PrescribeConfig(_Strict):
     """Prescribe (eq:verify) and the context set it is given (eq:context)."""
 
-    kappa: int = Field(3, ge=1, le=50)
-    j_max: int = Field(5, ge=1, le=100)
+    kappa: int = Field(3, ge=1, le=50,
+                       description="the most cited failures in the context set S")
+    j_max: int = Field(5, ge=1, le=100,
+                       description="prescription attempts before the fallback rule (eq:verify)")
     prescriber: Literal["coverage", "representative", "language_model"] = Field(
         "coverage", description="coverage: the deterministic rule, the SELECT or BRIDGE of "
         "the target mode least covered by D (core.bridge); representative: SELECT the "
@@ -130,22 +154,34 @@ class ReasoningConfig(_Strict):
     environment variable named by ``api_key_env`` (never from a file).
     """
 
-    base_url: str = Field("http://127.0.0.1:8000/v1", min_length=1)
-    server: Literal["vllm", "llama_cpp"] = "vllm"
-    api_key_env: str = Field("DISEIL_LLM_API_KEY", min_length=1)
-    pm_model: str = Field("Qwen/Qwen3-32B", min_length=1)
-    vlm_model: str = Field("Qwen/Qwen3-VL-32B-Instruct", min_length=1)
+    base_url: str = Field("http://127.0.0.1:8000/v1", min_length=1,
+                          description="the OpenAI-compatible server's base URL")
+    server: Literal["vllm", "llama_cpp"] = Field(
+        "vllm", description="how structured outputs are sent: vllm or llama_cpp")
+    api_key_env: str = Field("DISEIL_LLM_API_KEY", min_length=1,
+                             description="the environment variable holding the API key")
+    pm_model: str = Field("Qwen/Qwen3-32B", min_length=1,
+                          description="the prescription model's name on the server")
+    vlm_model: str = Field("Qwen/Qwen3-VL-32B-Instruct", min_length=1,
+                           description="the vision-language model's name on the server")
     use_vlm: bool = Field(True, description="describe cited failures from frames (A5: false)")
     use_constraints: bool = Field(True, description="the constraint store in prompts and "
                                   "checks (A6: false)")
     thinking: bool = Field(False, description="Qwen3 thinking, via chat_template_kwargs")
-    timeout_s: float = Field(120.0, gt=0.0, le=3600.0)
-    max_retries: int = Field(2, ge=0, le=10)
-    temperature: float = Field(0.0, ge=0.0, le=2.0)
-    request_seed: int = Field(0, ge=0, le=2**31 - 1)
-    max_tokens_perception: int = Field(256, ge=16, le=32_768)
-    max_tokens_labelling: int = Field(160, ge=16, le=32_768)
-    max_tokens_prescription: int = Field(320, ge=16, le=32_768)
+    timeout_s: float = Field(120.0, gt=0.0, le=3600.0,
+                             description="seconds one model call may take")
+    max_retries: int = Field(2, ge=0, le=10,
+                             description="retries of a call that failed to arrive")
+    temperature: float = Field(0.0, ge=0.0, le=2.0,
+                               description="sampling temperature of every call")
+    request_seed: int = Field(0, ge=0, le=2**31 - 1,
+                              description="the seed sent with every call")
+    max_tokens_perception: int = Field(256, ge=16, le=32_768,
+                                       description="completion-token cap of a perception call")
+    max_tokens_labelling: int = Field(160, ge=16, le=32_768,
+                                      description="completion-token cap of a labelling call")
+    max_tokens_prescription: int = Field(320, ge=16, le=32_768,
+                                         description="completion-token cap of a prescription call")
 
 
 class TeacherConfig(_Strict):
@@ -158,9 +194,12 @@ class TeacherConfig(_Strict):
 
 
 class RunConfig(_Strict):
-    task: str = "gridworld"
-    obs: Literal["state", "image"] = "state"
-    method: str = "diseil"
+    task: str = Field("gridworld",
+                      description="gridworld, pusht, lift, door or wipe")
+    obs: Literal["state", "image"] = Field("state",
+                                           description="what the policy observes")
+    method: str = Field("diseil",
+                        description="the acquisition method (diseil, a baseline, a control, a knockout)")
     budget: int = Field(20, ge=0, le=1_000_000,
                         description="B, counted in budget_unit")
     budget_unit: Literal["demonstrations", "expert_steps", "teacher_seconds"] = Field(
@@ -168,10 +207,12 @@ class RunConfig(_Strict):
                                       "expert controlled (the last demonstration is cut at the "
                                       "steps left), or the teacher's seconds (the last one may "
                                       "run over)")
-    seed: int = Field(0, ge=0, le=2**31 - 1)
+    seed: int = Field(0, ge=0, le=2**31 - 1,
+                      description="the run's seed: D0, resets, the policy's fits and the method's draws")
     d0_size: int = Field(3, ge=1, le=10_000, description="|D0|: the default task's (GridWorld) "
                          "validation success nearest 50 %")
-    rollouts_per_round: int = Field(60, ge=1, le=100_000)
+    rollouts_per_round: int = Field(60, ge=1, le=100_000,
+                                    description="screening rollouts per round (failures come from these)")
     heldout_limit: int | None = Field(None, ge=1, le=100_000,
                                       description="evaluate on the first N held-out starts only "
                                                   "(small CPU runs of the robot tasks)")

@@ -3,7 +3,7 @@ its description and range, read back and validated as a RunConfig."""
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any
+from typing import Any, Literal, get_args, get_origin
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
@@ -49,7 +49,12 @@ def declare_run_config(node: Any, prefixes: Iterable[str] = ("",)) -> RunConfig:
         if not any(name == p or name.startswith(p) for p in prefixes):
             continue
         info = _field_info(name)
-        descriptor = ParameterDescriptor(description=(info.description or name))
+        # read-only: the run's bags record its parameters once, so a change while it runs is
+        # refused (rclpy answers "Trying to set a read-only parameter") rather than ignored
+        descriptor = ParameterDescriptor(description=info.description or name, read_only=True)
+        choices = literal_choices(info)
+        if choices:
+            descriptor.additional_constraints = "one of: " + ", ".join(choices)
         lo, hi = _range(info)
         if isinstance(default, bool) or lo is None or hi is None:
             pass
@@ -65,3 +70,11 @@ def declare_run_config(node: Any, prefixes: Iterable[str] = ("",)) -> RunConfig:
         if value is not None:
             values[name] = value
     return validate_config(unflatten(values), f"parameters of node {node.get_name()}")
+
+
+def literal_choices(field_info: Any) -> list[str]:
+    """The values a Literal-typed field takes ([] for any other type)."""
+    if get_origin(field_info.annotation) is Literal:
+        return [str(v) for v in get_args(field_info.annotation)]
+    return []
+
