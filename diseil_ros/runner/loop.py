@@ -73,6 +73,8 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
     excluded = task.reserved_layouts()  # held-out and validation, whatever the limit
     heldout = task.heldout_configs()[:cfg.heldout_limit]
     run = _Run(cfg, SeedStreams(cfg.seed), make_method(cfg), new_memory(cfg))
+    bar = _progress(cfg, progress, 0 if resume is None else len(resume.rounds))
+    run.phase = lambda text: bar.set_postfix_str(text) if bar is not None else None
 
     def sample_resets(n: int) -> np.ndarray:
         return task.sample_configs(run.streams.resets, n, exclude=excluded)
@@ -91,7 +93,8 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
     budget = Budget(cfg.budget, cfg.budget_unit, [r.expert_steps for r in rounds],
                     [r.timings.teacher_seconds for r in rounds])
     stopped_early: str | None = None
-    bar = _progress(cfg, progress, budget.used)
+    if bar is not None:
+        bar.n = budget.used
     while not budget.exhausted:
         round_index = len(rounds) + 1
         ctx = RoundContext(round_index, eta, run.streams.policy_seed(round_index - 1),
@@ -116,8 +119,9 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
                              run.checkpoint(round_index, budget.used, eta_after),
                              elapsed0 + time.perf_counter() - wall0)
         eta = eta_after
+        run.phase(f"round {round_index} done: held-out SR {record.success_rate:.3f}, "
+                  f"{record.n_failures if record.n_failures is not None else '-'} failures")
         if bar is not None:
-            bar.set_postfix(sr=f"{record.success_rate:.3f}", failures=record.n_failures)
             bar.update(budget.spent - spent)
     if bar is not None:
         bar.close()
@@ -133,11 +137,16 @@ def _round_zero(cfg: RunConfig, backend: Backend[Any], run: _Run, heldout: np.nd
     task = backend.task
     d0_configs = task.sample_configs(run.streams.d0, cfg.d0_size, exclude=excluded)
     t0 = time.perf_counter()
-    run.dataset = [backend.demonstrate(0, Start(np.asarray(c, float))) for c in d0_configs]
+    run.dataset = []
+    for i, c in enumerate(d0_configs):
+        run.phase(f"D0: the expert's demonstration {i + 1} of {len(d0_configs)}")
+        run.dataset.append(backend.demonstrate(0, Start(np.asarray(c, float))))
     expert_seconds = time.perf_counter() - t0
     run.cover(backend, run.dataset)
     t_shared = time.perf_counter()
+    run.phase(f"fitting the policy on D0 ({len(run.dataset)} demonstrations)")
     eta, fit_seconds = backend.fit(run.streams.policy_seed(0), run.dataset, new_dataset=True)
+    run.phase(f"held-out evaluation ({len(heldout)} starts)")
     initial = backend.evaluate(0, heldout)
     initial_shared = time.perf_counter() - t_shared
     start = RunStart(
@@ -163,6 +172,7 @@ class _Run:
         self.dataset: list[Any] = []
         self.coverage = CoverageRecord()  # phi of every state D's demonstrations visited
         self.answered: dict[bytes, Any] = {}  # the expert's answers of a round run again
+        self.phase: Any = lambda text: None  # shows what the loop is doing (the progress bar)
 
     def cover(self, backend: Backend[Any], demos: list[Any]) -> None:
         """Add what ``demos`` demonstrate to the coverage record."""
@@ -218,18 +228,22 @@ class _Run:
 
     def _round(self, backend: Backend[Any], ctx: RoundContext, heldout: np.ndarray,
                step_cap: int | None) -> tuple[RoundRecord, Acquisition, Any, float] | None:
+        self.phase(f"round {ctx.round_index}: {self.cfg.method} screens and chooses a start")
         acquisition = self.method.acquire(ctx)
         if acquisition is None:
             return None
         t_expert = time.perf_counter()
+        self.phase(f"round {ctx.round_index}: the expert demonstrates")
         demo = self._demonstrate(backend, ctx.round_index, acquisition, step_cap)
         goodness = backend.goodness(demo)
         expert_seconds = time.perf_counter() - t_expert
 
         t_shared = time.perf_counter()
+        self.phase(f"round {ctx.round_index}: refitting on {len(self.dataset) + 1} demonstrations")
         eta_after, fit_seconds = backend.fit(self.streams.policy_seed(ctx.round_index), [demo])
         self.dataset.append(demo)
         try:
+            self.phase(f"round {ctx.round_index}: held-out evaluation ({len(heldout)} starts)")
             success = backend.evaluate(ctx.round_index, heldout)
         except RoundLost:
             self.dataset.pop()
