@@ -36,6 +36,10 @@ class Clusterer(Node):
             res.mode_set = mode_set_msg(alloc, failures, req.round_index)
             res.memory = memory_msgs(memory.entries)
             res.ok = True
+            self.get_logger().info(
+                f"round {req.round_index}: {len(failures)} failures in {alloc.partition.k} modes "
+                f"({'clustered' if alloc.partition.clustered else 'singletons'}); target mode "
+                f"{alloc.target.index} of {alloc.target.size}")
         except ValueError as err:
             res.ok, res.message = False, str(err)
         return res

@@ -118,6 +118,10 @@ class ExpertRelay(Node):
                 known = self.desk.last_teacher if self.desk is not None else ""
                 demo.taught_by = answer.teacher if answer else (known or "person")
                 demo.decision_seconds = answer.decision_seconds if answer else 0.0
+            self.get_logger().info(
+                f"round {req.round_index}: {'labels' if labels else 'demonstration'} of "
+                f"{demo.length} steps by {demo.taught_by}, "
+                f"{'succeeded' if demo.success else 'did not succeed'}")
         return res
 
     def _consult(self, req: ConsultTeacher.Request, res: ConsultTeacher.Response):

@@ -148,6 +148,8 @@ class FailureMonitor(Node):
             res.ok, res.message = False, str(err)
             return res
         res.failures = [failure_msg(f, req.round_index, req.eta) for f in failures]
+        self.get_logger().info(f"round {req.round_index}, rollout {req.rollout_id}: "
+                               f"{len(failures)} of {len(wanted)} episodes failed and were flagged")
         stamp = self.get_clock().now().to_msg()  # when they were flagged, for the live topic
         for record in res.failures:
             record.header.stamp = stamp

@@ -164,6 +164,8 @@ class PolicyNode(Node):
             res.ok = True
             res.dataset_demonstrations = len(self.data)
             res.dataset_samples = self.data.samples
+            self.get_logger().info(f"fit on {len(self.data)} demonstrations ({self.data.samples} "
+                                   f"samples): eta {res.eta:.4g}, {res.fit_seconds:.1f} s")
         except ValueError as err:
             res.ok, res.message = False, str(err)
         return res

@@ -88,6 +88,9 @@ class PrescriberNode(Node):
                     verify_with_teacher(verify, self._consulting(req, request, seen)), seen)
             result = prescribe(self.prescriber, request, verify, self.cfg.prescribe.j_max)
             res.prescription = prescription_msg(result, req.round_index)
+            self.get_logger().info(
+                f"round {req.round_index}: {result.kind.value} citing {list(result.cited)} after "
+                f"{len(result.rejected)} rejected attempt(s)")
             if self.stack is not None:
                 res.calls = [reasoning_call_msg(c, req.round_index) for c in self.stack.transcript]
             res.ok = True

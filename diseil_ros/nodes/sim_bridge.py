@@ -120,6 +120,9 @@ class SimBridge(Node):
         try:
             self._run(req, res)
             res.ok = True
+            self.get_logger().info(
+                f"rollout {req.rollout_id} ({req.purpose}, {req.controller}): "
+                f"{len(res.successes)} episodes, {sum(res.successes)} succeeded")
         except (InvalidConfiguration, ValueError, TimeoutError) as err:
             res.ok, res.message, res.timed_out = False, str(err), isinstance(err, TimeoutError)
             self.get_logger().warning(f"rollout {req.rollout_id} refused: {err}")
