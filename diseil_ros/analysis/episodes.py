@@ -9,12 +9,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from diseil_ros.config import RunConfig, unwrap_ros_parameters, validate_config
+from diseil_ros.config import RunConfig
 from diseil_ros.recording.decode import f64, rows, unpack_actions
 from diseil_ros.recording.bags import round_bag_path
-from diseil_ros.recording.replay import read_bag
+from diseil_ros.recording.replay import read_bag, run_info_config
 
 
 @dataclass
@@ -66,18 +65,18 @@ def demonstration_episode(msg: Any, index: int) -> RecordedEpisode:
 class RoundBagReader:
     """One round's bag, decoded once, with its run's config."""
 
-    def __init__(self, run_dir: str | Path, round_index: int) -> None:
+    def __init__(self, run_dir: str | Path, round_index: int,
+                 decoded: dict[str, list[Any]] | None = None) -> None:
+        """``decoded``: the bag as ``read_bag`` gave it already (not read again)."""
         self.path = round_bag_path(run_dir, round_index)
         if not self.path.is_dir():
             raise FileNotFoundError(f"{run_dir} has no bag for round {round_index} ({self.path})")
         self.round_index = round_index
-        self.bag = read_bag(self.path)
+        self.bag = decoded if decoded is not None else read_bag(self.path)
 
     @cached_property
     def config(self) -> RunConfig:
-        info = self.bag["/diseil/run_info"][0]
-        return validate_config(unwrap_ros_parameters(yaml.safe_load(info.config_yaml)),
-                               "run_info config")
+        return run_info_config(self.bag["/diseil/run_info"][0])
 
     def failures(self) -> list[RecordedEpisode]:
         return [failure_episode(m) for m in self.bag.get("/diseil/failures", [])]

@@ -16,8 +16,10 @@ from diseil_ros.analysis.episodes import RoundBagReader
 from diseil_ros.analysis.figures import png_data_uri
 from diseil_ros.analysis.html import figure, page, paragraph, table
 from diseil_ros.core.records import RoundRecord
-from diseil_ros.reasoning.frames import encode_png
-from diseil_ros.recording.replay import Recorded, recorded, round_bags
+from diseil_ros.reasoning.frames import encode_png, key_states
+from diseil_ros.recording.bags import round_bag_path
+from diseil_ros.recording.decode import failure
+from diseil_ros.recording.replay import Recorded, read_bag, recorded, round_bags
 from diseil_ros.tasks import make_task
 from diseil_ros.tasks.base import Task
 
@@ -35,10 +37,10 @@ def _fmt(value: float | None, digits: int = 3) -> str:
 class RunReport:
     def __init__(self, run_dir: Path) -> None:
         self.run_dir = run_dir
-        self.run: Recorded = recorded(run_dir)
-        rounds = {int(p.name[6:]) for p in round_bags(run_dir)}
-        self.bags = {r.round: RoundBagReader(run_dir, r.round) for r in self.run.rounds
-                     if r.round in rounds}
+        decoded = {path: read_bag(path) for path in round_bags(run_dir)}  # each bag read once
+        self.run: Recorded = recorded(run_dir, decoded.__getitem__)
+        self.bags = {r.round: RoundBagReader(run_dir, r.round, decoded[round_bag_path(run_dir, r.round)])
+                     for r in self.run.rounds}
         self._task: Task | None = None
 
     @property
@@ -154,10 +156,7 @@ class RunReport:
                 msg = by_id.get(episode)
                 if msg is None:
                     continue
-                start = task.anchor(task.reset(np.asarray(msg.start_config, float)[None, :]))[0]
-                end = msg.final_state if len(msg.final_state) else msg.anchor_state
-                frames = task.render_frames(np.stack([start, np.asarray(msg.anchor_state, float),
-                                                      np.asarray(end, float)]))
+                frames = task.render_frames(np.stack(key_states(task, failure(msg))))
                 out.append(f"<p>cited failure, episode {episode} (t* = {msg.t_star} of "
                            f"{msg.episode_length})</p>"
                            + self._thumbs(frames, ["start", f"t* = {msg.t_star}", "end"]))

@@ -17,7 +17,7 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from diseil_ros.config import unwrap_ros_parameters, validate_config
+from diseil_ros.config import RunConfig, unwrap_ros_parameters, validate_config
 from diseil_ros.core.records import (Fairness, RoundRecord, RoundTimings, RunEnd, RunStart,
                                      budget_spent_by, round_record, run_summary)
 from diseil_ros.recording import decode
@@ -118,6 +118,11 @@ def run_end(run_dir: str | Path, rounds_done: int, spent: bool, stopped_early: s
     return RunEnd(status="crashed", round=rounds_done + 1, reason=NO_END_RECORD)
 
 
+def run_info_config(info: Any) -> RunConfig:
+    """The validated config a RunInfo message records."""
+    return validate_config(unwrap_ros_parameters(yaml.safe_load(info.config_yaml)), "run_info config")
+
+
 @dataclass
 class Recorded:
     """A run as its bags hold it: what it is, and the rounds that finished."""
@@ -149,7 +154,7 @@ def recorded(run_dir: str | Path,
             stopped_early = last_report.stop_reason
             continue
         rounds.append(_round(bag, path))
-    cfg = validate_config(unwrap_ros_parameters(yaml.safe_load(info.config_yaml)), "run_info config")
+    cfg = run_info_config(info)
     start = RunStart(
         run_id=info.run_id, task=info.task, obs=info.obs, method=info.method, seed=info.seed,
         budget=info.budget, budget_unit=cfg.budget_unit, d0_size=info.d0_size,
