@@ -20,17 +20,18 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   DEPENDENCIES std_msgs sensor_msgs builtin_interfaces
 )
 
-# rosidl already installs a Python package named after the project (the generated
-# msg/srv modules); the hand-written sources are copied beside them instead of
-# calling ament_python_install_package, which would define a duplicate target.
+# rosidl already installs a Python package named after the project (the generated msg/srv
+# modules) through ament_python_install_package, so a second call for the hand-written
+# sources would define a duplicate target; they are copied to the same destination instead,
+# ament's PYTHON_INSTALL_DIR (lib/python3.X/site-packages under the install prefix), where
+# colcon's environment hooks put them on PYTHONPATH. Installed after the generated package,
+# the sources' __init__.py replaces rosidl's empty one.
 # A development venv that imports the sources in place (pip install -e) turns this off.
 option(DISEIL_INSTALL_PYTHON_SOURCES "install the diseil_ros Python sources" ON)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
+find_package(ament_cmake_python REQUIRED)
 if(DISEIL_INSTALL_PYTHON_SOURCES)
-  execute_process(
-    COMMAND "${Python3_EXECUTABLE}" -c "import sysconfig; print(sysconfig.get_path('purelib', vars={'base': '', 'platbase': ''}).lstrip('/'))"
-    OUTPUT_VARIABLE _py_site OUTPUT_STRIP_TRAILING_WHITESPACE)
-  install(DIRECTORY diseil_ros/ DESTINATION "${_py_site}/diseil_ros"
+  install(DIRECTORY diseil_ros/ DESTINATION "${PYTHON_INSTALL_DIR}/diseil_ros"
     PATTERN "__pycache__" EXCLUDE)
 endif()
 
@@ -41,5 +42,28 @@ foreach(NODE sim_bridge policy failure_monitor clusterer prescriber expert_relay
   configure_file(cmake/node_entry.py.in "${CMAKE_CURRENT_BINARY_DIR}/nodes/${NODE}" @ONLY)
   install(PROGRAMS "${CMAKE_CURRENT_BINARY_DIR}/nodes/${NODE}" DESTINATION lib/${PROJECT_NAME})
 endforeach()
+
+# `colcon test` runs the pytest suite, one ctest per test folder (and one per top-level test
+# file), so a part runs on its own: colcon test --ctest-args -R "pytest_(core|constraints)"
+if(BUILD_TESTING)
+  find_package(ament_cmake_pytest REQUIRED)
+  file(GLOB _test_parts RELATIVE "${CMAKE_CURRENT_SOURCE_DIR}/test"
+    "${CMAKE_CURRENT_SOURCE_DIR}/test/*")
+  list(SORT _test_parts)
+  foreach(_part ${_test_parts})
+    set(_path "${CMAKE_CURRENT_SOURCE_DIR}/test/${_part}")
+    if(IS_DIRECTORY "${_path}" AND NOT _part STREQUAL "__pycache__")
+      set(_name "pytest_${_part}")
+    elseif(_part MATCHES "^test_.*\\.py$")
+      string(REGEX REPLACE "^test_(.*)\\.py$" "pytest_\\1" _name "${_part}")
+    else()
+      continue()
+    endif()
+    ament_add_pytest_test(${_name} "${_path}"
+      WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
+      TIMEOUT 3600
+      ENV ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
+  endforeach()
+endif()
 
 ament_package()

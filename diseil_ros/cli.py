@@ -116,6 +116,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--attach", action="store_true",
                      help="use nodes already running on this ROS domain instead of starting them")
+    run.add_argument("--namespace", type=ros_namespace, default=None, metavar="NS",
+                     help="the station's ROS namespace, e.g. /station_a: its nodes, topics and "
+                          "services move under it, so stations in different namespaces share "
+                          "a ROS domain (default /; a resumed run keeps its own)")
     run.add_argument("--resume", type=Path, default=None, metavar="DIR",
                      help="continue the interrupted or crashed run in DIR from its bags, with "
                           "its own config and seed, the way it was run (graph or in process)")
@@ -206,6 +210,17 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def ros_namespace(text: str) -> str:
+    """A ROS namespace as rcl accepts one: absolute, tokens of letters, digits and _."""
+    import re
+
+    if text != "/" and not re.fullmatch(r"(/[A-Za-z_][A-Za-z0-9_]*)+", text):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a ROS namespace (absolute, e.g. /station_a; tokens of letters, "
+            "digits and _, not starting with a digit)")
+    return text
+
+
 def _run(args: argparse.Namespace) -> int:
     if args.resume is not None:
         return _resume(args)
@@ -219,7 +234,7 @@ def _run(args: argparse.Namespace) -> int:
     else:
         from diseil_ros.nodes.coordinator import run_graph
 
-        summary = run_graph(cfg, out, attach=args.attach)
+        summary = run_graph(cfg, out, attach=args.attach, namespace=args.namespace or "/")
     _print_result(summary, out)
     return 0
 
@@ -231,9 +246,10 @@ def _resume(args: argparse.Namespace) -> int:
     if not out.is_dir():
         raise ConfigError(f"--resume {out}: no such run folder")
     try:
-        started_by = json.loads((out / "manifest.json").read_text()).get("nodes_started_by")
+        manifest = json.loads((out / "manifest.json").read_text())
+        started_by, namespace = manifest.get("nodes_started_by"), manifest.get("namespace", "/")
     except (OSError, ValueError, AttributeError):
-        started_by = None
+        started_by, namespace = None, "/"
     cfg = load_config(args.config, task=args.task)
     if args.in_process or started_by == "in-process":
         from diseil_ros.nodes.in_process_run import run_in_process_recorded
@@ -242,7 +258,8 @@ def _resume(args: argparse.Namespace) -> int:
     else:
         from diseil_ros.nodes.coordinator import run_graph
 
-        summary = run_graph(cfg, out, attach=args.attach, resume=True)
+        summary = run_graph(cfg, out, attach=args.attach, resume=True,
+                            namespace=args.namespace or namespace)
     _print_result(summary, out)
     return 0
 

@@ -1,5 +1,5 @@
 # The controller's answer to one ObservationBatch.
-std_msgs/Header header
+std_msgs/Header header     # the ObservationBatch's it answers (a person's: when they acted)
 uint32 rollout_id
 uint32 step
 uint32[] episode_ids

@@ -1,5 +1,5 @@
 # One lock-step of a batched rollout: the observations of every live episode.
-std_msgs/Header header
+std_msgs/Header header     # stamp: when sim_bridge sent the step
 uint32 rollout_id
 uint32 step
 string controller          # "policy" or "expert": who must answer with an ActionBatch

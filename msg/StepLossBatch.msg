@@ -1,5 +1,5 @@
 # The policy's per-step loss on the action it took, for every live episode of a step.
-std_msgs/Header header
+std_msgs/Header header     # the ObservationBatch's the losses are of
 uint32 rollout_id
 uint32 step
 uint32[] episode_ids

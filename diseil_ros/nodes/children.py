@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from diseil_ros.nodes.workarounds.fork import ForkedNode, NodeProcess, can_fork, node_command
@@ -24,14 +25,15 @@ class Children:
     """
 
     def __init__(self, params_file: Path, log_dir: Path, later: tuple[str, ...] = (),
-                 fork: bool | None = None) -> None:
-        """``fork``: fork the nodes (None: wherever ``can_fork`` allows)."""
+                 fork: bool | None = None, ros_args: Sequence[str] = ()) -> None:
+        """``fork``: fork the nodes (None: wherever ``can_fork`` allows); ``ros_args``: more
+        ROS arguments for every node (the station's namespace remap)."""
         self.procs: dict[str, NodeProcess] = {}
         self.forked = can_fork() if fork is None else fork
         if self.forked and not can_fork():
             raise RuntimeError("this process has loaded rclpy and can no longer fork nodes")
         self.log_dir = log_dir
-        self.ros_args = ["--ros-args", "--params-file", str(params_file)]
+        self.ros_args = ["--ros-args", "--params-file", str(params_file), *ros_args]
         log_dir.mkdir(parents=True, exist_ok=True)
         self.later = [name for name in CHILDREN if name in later]
         self.interrupted = False

@@ -22,7 +22,8 @@ from diseil_ros.nodes import domains
 from diseil_ros.nodes.children import Children
 from diseil_ros.nodes.workarounds.fork import can_fork, read_in_child
 from diseil_ros.nodes.services import PeerDied, RunFailed, ServiceTimeout
-from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.params import (COORDINATOR_PARAMETERS, declare_node_parameters,
+                                     declare_run_config)
 from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, open_run_folder,
                                          resumption, write_partial_summary)
 from diseil_ros.nodes.workarounds.discovery import ros_environment
@@ -51,21 +52,31 @@ def pick_domain_id() -> None:
 
 def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | None = None,
               timeout: float = 120.0, startup_timeout: float = 60.0,
-              args: list[str] | None = None, resume: bool = False) -> dict[str, Any]:
+              args: list[str] | None = None, resume: bool = False,
+              namespace: str = "/") -> dict[str, Any]:
     """Start (or attach to) the graph, run Algorithm 1 over it (``runner.loop``), write
     summary.json from the bags, and stop everything. With ``resume`` it continues the run
-    in ``out`` after its last finished round (``cfg`` is then read from its bags)."""
+    in ``out`` after its last finished round (``cfg`` is then read from its bags).
+
+    ``namespace``: the station's ROS namespace; the nodes it starts and its own node run in
+    it (``-r __ns:=``), so stations in different namespaces share a ROS domain. ``args``
+    (the coordinator's command line) already name it when they are given."""
     out = Path(out)
     cfg, run_id, recorded = open_run_folder(out, cfg, run_id, resume)
     ros_environment()
     pick_domain_id()
     manifest = Manifest(out, cfg, run_id, "attach" if attach else "exec",
                         len(recorded.rounds) if recorded else None)
+    manifest.data["namespace"] = namespace
+    remap = [] if namespace == "/" else ["-r", f"__ns:={namespace}"]
+    if args is None and remap:
+        args = ["coordinator", "--ros-args", *remap]
     if recorded is not None and recorded.finished:
         return finish(out, manifest)
     params = out / "params.yaml"
     params.write_text(yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False))
-    children = None if attach else Children(params, out / "logs", later=LATER_NODES)
+    children = None if attach else Children(params, out / "logs", later=LATER_NODES,
+                                                 ros_args=remap)
     backend = None
 
     def nodes_started() -> None:
@@ -77,6 +88,11 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
         from diseil_ros.runner.loop import run_loop
 
         with spinning_node("coordinator", args) as node:
+            # what the run runs, shown read-only (ros2 param get/describe /coordinator ...)
+            declare_run_config(node, given=cfg)
+            declare_node_parameters(node, COORDINATOR_PARAMETERS, {
+                "out": str(out), "attach": attach, "run_id": run_id, "resume": resume,
+                "service_timeout_s": float(timeout), "startup_timeout_s": float(startup_timeout)})
             manifest.write(children)
             backend = GraphBackend(node, cfg, out, children, timeout, startup_timeout,
                                    nodes_started)
@@ -134,14 +150,8 @@ class CoordinatorNode:
         try:
             node = Node("coordinator", context=context)
             cfg = declare_run_config(node)
-            extra = {
-                "out": node.declare_parameter("out", "").value,
-                "attach": node.declare_parameter("attach", False).value,
-                "run_id": node.declare_parameter("run_id", "").value,
-                "resume": node.declare_parameter("resume", False).value,
-                "service_timeout_s": node.declare_parameter("service_timeout_s", 120.0).value,
-                "startup_timeout_s": node.declare_parameter("startup_timeout_s", 60.0).value,
-            }
+            extra = declare_node_parameters(node, COORDINATOR_PARAMETERS)
+            extra["namespace"] = node.get_namespace()
             known = set(node._parameters)  # rclpy has no public accessor for file overrides
             unknown = sorted(set(node._parameter_overrides) - known - {"use_sim_time"})
             node.destroy_node()
@@ -158,7 +168,8 @@ Runs Algorithm 1 through the node graph. Parameters: every run-config field (tas
 method, budget, seed, policy.*, ...: config/<task>.yaml), and out (the run folder, default
 bags/<run_id>), attach (use nodes already running on this ROS domain), resume (continue
 the crashed or interrupted run in out from its bags), run_id, service_timeout_s,
-startup_timeout_s. Example:
+startup_timeout_s. A namespace (-r __ns:=/station_a) moves the whole station, the nodes it
+starts included, so two stations share a ROS domain. Example:
 
     coordinator --ros-args -p task:=gridworld -p obs:=state -p budget:=3 -p seed:=0 -p out:=DIR
 """
@@ -182,7 +193,7 @@ def main(args: list[str] | None = None) -> int:
         summary = run_graph(cfg, out, attach=extra["attach"], run_id=extra["run_id"] or None,
                             timeout=extra["service_timeout_s"],
                             startup_timeout=extra["startup_timeout_s"], args=argv,
-                            resume=extra["resume"])
+                            resume=extra["resume"], namespace=extra["namespace"])
     except KeyboardInterrupt:
         print("coordinator: interrupted; every node was stopped", file=sys.stderr)
         return 130

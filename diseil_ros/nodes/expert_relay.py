@@ -23,8 +23,8 @@ from diseil_ros.nodes.convert import f64_field
 from diseil_ros.recording.decode import f64, rows
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
-from diseil_ros.nodes.params import declare_run_config
-from diseil_ros.nodes.lifecycle import spin
+from diseil_ros.nodes.params import CLIENT_PARAMETERS, declare_node_parameters, declare_run_config
+from diseil_ros.nodes.lifecycle import companion, spin
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S, Answer, TeacherDesk
 from diseil_ros.srv import ConsultTeacher, Demonstrate, Rollout
@@ -37,8 +37,8 @@ class ExpertRelay(Node):
         cfg = declare_run_config(self, ["task", "obs", "expert", "teacher."])
         self.teaching = cfg.expert == "teacher"
         self.task = make_task(cfg.task, cameras=self.teaching)  # a person is shown frames
-        self.timeout = self.declare_parameter("service_timeout_s", 60.0).value
-        self.io = Node("expert_relay_io")
+        self.timeout = declare_node_parameters(self, CLIENT_PARAMETERS)["service_timeout_s"]
+        self.io = companion(self, "io")
         self.companions = [self.io]
         self.desk: TeacherDesk | None = None
         self.idle_timeout = cfg.teacher.idle_timeout_s
@@ -47,12 +47,13 @@ class ExpertRelay(Node):
             self.companions.append(self.desk.node)
             serve(self, ConsultTeacher, topics.TEACHER_CONSULT, self._consult)
         self.accepted: Answer | None = None  # the teacher's answer to the proposal to demonstrate
-        self.action_pub = self.io.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
-        observations = DirectReader(self.context, "expert_relay_observations")
+        self.action_pub = self.io.create_publisher(ActionBatch, self.resolve_topic_name(topics.ACTIONS),
+                                                 STREAM_QOS)
+        observations = DirectReader(self.context, "observations", under=self)
         observations.subscribe(ObservationBatch, topics.EXPERT_OBSERVATIONS, STREAM_QOS,
                                self._on_observations)
         self.readers = [observations]
-        self.rollout = self.io.create_client(Rollout, topics.ROLLOUT)
+        self.rollout = self.io.create_client(Rollout, self.resolve_service_name(topics.ROLLOUT))
         serve(self, Demonstrate, topics.DEMONSTRATE, self._demonstrate)
         self._ids = itertools.count(topics.EXPERT_ROLLOUTS)
 
@@ -66,7 +67,7 @@ class ExpertRelay(Node):
         except (InvalidConfiguration, ValueError) as err:
             self.get_logger().error(f"cannot act on step {msg.step}: {err}")
             return
-        self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
+        self.action_pub.publish(ActionBatch(header=msg.header, rollout_id=msg.rollout_id, step=msg.step,
                                             episode_ids=list(msg.episode_ids),
                                             action_dim=self.task.action_width,
                                             actions=f64_field(actions)))

@@ -53,13 +53,13 @@ class FailureMonitor(Node):
         self.lock = threading.Lock()
         self.traces: dict[int, dict[int, EpisodeTrace]] = defaultdict(lambda: defaultdict(EpisodeTrace))
         self.ignored: set[int] = set()
-        streams = DirectReader(self.context, "failure_monitor_streams")
+        streams = DirectReader(self.context, "streams", under=self)
         streams.subscribe(ObservationBatch, topics.SCREENING_OBSERVATIONS, STREAM_QOS,
                           self._on_obs)
         streams.subscribe(StepLossBatch, topics.STEP_LOSS, STREAM_QOS, self._on_loss)
         streams.subscribe(EpisodeEvents, topics.EPISODE_EVENTS, STREAM_QOS, self._on_events)
         self.readers = [streams]
-        self.failure_pub = self.create_publisher(FailureRecord, "/diseil/failures", 100)
+        self.failure_pub = self.create_publisher(FailureRecord, "diseil/failures", 100)
         serve(self, GetFailures, topics.GET_FAILURES, self._get)
 
     def _ignore(self, rollout_id: int) -> None:

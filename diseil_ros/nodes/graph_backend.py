@@ -78,7 +78,8 @@ def live_publishers(node: Any) -> dict[str, Any]:
         if topic == "/diseil/failures":
             continue
         qos = latched if topic in ("/diseil/run_info", "/diseil/round_report") else stream
-        out[topic] = node.create_publisher(getattr(msgs, type_name), topic, qos)
+        # published relative to the coordinator's namespace, recorded under the bag's name
+        out[topic] = node.create_publisher(getattr(msgs, type_name), topic.lstrip("/"), qos)
     return out
 
 

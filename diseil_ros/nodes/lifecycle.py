@@ -82,6 +82,20 @@ def spin(node_factory: Callable[[], Any], args: list[str] | None = None) -> None
     end_process()
 
 
+def companion(parent: Any, name: str) -> Any:
+    """A second node of ``parent``'s process, named under it (``/station_a/prescriber/io``),
+    for entities that must be served while ``parent``'s executor is busy (see ``spin``).
+
+    It ignores the command line (``use_global_arguments=False``): ``-r __ns:=`` would
+    otherwise move it beside ``parent``, where the same companion name of another node
+    would clash. So every topic and service name it uses is resolved by ``parent`` first:
+    ``parent.resolve_topic_name(name)``, ``parent.resolve_service_name(name)``."""
+    from rclpy.node import Node
+
+    return Node(name, namespace=parent.get_fully_qualified_name(), context=parent.context,
+                use_global_arguments=False, start_parameter_services=False)
+
+
 def shutting_down(context: Any = None) -> bool:
     """True once ``context`` (default: the process's) is shut down, by Ctrl-C or by an
     orphaned node's watcher: a callback that waits in a loop gives up instead of holding

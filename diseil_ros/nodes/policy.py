@@ -54,7 +54,7 @@ class PolicyNode(Node):
         self.lock = threading.Lock()
         self.action_pub = self.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
         self.loss_pub = self.create_publisher(StepLossBatch, topics.STEP_LOSS, STREAM_QOS)
-        observations = DirectReader(self.context, "policy_observations")
+        observations = DirectReader(self.context, "observations", under=self)
         for topic in (topics.OBSERVATIONS, topics.SCREENING_OBSERVATIONS):
             observations.subscribe(ObservationBatch, topic, STREAM_QOS, self._on_observations)
         self.readers = [observations]
@@ -86,16 +86,18 @@ class PolicyNode(Node):
                     self._watch_step(msg, observations, actions, losses)
                     first_loss = False  # nobody reads a watched rollout's losses
         ids = list(msg.episode_ids)
-        self.action_pub.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
-                                            episode_ids=ids, action_dim=self.action_width,
+        self.action_pub.publish(ActionBatch(header=msg.header, rollout_id=msg.rollout_id,
+                                            step=msg.step, episode_ids=ids,
+                                            action_dim=self.action_width,
                                             actions=f64_field(actions)))
         if first_loss:
             if msg.purpose == topics.WATCHED and not wait_for_subscribers(
                     self.loss_pub, 1, LOSS_READER_TIMEOUT_S, self.context):
                 self.get_logger().error(f"no failure monitor matched to {topics.STEP_LOSS}; "
                                         f"the losses of rollout {msg.rollout_id} are lost")
-            self.loss_pub.publish(StepLossBatch(rollout_id=msg.rollout_id, step=msg.step,
-                                                episode_ids=ids, losses=f64_field(losses),
+            self.loss_pub.publish(StepLossBatch(header=msg.header, rollout_id=msg.rollout_id,
+                                                step=msg.step, episode_ids=ids,
+                                                losses=f64_field(losses),
                                                 action_dim=self.action_width,
                                                 actions=f64_field(actions)))
 

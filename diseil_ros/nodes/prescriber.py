@@ -20,8 +20,8 @@ from diseil_ros.nodes import topics, validate
 from diseil_ros.nodes.convert import prescription_msg, reasoning_call_msg
 from diseil_ros.recording.decode import f64
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
-from diseil_ros.nodes.params import declare_run_config
-from diseil_ros.nodes.lifecycle import spin
+from diseil_ros.nodes.params import CLIENT_PARAMETERS, declare_node_parameters, declare_run_config
+from diseil_ros.nodes.lifecycle import companion, spin
 from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S
 from diseil_ros.srv import CheckConstraint, ConsultTeacher, Prescribe, Rollout
 from diseil_ros.tasks import make_task
@@ -48,11 +48,12 @@ class PrescriberNode(Node):
                               and self.cfg.reasoning.use_vlm)
         self.prescriber, self.stack = make_prescriber(self.cfg, self.task)
         self.verify = make_verifier(self.cfg, self.task, self._solves)
-        self.timeout = self.declare_parameter("service_timeout_s", 60.0).value
-        self.io = Node("prescriber_io")
+        self.timeout = declare_node_parameters(self, CLIENT_PARAMETERS)["service_timeout_s"]
+        self.io = companion(self, "io")
         self.companions = [self.io]
-        self.rollout = self.io.create_client(Rollout, topics.ROLLOUT)
-        self.teacher = (self.io.create_client(ConsultTeacher, topics.TEACHER_CONSULT)
+        self.rollout = self.io.create_client(Rollout, self.resolve_service_name(topics.ROLLOUT))
+        self.teacher = (self.io.create_client(
+            ConsultTeacher, self.resolve_service_name(topics.TEACHER_CONSULT))
                         if self.cfg.expert == "teacher" else None)
         serve(self, Prescribe, topics.PRESCRIBE, self._prescribe)
         serve(self, CheckConstraint, topics.CHECK_CONSTRAINT, self._check)

@@ -28,10 +28,12 @@ class Restarts:
         self.log: list[dict[str, Any]] = []  # one entry per restart, for the manifest
 
     def _endpoints(self, names: list[str]) -> set[tuple[int, ...]]:
-        """Endpoint ids of the named nodes: every rclpy node publishes on /rosout."""
+        """Endpoint ids of the named nodes of this station (the coordinator's namespace):
+        every rclpy node publishes on /rosout."""
+        namespace = self.node.get_namespace()
         return {tuple(info.endpoint_gid)
                 for info in self.node.get_publishers_info_by_topic("/rosout")
-                if info.node_name in names}
+                if info.node_name in names and info.node_namespace == namespace}
 
     def restart(self, dead: list[str], round_index: int, why: str) -> None:
         """Start the ``dead`` nodes again and wait until their ghosts have left the graph;

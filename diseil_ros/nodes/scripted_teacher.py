@@ -16,8 +16,9 @@ from rclpy.node import Node
 from diseil_ros.msg import ActionBatch, ObservationBatch, Start as StartMsg, TeachingRequest
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64_field
-from diseil_ros.nodes.lifecycle import spin
-from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.lifecycle import companion, spin
+from diseil_ros.nodes.params import (SCRIPTED_TEACHER_PARAMETERS, declare_node_parameters,
+                                     declare_run_config)
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call
 from diseil_ros.nodes.teacher_desk import LATCHED
@@ -31,17 +32,19 @@ class ScriptedTeacher(Node):
         super().__init__("scripted_teacher")
         cfg = declare_run_config(self, ["task"])
         self.task = make_task(cfg.task)
-        self.decline_first = self.declare_parameter("decline_first", 0).value
+        own = declare_node_parameters(self, SCRIPTED_TEACHER_PARAMETERS)
+        self.decline_first = own["decline_first"]
         # edited starts to answer the first proposals with, one after another, ";"-separated:
         # a configuration, or "proposal" for the proposal's own configuration from a reset
-        self.edits = [e.strip() for e in self.declare_parameter("edits", "").value.split(";")
-                      if e.strip()]
+        self.edits = [e.strip() for e in own["edits"].split(";") if e.strip()]
         self.refusals: list[str] = []  # edit_refused of the requests seen, for the log
-        self.name = self.declare_parameter("teacher_name", "bfs-oracle").value
-        self.io = Node("scripted_teacher_io", context=self.context)
+        self.name = own["teacher_name"]
+        self.io = companion(self, "io")
         self.companions = [self.io]
-        self.answer = self.io.create_client(AnswerTeacher, topics.TEACHER_ANSWER)
-        self.actions = self.io.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
+        self.answer = self.io.create_client(AnswerTeacher,
+                                            self.resolve_service_name(topics.TEACHER_ANSWER))
+        self.actions = self.io.create_publisher(ActionBatch, self.resolve_topic_name(topics.ACTIONS),
+                                              STREAM_QOS)
         self.answered: set[int] = set()
         self.declined = 0
         self.create_subscription(TeachingRequest, topics.TEACHER_REQUEST, self._on_request, LATCHED)
@@ -91,7 +94,7 @@ class ScriptedTeacher(Node):
         if msg.controller != topics.TEACHER:
             return
         actions = self.task.expert_actions_at(rows(msg.privileged, msg.privileged_dim))
-        self.actions.publish(ActionBatch(rollout_id=msg.rollout_id, step=msg.step,
+        self.actions.publish(ActionBatch(header=msg.header, rollout_id=msg.rollout_id, step=msg.step,
                                          episode_ids=list(msg.episode_ids),
                                          action_dim=self.task.action_width,
                                          actions=f64_field(actions)))

@@ -21,7 +21,7 @@ from diseil_ros.nodes import topics, validate
 from diseil_ros.nodes.convert import demonstration_msg, f64_field, pack_observations
 from diseil_ros.recording.decode import f64, rows, unpack_actions
 from diseil_ros.nodes.workarounds.direct import DirectReader
-from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes.params import SIM_BRIDGE_PARAMETERS, declare_node_parameters, declare_run_config
 from diseil_ros.nodes.services import serve
 from diseil_ros.nodes.lifecycle import shutting_down, spin, wait_for_subscribers
 from diseil_ros.nodes.qos import STREAM_QOS
@@ -36,9 +36,10 @@ class SimBridge(Node):
         cfg = declare_run_config(self, ["task", "obs"])
         self.task = make_task(cfg.task, cameras=cfg.obs == "image")
         self.obs_kind = cfg.obs
-        self.step_timeout = self.declare_parameter("step_timeout_s", 30.0).value
-        self.resend_after = self.declare_parameter("resend_after_s", 1.0).value
-        self.min_subscribers = self.declare_parameter("min_observation_subscribers", 1).value
+        own = declare_node_parameters(self, SIM_BRIDGE_PARAMETERS)
+        self.step_timeout = own["step_timeout_s"]
+        self.resend_after = own["resend_after_s"]
+        self.min_subscribers = own["min_observation_subscribers"]
         self.obs_pubs = {
             "policy": self.create_publisher(ObservationBatch, topics.OBSERVATIONS, STREAM_QOS),
             "screening": self.create_publisher(ObservationBatch, topics.SCREENING_OBSERVATIONS,
@@ -46,7 +47,7 @@ class SimBridge(Node):
             "expert": self.create_publisher(ObservationBatch, topics.EXPERT_OBSERVATIONS, STREAM_QOS),
         }
         self.event_pub = self.create_publisher(EpisodeEvents, topics.EPISODE_EVENTS, STREAM_QOS)
-        self.actions = DirectReader(self.context, "sim_bridge_actions")
+        self.actions = DirectReader(self.context, "actions", under=self)
         self.actions.subscribe(ActionBatch, topics.ACTIONS, STREAM_QOS)
         self.readers = [self.actions]
         serve(self, Rollout, topics.ROLLOUT, self._rollout)
@@ -159,6 +160,7 @@ class SimBridge(Node):
                                purpose=req.purpose, from_anchor=starts[0].from_anchor,
                                episode_ids=ids, config_length=configs.shape[1],
                                configs=f64_field(configs.ravel()))
+        events.header.stamp = self.get_clock().now().to_msg()
         self.event_pub.publish(events)
         expert = req.controller in (topics.EXPERT, topics.TEACHER)
         lengths = np.zeros(b, np.int64)
@@ -172,6 +174,7 @@ class SimBridge(Node):
             obs = self.task.observe(state, self.obs_kind)[live]
             msg = ObservationBatch(rollout_id=req.rollout_id, step=step, controller=req.controller,
                                    purpose=req.purpose, episode_ids=[ids[i] for i in live])
+            msg.header.stamp = self.get_clock().now().to_msg()
             pack_observations(obs, msg)
             privileged = self.task.anchor(state)[live]
             msg.privileged_dim = privileged.shape[1]
@@ -193,6 +196,7 @@ class SimBridge(Node):
         events.success, events.lengths = successes, steps_taken
         events.state_length = final.shape[1]
         events.final_states = f64_field(final.ravel())
+        events.header.stamp = self.get_clock().now().to_msg()
         self.event_pub.publish(events)
         res.episode_ids, res.successes, res.lengths = ids, successes, steps_taken
         if req.record_trajectory:

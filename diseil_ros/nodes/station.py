@@ -93,9 +93,9 @@ class Station:
         node.create_subscription(TeachingRequest, topics.TEACHER_REQUEST, self._on_request, LATCHED)
         node.create_subscription(ObservationBatch, topics.EXPERT_OBSERVATIONS, self._on_step,
                                  STREAM_QOS)
-        node.create_subscription(Demonstration, "/diseil/demonstration", self._on_demo, 10)
-        node.create_subscription(Evaluation, "/diseil/evaluation", self._on_evaluation, 10)
-        node.create_subscription(RoundReport, "/diseil/round_report", self._on_report, LATCHED)
+        node.create_subscription(Demonstration, "diseil/demonstration", self._on_demo, 10)
+        node.create_subscription(Evaluation, "diseil/evaluation", self._on_evaluation, 10)
+        node.create_subscription(RoundReport, "diseil/round_report", self._on_report, LATCHED)
         for target, name in ((self._drive, "teleop"), (self._render, "render")):
             threading.Thread(target=target, name=name, daemon=True).start()
 
@@ -344,9 +344,10 @@ class Station:
         return where
 
     def _send(self, where: tuple[int, int], episode_ids: list[int], action: np.ndarray) -> None:
-        self.actions.publish(ActionBatch(rollout_id=where[0], step=where[1],
-                                         episode_ids=episode_ids, action_dim=len(action),
-                                         actions=f64_field(action)))
+        answer = ActionBatch(rollout_id=where[0], step=where[1], episode_ids=episode_ids,
+                             action_dim=len(action), actions=f64_field(action))
+        answer.header.stamp = self.node.get_clock().now().to_msg()  # when the person acted
+        self.actions.publish(answer)
 
 
 def run_station(port: int, token: str, host: str = "127.0.0.1", teacher: str = "person",

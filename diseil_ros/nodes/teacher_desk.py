@@ -20,6 +20,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from diseil_ros.msg import TeachingRequest
 from diseil_ros.nodes import topics, validate
+from diseil_ros.nodes.lifecycle import companion
 from diseil_ros.reasoning.frames import key_states
 from diseil_ros.recording.decode import failure
 from diseil_ros.srv import AnswerTeacher
@@ -53,8 +54,9 @@ def frame_msg(hwc: np.ndarray) -> Image:
 class TeacherDesk:
     def __init__(self, node: Node, task: Task[Any], idle_timeout_s: float) -> None:
         self.task, self.idle_timeout = task, idle_timeout_s
-        self.node = Node("expert_relay_teacher", context=node.context)  # its own executor
-        self.publisher = self.node.create_publisher(TeachingRequest, topics.TEACHER_REQUEST, LATCHED)
+        self.node = companion(node, "teacher")  # its own executor
+        self.publisher = self.node.create_publisher(
+            TeachingRequest, node.resolve_topic_name(topics.TEACHER_REQUEST), LATCHED)
         self.lock = threading.Lock()
         self.answered = threading.Condition(self.lock)
         self.request = TeachingRequest(task=task.name, phase=TeachingRequest.IDLE)
@@ -62,7 +64,8 @@ class TeacherDesk:
         self.answer: Answer | None = None
         self.last_teacher = ""
         self.steps_sent_at = 0.0
-        self.node.create_service(AnswerTeacher, topics.TEACHER_ANSWER, self._answer)
+        self.node.create_service(AnswerTeacher, node.resolve_service_name(topics.TEACHER_ANSWER),
+                                 self._answer)
         self.publisher.publish(self.request)
 
     # the request --------------------------------------------------------------------

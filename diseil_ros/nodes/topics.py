@@ -19,33 +19,37 @@ PURPOSES = frozenset({SCREENING, HELDOUT, SOLVABILITY, WATCHED_PURPOSE, DEMONSTR
 CONTROLLERS = frozenset({POLICY, EXPERT, TEACHER})
 # Rollouts of which only the outcome is read: their steps get actions and no per-step loss.
 OUTCOME_ONLY = frozenset({HELDOUT, SOLVABILITY})
-OBSERVATIONS = "/diseil/observations"  # steps the policy controls, outcome only
+# Every name is relative: it resolves under the node's namespace, so that
+# `--ros-args -r __ns:=/station_a` gives a station its own topics and services
+# (/station_a/diseil/...) and two stations share a ROS domain. Without a namespace the
+# names are /diseil/..., and the bags record every topic under that name wherever it ran.
+OBSERVATIONS = "diseil/observations"  # steps the policy controls, outcome only
 # Steps the policy controls on a screening rollout: the failure monitor reads these alone,
 # so the held-out and solvability batches never cost it a read.
-SCREENING_OBSERVATIONS = "/diseil/screening/observations"
-EXPERT_OBSERVATIONS = "/diseil/expert/observations"  # steps the expert controls
-ACTIONS = "/diseil/actions"
-STEP_LOSS = "/diseil/step_loss"
-EPISODE_EVENTS = "/diseil/episode_events"
+SCREENING_OBSERVATIONS = "diseil/screening/observations"
+EXPERT_OBSERVATIONS = "diseil/expert/observations"  # steps the expert controls
+ACTIONS = "diseil/actions"
+STEP_LOSS = "diseil/step_loss"
+EPISODE_EVENTS = "diseil/episode_events"
 
 # The rollout purpose whose streams the failure monitor reads (a round's screening pools).
 WATCHED = SCREENING
 
-ROLLOUT = "/diseil/rollout"
-RESET_TO_CONFIG = "/diseil/reset_to_config"
-RESTORE_ANCHOR = "/diseil/restore_anchor"
-FIT = "/diseil/fit"
-TRAJECTORY_LOSS = "/diseil/trajectory_loss"
-GET_FAILURES = "/diseil/get_failures"
-PARTITION = "/diseil/partition"
-PRESCRIBE = "/diseil/prescribe"
-CHECK_CONSTRAINT = "/diseil/check_constraint"
-DEMONSTRATE = "/diseil/demonstrate"
-PREPARE_WATCH = "/diseil/prepare_watch"
-WATCH_RESULT = "/diseil/watch_result"
-TEACHER_REQUEST = "/diseil/teacher/request"  # TeachingRequest, latched
-TEACHER_ANSWER = "/diseil/teacher/answer"  # AnswerTeacher: a teacher client answers it
-TEACHER_CONSULT = "/diseil/teacher/consult"  # ConsultTeacher: the prescriber asks the relay
+ROLLOUT = "diseil/rollout"
+RESET_TO_CONFIG = "diseil/reset_to_config"
+RESTORE_ANCHOR = "diseil/restore_anchor"
+FIT = "diseil/fit"
+TRAJECTORY_LOSS = "diseil/trajectory_loss"
+GET_FAILURES = "diseil/get_failures"
+PARTITION = "diseil/partition"
+PRESCRIBE = "diseil/prescribe"
+CHECK_CONSTRAINT = "diseil/check_constraint"
+DEMONSTRATE = "diseil/demonstrate"
+PREPARE_WATCH = "diseil/prepare_watch"
+WATCH_RESULT = "diseil/watch_result"
+TEACHER_REQUEST = "diseil/teacher/request"  # TeachingRequest, latched
+TEACHER_ANSWER = "diseil/teacher/answer"  # AnswerTeacher: a teacher client answers it
+TEACHER_CONSULT = "diseil/teacher/consult"  # ConsultTeacher: the prescriber asks the relay
 
 SERVICES = {
     "sim_bridge": [ROLLOUT, RESET_TO_CONFIG, RESTORE_ANCHOR],

@@ -34,10 +34,15 @@ def _unused(_: Any = None) -> None:
 
 
 class DirectReader:
-    def __init__(self, context, name: str) -> None:
+    def __init__(self, context, name: str, under: Any = None) -> None:
+        """``under``: the node this reader reads for; the reader's own node is then named
+        under it (``nodes.lifecycle.companion``) and resolves its topics through it."""
         from rclpy.node import Node
 
-        self.node = Node(name, context=context)
+        from diseil_ros.nodes.lifecycle import companion
+
+        self.parent = under
+        self.node = Node(name, context=context) if under is None else companion(under, name)
         self._subscriptions: list[tuple[Any, Callback | None]] = []
         self._wake = self.node.create_guard_condition(_unused)
         self._wait_set: Any = None  # rclpy's WaitSet, made on the first take
@@ -50,6 +55,8 @@ class DirectReader:
         """Add a subscription; ``callback`` is what ``start``'s thread hands its messages to."""
         if self._wait_set is not None:
             raise RuntimeError("subscribe before the first take or start")
+        if self.parent is not None:
+            topic = self.parent.resolve_topic_name(topic)
         subscription = self.node.create_subscription(msg_type, topic, _unused, qos)
         self._subscriptions.append((subscription, callback))
         return subscription
