@@ -34,14 +34,14 @@ export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV"
 export PATH="$VENV/bin:$PATH"
 cd "$WS"
 log "colcon build (about 3 min)"
-"$COLCON" build --event-handlers console_cohesion- summary+ \
+"$COLCON" build \
   --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" >"$WS/build.log" 2>&1 \
   || { tail -60 "$WS/build.log" >&2; exit 1; }
 
 log "colcon test: $TESTS"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( 180 + RANDOM % 40 ))}"
-"$COLCON" test --event-handlers console_cohesion- summary+ --ctest-args -R "$TESTS" \
+"$COLCON" test --ctest-args -R "$TESTS" \
   >"$WS/test.log" 2>&1 || { tail -60 "$WS/test.log" >&2; exit 1; }
 "$COLCON" test-result --verbose --test-result-base build/diseil_ros
 ran="$(find build/diseil_ros/test_results -name '*.xml' | wc -l)"

@@ -9,7 +9,7 @@ from diseil_ros.recording.replay import read_bag, round_bags
 
 from .conftest import VENV_BIN, our_node_processes, ros_env, run_cli
 
-BUDGET = 2
+BUDGET = 1  # one round makes every kind of call a run makes
 
 
 @pytest.fixture(scope="module")

@@ -15,15 +15,20 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rcl_interfaces.srv import DescribeParameters, ListParameters, SetParameters
-from diseil_ros.nodes.params import declare_run_config
+from diseil_ros.nodes import params
 
 rclpy.init()
 node = Node("probe")
-declare_run_config(node)
+params.declare_run_config(node)
 asker = Node("asker")
 executor = SingleThreadedExecutor()
 executor.add_node(node)
 executor.add_node(asker)
+own = {}  # each node's own parameters, on a node of its own
+for table in ("COORDINATOR", "SIM_BRIDGE", "CLIENT", "SCRIPTED_TEACHER"):
+    own[table] = Node(f"probe_{table.lower()}")
+    params.declare_node_parameters(own[table], getattr(params, f"{table}_PARAMETERS"))
+    executor.add_node(own[table])
 
 def call(srv, name, request):
     client = asker.create_client(srv, name)
@@ -37,10 +42,19 @@ described = call(DescribeParameters, "/probe/describe_parameters",
                  DescribeParameters.Request(names=list(names))).descriptors
 refused = call(SetParameters, "/probe/set_parameters", SetParameters.Request(
     parameters=[Parameter("budget", value=3).to_parameter_msg()])).results[0]
-print(json.dumps({"descriptors": {d.name: {
-    "description": d.description, "read_only": d.read_only,
-    "choices": d.additional_constraints,
-    "range": bool(d.integer_range or d.floating_point_range)} for d in described},
+def described_as(descriptors):
+    return {d.name: {"description": d.description, "read_only": d.read_only,
+                     "choices": d.additional_constraints,
+                     "range": bool(d.integer_range or d.floating_point_range)}
+            for d in descriptors}
+
+node_level = {}
+for table, n in own.items():
+    listed = call(ListParameters, f"/{n.get_name()}/list_parameters",
+                  ListParameters.Request()).result.names
+    node_level[table] = described_as(call(DescribeParameters, f"/{n.get_name()}/describe_parameters",
+                                          DescribeParameters.Request(names=list(listed))).descriptors)
+print(json.dumps({"descriptors": described_as(described), "node_level": node_level,
     "refused": {"successful": refused.successful, "reason": refused.reason},
     "budget": node.get_parameter("budget").value}))
 rclpy.shutdown()
@@ -64,3 +78,12 @@ def test_every_run_parameter_describes_itself_and_refuses_changes(domain):
     assert descriptors["flag.eta_quantile"]["range"] and descriptors["budget"]["range"]
     assert not out["refused"]["successful"] and "read-only" in out["refused"]["reason"]
     assert out["budget"] == RunConfig().budget
+    from diseil_ros.nodes import params
+
+    for table, described in out["node_level"].items():
+        spec = getattr(params, f"{table}_PARAMETERS")
+        for name, parameter in spec.items():
+            d = described[name]
+            assert d["description"] and d["description"] != name and d["read_only"], (table, name)
+            numeric = isinstance(parameter.default, (int, float)) and not isinstance(parameter.default, bool)
+            assert d["range"] == numeric, (table, name)

@@ -15,7 +15,7 @@ from diseil_ros.config import load_config
 from diseil_ros.core.records import decisions
 from diseil_ros.runner.loop import run_in_process
 
-from .conftest import our_node_processes, ros_env, run_cli
+from .conftest import GRAPH_RUN_BUDGET, our_node_processes, ros_env, run_cli
 
 SEED, BUDGET = 3, 7
 KILLED = ["policy", "failure_monitor", "prescriber", "sim_bridge", "expert_relay"]
@@ -29,9 +29,10 @@ def undisturbed():
     return decisions(run_in_process(cfg, progress=False))
 
 
-def _start(out: Path, domain: int, *extra: str) -> subprocess.Popen:
+def _start(out: Path, domain: int, *extra: str, seed: int = SEED,
+           budget: int = BUDGET) -> subprocess.Popen:
     """``diseil run`` of the seed into ``out`` (``--in-process`` among ``extra``: no graph)."""
-    args = ["run", "--seed", str(SEED), "--budget", str(BUDGET), "--out", str(out), *extra]
+    args = ["run", "--seed", str(seed), "--budget", str(budget), "--out", str(out), *extra]
     return subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", *args], env=ros_env(domain),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
@@ -123,9 +124,13 @@ def test_a_killed_coordinator_resumes_from_its_bags_and_decides_the_same(
     assert not our_node_processes(domain)
 
 
-def test_an_interrupted_run_says_so_and_resumes(tmp_path, domain, undisturbed):
+def test_an_interrupted_run_says_so_and_resumes(tmp_path, domain, graph_run):
+    """The README default (the session's graph run is its undisturbed twin): its 20 rounds
+    leave Ctrl-C a window of seconds after round 1 even on a loaded machine."""
+    solo, _, _ = graph_run
+    undisturbed = decisions(_summary(solo))
     out = tmp_path / "run"
-    proc = _start(out, domain)
+    proc = _start(out, domain, seed=0, budget=GRAPH_RUN_BUDGET)
     _wait_for(lambda: _bags(out) >= 2, proc, "bag of round 1")
     proc.send_signal(signal.SIGINT)
     output, _ = proc.communicate(timeout=60)

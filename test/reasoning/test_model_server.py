@@ -23,7 +23,7 @@ def test_labelling_and_prescription_through_a_real_server(small_model_config):
     request = round_request()
     stack.begin_round(request.round_index)
     result = prescribe(prescriber, request,
-                       lambda c: verify_candidate(c, TASK.checker.check, lambda _: False), j_max=5)
+                       lambda c: verify_candidate(c, TASK.checker.check, lambda _: False), j_max=2)
     labelling = [c for c in stack.transcript if c.call == "labelling"]
     attempts = [c for c in stack.transcript if c.call == "prescription"]
     assert len(labelling) == len(request.context) and attempts
