@@ -169,6 +169,9 @@ def _parser() -> argparse.ArgumentParser:
                                          "that answers a run's requests (--set expert=teacher)")
     teach.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (default 8765)")
     teach.add_argument("--teacher", default="person", help="the name the demonstrations record")
+    teach.add_argument("--namespace", type=ros_namespace, default="/", metavar="NS",
+                       help="the namespace of the station to teach (its run's --namespace; "
+                            "default /)")
     teach.add_argument("--rate", type=float, default=20.0,
                        help="robot tasks: control steps per second while a key is held "
                             "(default 20, the simulator's control rate)")
@@ -280,7 +283,8 @@ def _teach(args: argparse.Namespace) -> int:
         raise ConfigError(f"--port must be in 1..65535, got {args.port}")
     if not 1.0 <= args.rate <= 100.0:
         raise ConfigError(f"--rate must be in 1..100 steps per second, got {args.rate}")
-    run_station(args.port, secrets.token_urlsafe(16), teacher=args.teacher, rate_hz=args.rate)
+    run_station(args.port, secrets.token_urlsafe(16), teacher=args.teacher, rate_hz=args.rate,
+                namespace=args.namespace)
     return 0
 
 

@@ -95,3 +95,15 @@ def test_a_bench_with_an_unknown_task_stops_before_any_run(tmp_path, capsys):
     assert main(["bench", "--task", "gridworld,chess", "--out", str(out)]) == 2
     assert "unknown task 'chess'; the tasks are:" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_a_namespace_that_ros_would_refuse_is_a_clear_error(tmp_path, capsys):
+    import pytest
+
+    for command in (["run", "--out", str(tmp_path / "run")], ["teach"]):
+        for bad in ("station_a", "/1st", "/a b", "/a//b"):
+            with pytest.raises(SystemExit) as stopped:
+                main([*command, "--namespace", bad])
+            assert stopped.value.code == 2
+            assert f"{bad!r} is not a ROS namespace" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()

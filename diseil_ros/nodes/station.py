@@ -351,8 +351,8 @@ class Station:
 
 
 def run_station(port: int, token: str, host: str = "127.0.0.1", teacher: str = "person",
-                rate_hz: float = CONTROL_RATE_HZ) -> None:
-    """Serve the station until Ctrl-C (``diseil teach``)."""
+                rate_hz: float = CONTROL_RATE_HZ, namespace: str = "/") -> None:
+    """Serve the station until Ctrl-C (``diseil teach``); ``namespace``: the station's."""
     import uvicorn
 
     from diseil_ros.nodes.lifecycle import spinning_node
@@ -363,7 +363,8 @@ def run_station(port: int, token: str, host: str = "127.0.0.1", teacher: str = "
     # Mesa's software renderer (no GPU): one thread renders a frame faster on a busy
     # machine than several contending with the simulator
     os.environ.setdefault("LP_NUM_THREADS", "1")
-    with spinning_node("station") as node:
+    args = None if namespace == "/" else ["station", "--ros-args", "-r", f"__ns:={namespace}"]
+    with spinning_node("station", args) as node:
         station = Station(node, teacher, rate_hz)
         hub = Hub(station.snapshot, station.handle)
         station.push = hub.push

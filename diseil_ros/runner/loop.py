@@ -11,7 +11,6 @@ from __future__ import annotations
 import copy
 import hashlib
 import platform
-import sys
 import time
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
@@ -29,6 +28,7 @@ from diseil_ros.core.records import (Checkpoint, Fairness, RoundRecord, RoundTim
                                      RunSummary, round_record, run_summary)
 from diseil_ros.core.types import Start
 from diseil_ros.runner.backend import Backend, Resume, RoundLost, TeacherAbsent
+from diseil_ros.runner.progress import PhaseClock, progress_bar
 from diseil_ros.runner.seeds import SeedStreams
 
 
@@ -73,8 +73,8 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
     excluded = task.reserved_layouts()  # held-out and validation, whatever the limit
     heldout = task.heldout_configs()[:cfg.heldout_limit]
     run = _Run(cfg, SeedStreams(cfg.seed), make_method(cfg), new_memory(cfg))
-    bar = _progress(cfg, progress, 0 if resume is None else len(resume.rounds))
-    run.phase = lambda text: bar.set_postfix_str(text) if bar is not None else None
+    bar = progress_bar(cfg, progress, 0 if resume is None else len(resume.rounds))
+    run.phase = PhaseClock(bar)
 
     def sample_resets(n: int) -> np.ndarray:
         return task.sample_configs(run.streams.resets, n, exclude=excluded)
@@ -139,14 +139,14 @@ def _round_zero(cfg: RunConfig, backend: Backend[Any], run: _Run, heldout: np.nd
     t0 = time.perf_counter()
     run.dataset = []
     for i, c in enumerate(d0_configs):
-        run.phase(f"D0: the expert's demonstration {i + 1} of {len(d0_configs)}")
+        run.phase(f"D0: the expert's demonstration {i + 1} of {len(d0_configs)}", "demonstration")
         run.dataset.append(backend.demonstrate(0, Start(np.asarray(c, float))))
     expert_seconds = time.perf_counter() - t0
     run.cover(backend, run.dataset)
     t_shared = time.perf_counter()
-    run.phase(f"fitting the policy on D0 ({len(run.dataset)} demonstrations)")
+    run.phase(f"fitting the policy on D0 ({len(run.dataset)} demonstrations)", "fit")
     eta, fit_seconds = backend.fit(run.streams.policy_seed(0), run.dataset, new_dataset=True)
-    run.phase(f"held-out evaluation ({len(heldout)} starts)")
+    run.phase(f"held-out evaluation ({len(heldout)} starts)", "heldout")
     initial = backend.evaluate(0, heldout)
     initial_shared = time.perf_counter() - t_shared
     start = RunStart(
@@ -172,7 +172,7 @@ class _Run:
         self.dataset: list[Any] = []
         self.coverage = CoverageRecord()  # phi of every state D's demonstrations visited
         self.answered: dict[bytes, Any] = {}  # the expert's answers of a round run again
-        self.phase: Any = lambda text: None  # shows what the loop is doing (the progress bar)
+        self.phase: Any = PhaseClock(None)  # shows what the loop is doing (the progress bar)
 
     def cover(self, backend: Backend[Any], demos: list[Any]) -> None:
         """Add what ``demos`` demonstrate to the coverage record."""
@@ -228,22 +228,25 @@ class _Run:
 
     def _round(self, backend: Backend[Any], ctx: RoundContext, heldout: np.ndarray,
                step_cap: int | None) -> tuple[RoundRecord, Acquisition, Any, float] | None:
-        self.phase(f"round {ctx.round_index}: {self.cfg.method} screens and chooses a start")
+        self.phase(f"round {ctx.round_index}: {self.cfg.method} screens and chooses a start",
+                   "screening")
         acquisition = self.method.acquire(ctx)
         if acquisition is None:
             return None
         t_expert = time.perf_counter()
-        self.phase(f"round {ctx.round_index}: the expert demonstrates")
+        self.phase(f"round {ctx.round_index}: the expert demonstrates", "demonstration")
         demo = self._demonstrate(backend, ctx.round_index, acquisition, step_cap)
         goodness = backend.goodness(demo)
         expert_seconds = time.perf_counter() - t_expert
 
         t_shared = time.perf_counter()
-        self.phase(f"round {ctx.round_index}: refitting on {len(self.dataset) + 1} demonstrations")
+        self.phase(f"round {ctx.round_index}: refitting on {len(self.dataset) + 1} demonstrations",
+                   "fit")
         eta_after, fit_seconds = backend.fit(self.streams.policy_seed(ctx.round_index), [demo])
         self.dataset.append(demo)
         try:
-            self.phase(f"round {ctx.round_index}: held-out evaluation ({len(heldout)} starts)")
+            self.phase(f"round {ctx.round_index}: held-out evaluation ({len(heldout)} starts)",
+                       "heldout")
             success = backend.evaluate(ctx.round_index, heldout)
         except RoundLost:
             self.dataset.pop()
@@ -293,12 +296,3 @@ def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
     from diseil_ros.runner.in_process import InProcess
 
     return run_loop(cfg, InProcess(effective_config(cfg)), progress=progress).model_dump(mode="json")
-
-
-def _progress(cfg: RunConfig, enabled: bool, done: int = 0) -> Any:
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=cfg.budget, initial=done, desc=f"{cfg.task}/{cfg.obs}/{cfg.method} seed {cfg.seed}",
-                unit="demo", file=sys.stderr, leave=False)
