@@ -34,11 +34,14 @@ export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV"
 export PATH="$VENV/bin:$PATH"
 cd "$WS"
 log "colcon build (about 3 min)"
+SECONDS=0
 "$COLCON" build \
   --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" >"$WS/build.log" 2>&1 \
   || { tail -60 "$WS/build.log" >&2; exit 1; }
+log "built in ${SECONDS} s"
 
 log "colcon test: $TESTS"
+SECONDS=0
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( 180 + RANDOM % 40 ))}"
 "$COLCON" test --ctest-args -R "$TESTS" \
@@ -46,12 +49,14 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( 180 + RANDOM % 40 ))}"
 "$COLCON" test-result --verbose --test-result-base build/diseil_ros
 ran="$(find build/diseil_ros/test_results -name '*.xml' | wc -l)"
 [[ "$ran" -gt 0 ]] || { log "colcon test ran no test"; exit 1; }
+log "tested in ${SECONDS} s"
 
 # shellcheck disable=SC1091
 set +u; source install/setup.sh; set -u
 where="$(python -c 'import diseil_ros.nodes.coordinator as c; print(c.__file__)')"
 [[ "$where" == "$WS/install/"* ]] || { log "the sources came from $where, not the install"; exit 1; }
 log "the installed coordinator, budget 2 ($where)"
+SECONDS=0
 install/diseil_ros/lib/diseil_ros/coordinator --ros-args -p budget:=2 -p out:="$WS/run"
 python - "$WS/run/summary.json" <<'EOF'
 import json, sys
@@ -60,4 +65,4 @@ assert summary["demonstrations_used"] == 2, summary["demonstrations_used"]
 print(f"[colcon] installed run: SR {summary['initial_success_rate']:.3f} -> "
       f"{summary['final_success_rate']:.3f}", file=sys.stderr)
 EOF
-log "ok: $WS"
+log "ran in ${SECONDS} s; ok: $WS"

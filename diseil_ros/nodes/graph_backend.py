@@ -94,7 +94,9 @@ class GraphBackend:
         self.on_nodes_started = on_nodes_started
         self.task = make_task(cfg.task)
         self.stages: Stages = self
-        self.clients = {name: node.create_client(srv, service) for name, (srv, service) in {
+        # resolved names: a message that names a service says where it was looked for
+        self.clients = {name: node.create_client(srv, node.resolve_service_name(service))
+                        for name, (srv, service) in {
             "rollout": (Rollout, topics.ROLLOUT), "fit": (Fit, topics.FIT),
             "loss": (TrajectoryLoss, topics.TRAJECTORY_LOSS),
             "failures": (GetFailures, topics.GET_FAILURES),

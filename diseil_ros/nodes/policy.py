@@ -93,7 +93,7 @@ class PolicyNode(Node):
         if first_loss:
             if msg.purpose == topics.WATCHED and not wait_for_subscribers(
                     self.loss_pub, 1, LOSS_READER_TIMEOUT_S, self.context):
-                self.get_logger().error(f"no failure monitor matched to {topics.STEP_LOSS}; "
+                self.get_logger().error(f"no failure monitor matched to {self.loss_pub.topic_name}; "
                                         f"the losses of rollout {msg.rollout_id} are lost")
             self.loss_pub.publish(StepLossBatch(header=msg.header, rollout_id=msg.rollout_id,
                                                 step=msg.step, episode_ids=ids,

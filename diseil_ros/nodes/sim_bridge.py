@@ -113,7 +113,7 @@ class SimBridge(Node):
                                      self.context)
                 and wait_for_subscribers(self.event_pub, 1, self.step_timeout, self.context)):
             raise TimeoutError(
-                f"no failure monitor matched to {obs.topic_name} and {topics.EPISODE_EVENTS} "
+                f"no failure monitor matched to {obs.topic_name} and {self.event_pub.topic_name} "
                 f"within {self.step_timeout:.0f} s; the screening rollout would be lost")
 
     # services -------------------------------------------------------------------------

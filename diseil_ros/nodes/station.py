@@ -88,7 +88,8 @@ class Station:
         self.history: list[dict[str, Any]] = []
         self.status: dict[str, Any] = {}
         self.curve: dict[int, float] = {}
-        self.answer = node.create_client(AnswerTeacher, topics.TEACHER_ANSWER)
+        self.answer = node.create_client(AnswerTeacher,
+                                         node.resolve_service_name(topics.TEACHER_ANSWER))
         self.actions = node.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
         node.create_subscription(TeachingRequest, topics.TEACHER_REQUEST, self._on_request, LATCHED)
         node.create_subscription(ObservationBatch, topics.EXPERT_OBSERVATIONS, self._on_step,

@@ -131,7 +131,8 @@ def test_failure_monitor_drops_malformed_stream_messages_and_keeps_serving(graph
     node, children = graph
     events = node.create_publisher(EpisodeEvents, topics.EPISODE_EVENTS, STREAM_QOS)
     losses = node.create_publisher(StepLossBatch, topics.STEP_LOSS, STREAM_QOS)
-    assert wait_for_subscribers(events, 1, 30.0) and wait_for_subscribers(losses, 1, 30.0)
+    assert (wait_for_subscribers(events, 1, 30.0, node.context)
+            and wait_for_subscribers(losses, 1, 30.0, node.context))
     events.publish(EpisodeEvents(rollout_id=7, event=EpisodeEvents.END, purpose=topics.WATCHED,
                                  episode_ids=[0, 1], config_length=10, configs=[0.0] * 10,
                                  success=[False], lengths=[3, 3]))
@@ -141,8 +142,8 @@ def test_failure_monitor_drops_malformed_stream_messages_and_keeps_serving(graph
                                            episode_ids=[0, 1], timeout_s=0.5), 30)
     assert not res.ok and "incomplete" in res.message
     assert children.dead() is None
-    wanted = [f"dropped a malformed message on {t}" for t in (topics.EPISODE_EVENTS,
-                                                                topics.STEP_LOSS)]
+    wanted = [f"dropped a malformed message on /{t}" for t in (topics.EPISODE_EVENTS,
+                                                                 topics.STEP_LOSS)]
     log_file, deadline = children.log_dir / "failure_monitor.log", time.monotonic() + 10
     while not all(w in log_file.read_text() for w in wanted) and time.monotonic() < deadline:
         time.sleep(0.1)
