@@ -237,7 +237,8 @@ def _run(args: argparse.Namespace) -> int:
     else:
         from diseil_ros.nodes.coordinator import run_graph
 
-        summary = run_graph(cfg, out, attach=args.attach, namespace=args.namespace or "/")
+        summary = run_graph(cfg, out, attach=args.attach, namespace=args.namespace or "/",
+                            progress=not args.no_progress)
     _print_result(summary, out)
     return 0
 
@@ -262,7 +263,7 @@ def _resume(args: argparse.Namespace) -> int:
         from diseil_ros.nodes.coordinator import run_graph
 
         summary = run_graph(cfg, out, attach=args.attach, resume=True,
-                            namespace=args.namespace or namespace)
+                            namespace=args.namespace or namespace, progress=not args.no_progress)
     _print_result(summary, out)
     return 0
 

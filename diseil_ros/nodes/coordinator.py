@@ -53,14 +53,15 @@ def pick_domain_id() -> None:
 def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | None = None,
               timeout: float = 120.0, startup_timeout: float = 60.0,
               args: list[str] | None = None, resume: bool = False,
-              namespace: str = "/") -> dict[str, Any]:
+              namespace: str = "/", progress: bool = False) -> dict[str, Any]:
     """Start (or attach to) the graph, run Algorithm 1 over it (``runner.loop``), write
     summary.json from the bags, and stop everything. With ``resume`` it continues the run
     in ``out`` after its last finished round (``cfg`` is then read from its bags).
 
     ``namespace``: the station's ROS namespace; the nodes it starts and its own node run in
     it (``-r __ns:=``), so stations in different namespaces share a ROS domain. ``args``
-    (the coordinator's command line) already name it when they are given."""
+    (the coordinator's command line) already name it when they are given. ``progress``:
+    the run's progress bar on stderr (``runner.progress``)."""
     out = Path(out)
     cfg, run_id, recorded = open_run_folder(out, cfg, run_id, resume)
     ros_environment()
@@ -101,7 +102,7 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
                 again = resumption(recorded, backend.resume(recorded))
             try:
                 with ending_recorded(manifest, lambda: backend.round_in_progress):
-                    run_loop(cfg, backend, run_id, resume=again)
+                    run_loop(cfg, backend, run_id, progress=progress, resume=again)
             finally:
                 manifest.write(children, backend.restarts.log)
             if children is not None:
@@ -193,7 +194,8 @@ def main(args: list[str] | None = None) -> int:
         summary = run_graph(cfg, out, attach=extra["attach"], run_id=extra["run_id"] or None,
                             timeout=extra["service_timeout_s"],
                             startup_timeout=extra["startup_timeout_s"], args=argv,
-                            resume=extra["resume"], namespace=extra["namespace"])
+                            resume=extra["resume"], namespace=extra["namespace"],
+                            progress=sys.stderr.isatty())
     except KeyboardInterrupt:
         print("coordinator: interrupted; every node was stopped", file=sys.stderr)
         return 130

@@ -5,6 +5,7 @@ screening pool, the expert's demonstration)."""
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from typing import Any
 
@@ -16,8 +17,23 @@ def progress_bar(cfg: RunConfig, enabled: bool, done: int = 0) -> Any:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=cfg.budget, initial=done, desc=f"{cfg.task}/{cfg.obs}/{cfg.method} seed {cfg.seed}",
-                unit="demo", file=sys.stderr, leave=False)
+    bar = tqdm(total=cfg.budget, initial=done, desc=f"{cfg.task}/{cfg.obs}/{cfg.method} seed {cfg.seed}",
+               unit="demo", file=sys.stderr, leave=False)
+    threading.Thread(target=_keep_fresh, args=(bar,), name="progress", daemon=True).start()
+    return bar
+
+
+def _keep_fresh(bar: Any, every_s: float = 1.0) -> None:
+    """Redraw ``bar`` every second until it is closed: tqdm redraws only on an update, and
+    a step (a held-out evaluation of a robot task) can take minutes, with the elapsed time
+    standing still meanwhile."""
+    while not bar.disable:
+        time.sleep(every_s)
+        try:
+            if not bar.disable:
+                bar.refresh()
+        except Exception:  # closed under the redraw
+            return
 
 
 class PhaseClock:

@@ -98,6 +98,9 @@ def test_a_step_budget_is_spent_exactly_through_the_graph(tmp_path, domain):
     result = run_cli(["run", "--budget", "11", "--seed", "0", "--out", str(out),
                       "--set", "budget_unit=expert_steps"], domain)
     assert result.returncode == 0, result.stderr[-3000:]
+    # the progress bar of a graph run names each step, with its last duration from round 2
+    assert "gridworld/state/diseil seed 0" in result.stderr
+    assert "round 2: refitting on" in result.stderr and "as the last one)" in result.stderr
     graph = json.loads((out / "summary.json").read_text())
     assert graph["budget_unit"] == "expert_steps" and graph["total_expert_steps"] == 11
     local = run_in_process(load_config(overrides={"budget": 11, "seed": 0,
