@@ -41,6 +41,9 @@ class PolicyConfig(_Strict):
                                 description="Adam weight decay")
     threads: int = Field(1, ge=1, le=64,
                          description="torch threads of a fit and of inference")
+    device: Literal["auto", "cpu", "cuda"] = Field(
+        "auto", description="where every policy and gate model runs: auto (CUDA when torch "
+                            "sees a device), cpu or cuda")
     augment_symmetries: bool = Field(
         True, description="train on every demonstration sample and its copies under the "
                            "task's symmetries (GridWorld: the 8 rotations and reflections "

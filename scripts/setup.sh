@@ -35,12 +35,19 @@ if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; the
   fi
 fi
 
+# DISEIL_TORCH_INDEX=https://download.pytorch.org/whl/cu128 (say) installs the same torch
+# version as a CUDA build from that index instead (policy.device: auto then finds the GPU).
 REQ_STAMP="$VENV/.diseil-requirements"
-req_hash="$(stamp_of requirements.txt)"
+req_hash="$(stamp_of requirements.txt)${DISEIL_TORCH_INDEX:+ torch from $DISEIL_TORCH_INDEX}"
 if [[ "$(cat "$REQ_STAMP" 2>/dev/null)" != "$req_hash" ]]; then
   # torch first and pinned on its own: a bare or ranged torch pulls a multi-GB CUDA build.
-  log "installing torch==2.13.0 (CPU wheel)"
-  pip_q install "torch==2.13.0"
+  if [[ -n "${DISEIL_TORCH_INDEX:-}" ]]; then
+    log "installing torch==2.13.0 from $DISEIL_TORCH_INDEX (a CUDA build)"
+    pip_q install "torch==2.13.0" --index-url "$DISEIL_TORCH_INDEX"
+  else
+    log "installing torch==2.13.0 (CPU wheel)"
+    pip_q install "torch==2.13.0"
+  fi
   log "installing pinned requirements"
   pip_q install -r requirements.txt
   pip_q install --no-deps "robosuite==1.5.2"

@@ -17,6 +17,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from diseil_ros.policies.device import to_numpy
+
 from diseil_ros.acquisition.watch import GateWatch, PolicySide
 from diseil_ros.acquisition.uncertainty import Ensemble, aux_seed, total_variation_spread
 from diseil_ros.config import RunConfig
@@ -42,7 +44,7 @@ class SafetyCritic:
         x, a = self.model.training_tensors(observations, actions)
         loss_fn = nn.BCEWithLogitsLoss()
         self.model.train_minibatches(
-            net, generator, (x, a, torch.as_tensor(y)),
+            net, generator, (x, a, torch.as_tensor(y).to(self.model.device)),
             lambda xb, ab, tb: loss_fn(net(xb).gather(1, ab[:, None]).squeeze(1), tb),
             self.model.config.train_steps)
         net.eval()
@@ -53,8 +55,8 @@ class SafetyCritic:
         if self.constant is not None:
             return np.full(len(actions), self.constant)
         logits = self.model.fitted_net()(self.model.tensor(observations))
-        picked = logits.gather(1, torch.as_tensor(actions, dtype=torch.long)[:, None]).squeeze(1)
-        return torch.sigmoid(picked).numpy()
+        chosen = torch.as_tensor(actions, dtype=torch.long).to(self.model.device)
+        return to_numpy(torch.sigmoid(logits.gather(1, chosen[:, None]).squeeze(1)))
 
 
 class ThriftyDAgger(GateWatch):

@@ -16,6 +16,7 @@ import torch
 from torch import nn
 
 from diseil_ros.config import PolicyConfig
+from diseil_ros.policies.device import resolve_device, to_numpy
 
 
 @dataclass(frozen=True)
@@ -54,14 +55,15 @@ class DiscretePolicy:
         # (observations, actions) -> the samples trained on (a task's symmetric copies);
         # the per-step loss and eta stay those of the demonstrations as taken
         self.augment: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None
+        self.device = resolve_device(config.device)
         torch.set_num_threads(config.threads)
 
     def build(self) -> nn.Module:
         raise NotImplementedError
 
     def tensor(self, observations: np.ndarray) -> torch.Tensor:
-        """Observations (B, *obs_shape) as the network's float32 input."""
-        return observation_tensor(observations, self.obs_shape)
+        """Observations (B, *obs_shape) as the network's float32 input, on its device."""
+        return observation_tensor(observations, self.obs_shape).to(self.device)
 
     def fit(self, observations: np.ndarray, actions: np.ndarray, seed: int) -> FitReport:
         import time
@@ -86,7 +88,7 @@ class DiscretePolicy:
         n = len(tensors[0])
         batch = self.batch_for(n)
         for _ in range(steps):
-            idx = torch.randint(0, n, (batch,), generator=generator)
+            idx = torch.randint(0, n, (batch,), generator=generator).to(self.device)
             optimizer.zero_grad(set_to_none=True)
             loss_of(*(t.index_select(0, idx) for t in tensors)).backward()
             optimizer.step()
@@ -94,7 +96,7 @@ class DiscretePolicy:
     def training_tensors(self, observations: np.ndarray, actions: np.ndarray
                          ) -> tuple[torch.Tensor, torch.Tensor]:
         x = self.tensor(observations)
-        y = torch.as_tensor(np.asarray(actions), dtype=torch.long)
+        y = torch.as_tensor(np.asarray(actions), dtype=torch.long).to(self.device)
         if len(x) != len(y) or len(x) == 0:
             raise ValueError(f"fit needs matching non-empty data, got {len(x)} obs, {len(y)} actions")
         return x, y
@@ -103,7 +105,7 @@ class DiscretePolicy:
         """A fresh network initialised from ``seed`` and the minibatch stream of that seed."""
         torch.manual_seed(seed)
         generator = torch.Generator().manual_seed(seed)
-        net = self.build()
+        net = self.build().to(self.device)
         return (with_dropout(net, self.dropout) if self.dropout else net), generator
 
     def optimizer(self, parameters) -> torch.optim.Optimizer:
@@ -133,7 +135,7 @@ class DiscretePolicy:
     @torch.no_grad()
     def log_probs(self, observations: np.ndarray) -> np.ndarray:
         net = self.fitted_net()
-        return torch.log_softmax(net(self.tensor(observations)), dim=-1).numpy()
+        return to_numpy(torch.log_softmax(net(self.tensor(observations)), dim=-1))
 
     def targets(self, actions: np.ndarray) -> np.ndarray:
         """What one trajectory's actions train this policy on: the actions themselves."""
@@ -158,7 +160,7 @@ class DiscretePolicy:
         torch.manual_seed(seed)
         net.train()  # dropout on
         try:
-            return np.stack([torch.softmax(net(x), dim=-1).numpy() for _ in range(samples)])
+            return np.stack([to_numpy(torch.softmax(net(x), dim=-1)) for _ in range(samples)])
         finally:
             net.eval()
 

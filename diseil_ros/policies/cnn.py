@@ -46,7 +46,7 @@ class CNNPolicy(DiscretePolicy):
     patch = 3
 
     def tensor(self, observations: np.ndarray) -> torch.Tensor:
-        images = observation_tensor(observations, self.obs_shape)
+        images = observation_tensor(observations, self.obs_shape).to(self.device)
         return cut_patches(images / 255.0, self.patch)
 
     def build(self) -> nn.Module:

@@ -26,6 +26,7 @@ from torch import nn
 
 from diseil_ros.config import DiffusionConfig
 from diseil_ros.policies.base import observation_tensor
+from diseil_ros.policies.device import resolve_device, to_numpy
 
 
 @dataclass(frozen=True)
@@ -106,7 +107,7 @@ class _NoiseNet(nn.Module):
 
     @staticmethod
     def sinusoid(t: torch.Tensor, dim: int = 32) -> torch.Tensor:
-        freqs = torch.exp(-math.log(1000.0) * torch.arange(dim // 2) / (dim // 2))
+        freqs = torch.exp(-math.log(1000.0) * torch.arange(dim // 2, device=t.device) / (dim // 2))
         angles = t.float()[:, None] * freqs[None, :]
         return torch.cat([angles.sin(), angles.cos()], dim=1)
 
@@ -121,23 +122,26 @@ class DiffusionPolicy:
     deterministic = False  # every rollout samples fresh noise from the fit's stream
 
     def __init__(self, obs_shape: tuple[int, ...], action_dim: int, config: DiffusionConfig,
-                 dropout: float = 0.0) -> None:
+                 dropout: float = 0.0, device: str = "auto") -> None:
+        """``device``: ``policy.device`` (``policies.device``); the noise is drawn on the
+        CPU and moved, so a CPU fit is the same whichever way the CPU was chosen."""
         self.obs_shape, self.action_dim, self.config = tuple(obs_shape), action_dim, config
         self.dropout = dropout
-        self.abar = cosine_alpha_bars(config.diffusion_steps)
+        self.device = resolve_device(device)
+        self.abar = cosine_alpha_bars(config.diffusion_steps).to(self.device)
         self.net: _NoiseNet | None = None
         self._noise = torch.Generator().manual_seed(0)  # reseeded by every fit
         torch.set_num_threads(config.threads)
 
     def _tensor(self, observations: np.ndarray) -> torch.Tensor:
-        return observation_tensor(observations, self.obs_shape)
+        return observation_tensor(observations, self.obs_shape).to(self.device)
 
     def _chunks(self, chunks: np.ndarray) -> torch.Tensor:
         y = torch.as_tensor(np.asarray(chunks), dtype=torch.float32)
         want = (self.config.chunk, self.action_dim)
         if y.ndim != 3 or tuple(y.shape[1:]) != want:
             raise ValueError(f"action chunks must be (B, {want[0]}, {want[1]}), got {tuple(y.shape)}")
-        return y
+        return y.to(self.device)
 
     def _require_fit(self) -> _NoiseNet:
         if self.net is None:
@@ -154,7 +158,8 @@ class DiffusionPolicy:
         torch.manual_seed(seed)
         generator = torch.Generator().manual_seed(seed)
         self._noise = torch.Generator().manual_seed(seed + 1)
-        self.net = _NoiseNet(self.obs_shape, cfg.chunk, self.action_dim, cfg.hidden, self.dropout)
+        self.net = _NoiseNet(self.obs_shape, cfg.chunk, self.action_dim, cfg.hidden,
+                             self.dropout).to(self.device)
         optimizer = torch.optim.AdamW(self.net.parameters(), lr=cfg.learning_rate,
                                       weight_decay=cfg.weight_decay)
         schedule = torch.optim.lr_scheduler.LambdaLR(
@@ -164,9 +169,9 @@ class DiffusionPolicy:
             self.net, multi_avg_fn=torch.optim.swa_utils.get_ema_multi_avg_fn(cfg.ema_decay))
         self.net.train()
         for _ in range(cfg.train_steps):
-            idx = torch.randint(0, len(x), (batch,), generator=generator)
-            t = torch.randint(0, cfg.diffusion_steps, (batch,), generator=generator)
-            eps = torch.randn(y[idx].shape, generator=generator)
+            idx = torch.randint(0, len(x), (batch,), generator=generator).to(self.device)
+            t = torch.randint(0, cfg.diffusion_steps, (batch,), generator=generator).to(self.device)
+            eps = torch.randn((batch, *y.shape[1:]), generator=generator).to(self.device)
             ab = self.abar[t][:, None, None]
             noisy = ab.sqrt() * y[idx] + (1 - ab).sqrt() * eps
             optimizer.zero_grad(set_to_none=True)
@@ -202,16 +207,18 @@ class DiffusionPolicy:
         cfg = self.config
         obs = self._tensor(observations)
         generator = self._noise if seed is None else torch.Generator().manual_seed(seed)
-        a = noise.clone() if noise is not None else \
-            torch.randn((len(obs), cfg.chunk, self.action_dim), generator=generator)
-        steps = torch.linspace(cfg.diffusion_steps - 1, 0, cfg.sampling_steps).round().long()
+        a = noise.clone().to(self.device) if noise is not None else \
+            torch.randn((len(obs), cfg.chunk, self.action_dim), generator=generator).to(self.device)
+        steps = torch.linspace(cfg.diffusion_steps - 1, 0, cfg.sampling_steps,
+                               device=self.device).round().long()
         for i, t in enumerate(steps):
             ab = self.abar[t]
             eps = net(a, t.repeat(len(obs)), obs)
             a0 = ((a - (1 - ab).sqrt() * eps) / ab.sqrt()).clamp(-1.0, 1.0)
-            ab_next = self.abar[steps[i + 1]] if i + 1 < len(steps) else torch.tensor(1.0)
+            ab_next = self.abar[steps[i + 1]] if i + 1 < len(steps) else \
+                torch.tensor(1.0, device=self.device)
             a = ab_next.sqrt() * a0 + (1 - ab_next).sqrt() * eps
-        return a.numpy()
+        return to_numpy(a)
 
     @torch.no_grad()
     def loss(self, observations: np.ndarray, chunks: np.ndarray) -> np.ndarray:
@@ -221,15 +228,16 @@ class DiffusionPolicy:
         obs, y = self._tensor(observations), self._chunks(chunks)
         generator = torch.Generator().manual_seed(cfg.loss_seed)
         k = torch.arange(cfg.loss_samples, dtype=torch.float64)
-        t = ((k + 0.5) * cfg.diffusion_steps / cfg.loss_samples).long()  # stratified over T
-        eps = torch.randn((cfg.loss_samples, cfg.chunk, self.action_dim), generator=generator)
-        total = torch.zeros(len(obs))
+        t = ((k + 0.5) * cfg.diffusion_steps / cfg.loss_samples).long().to(self.device)  # over T
+        eps = torch.randn((cfg.loss_samples, cfg.chunk, self.action_dim),
+                          generator=generator).to(self.device)
+        total = torch.zeros(len(obs), device=self.device)
         for s in range(cfg.loss_samples):
             ab = self.abar[t[s]]
             noisy = ab.sqrt() * y + (1 - ab).sqrt() * eps[s]
             pred = net(noisy, t[s].repeat(len(obs)), obs)
             total += ((pred - eps[s]) ** 2).mean(dim=(1, 2))
-        return (total / cfg.loss_samples).numpy()
+        return to_numpy(total / cfg.loss_samples)
 
     def predict(self, observations: np.ndarray, seed: int | None = None) -> np.ndarray:
         """The first action of a sampled chunk (B, A), without its loss (held-out runs)."""

@@ -34,7 +34,7 @@ def make_task_policy(task: Task, obs_kind: str, cfg: RunConfig, dropout: float =
     if task.action_kind == "continuous":
         from diseil_ros.policies.diffusion import DiffusionPolicy
 
-        return DiffusionPolicy(shape, task.action_dim, cfg.diffusion, dropout)
+        return DiffusionPolicy(shape, task.action_dim, cfg.diffusion, dropout, cfg.policy.device)
     policy = make_policy(obs_kind, shape, task.n_actions, cfg.policy, dropout)
     if cfg.policy.augment_symmetries:
         policy.augment = partial(task.symmetric_copies, kind=obs_kind)

@@ -77,7 +77,8 @@ def fit_stacked(members: Sequence[Policy], datasets: list[tuple[np.ndarray, np.n
     optimizer = first.optimizer(list(params.values()))
     k = len(members)
     for _ in range(config.steps_for(max(len(x) for x, _ in tensors))):
-        picks = [torch.randint(0, len(x), (batch,), generator=g) for (x, _), g in zip(tensors, generators)]
+        picks = [torch.randint(0, len(x), (batch,), generator=g).to(first.device)
+                 for (x, _), g in zip(tensors, generators)]
         xb = torch.stack([x.index_select(0, i) for (x, _), i in zip(tensors, picks)])
         yb = torch.stack([y.index_select(0, i) for (_, y), i in zip(tensors, picks)])
         optimizer.zero_grad(set_to_none=True)

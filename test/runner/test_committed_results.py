@@ -13,9 +13,11 @@ COMMITTED = {  # success curve, expert steps, cited episode per round
 }
 
 
-@pytest.mark.parametrize("obs", sorted(COMMITTED))
-def test_the_committed_decisions_reproduce(obs):
-    summary = run_in_process(load_config(overrides={"obs": obs, "seed": 0, "budget": 3}),
+@pytest.mark.parametrize("obs,device", [("state", "cpu"), ("image", "auto")])
+def test_the_committed_decisions_reproduce(obs, device):
+    """On this CPU machine, policy.device cpu and auto (which finds no CUDA) decide alike."""
+    summary = run_in_process(load_config(overrides={"obs": obs, "seed": 0, "budget": 3,
+                                                    "policy": {"device": device}}),
                              progress=False)
     curve, steps, cited = COMMITTED[obs]
     assert summary["success_curve"] == curve
