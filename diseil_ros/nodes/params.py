@@ -59,14 +59,7 @@ def declare_run_config(node: Any, prefixes: Iterable[str] = ("",),
         choices = literal_choices(info)
         if choices:
             descriptor.additional_constraints = "one of: " + ", ".join(choices)
-        lo, hi = _range(info)
-        if isinstance(default, bool) or lo is None or hi is None:
-            pass
-        elif isinstance(default, int):
-            descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
-        elif isinstance(default, float):
-            descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo),
-                                                                  to_value=float(hi), step=0.0)]
+        _set_range(descriptor, default, *_range(info))
         try:
             value = node.declare_parameter(name, default, descriptor,
                                            ignore_override=given is not None).value
@@ -75,6 +68,18 @@ def declare_run_config(node: Any, prefixes: Iterable[str] = ("",),
         if value is not None:
             values[name] = value
     return validate_config(unflatten(values), f"parameters of node {node.get_name()}")
+
+
+def _set_range(descriptor: ParameterDescriptor, default: Any, lo: float | None,
+               hi: float | None) -> None:
+    """The descriptor's integer or floating-point range for a number with both bounds."""
+    if isinstance(default, bool) or lo is None or hi is None:
+        return
+    if isinstance(default, int):
+        descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    elif isinstance(default, float):
+        descriptor.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                              to_value=float(hi), step=0.0)]
 
 
 def literal_choices(field_info: Any) -> list[str]:
@@ -136,14 +141,8 @@ def declare_node_parameters(node: Any, parameters: dict[str, NodeParameter],
     values = {}
     for name, spec in parameters.items():
         descriptor = ParameterDescriptor(description=spec.description, read_only=True)
-        if spec.range is not None and not isinstance(spec.default, bool):
-            lo, hi = spec.range
-            if isinstance(spec.default, int):
-                descriptor.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi),
-                                                         step=1)]
-            else:
-                descriptor.floating_point_range = [FloatingPointRange(
-                    from_value=float(lo), to_value=float(hi), step=0.0)]
+        if spec.range is not None:
+            _set_range(descriptor, spec.default, *spec.range)
         if given is not None and name in given:
             values[name] = node.declare_parameter(name, given[name], descriptor,
                                                   ignore_override=True).value
