@@ -221,8 +221,14 @@ class DiffusionPolicy:
         return to_numpy(a)
 
     @torch.no_grad()
-    def loss(self, observations: np.ndarray, chunks: np.ndarray) -> np.ndarray:
-        """Per-step denoising loss (B,) of given (observation, chunk) pairs, deterministic."""
+    def loss(self, observations: np.ndarray, chunks: np.ndarray,
+             batched: bool | None = None) -> np.ndarray:
+        """Per-step denoising loss (B,) of given (observation, chunk) pairs, deterministic.
+
+        ``batched`` (default: on a GPU) evaluates the ``loss_samples`` diffusion steps in
+        one forward pass of S * B rows instead of S passes of B: one launch instead of S on
+        a GPU. The CPU keeps the S passes, whose float sums the committed results were
+        computed with (a batch of another size may round differently)."""
         net = self._require_fit()
         cfg = self.config
         obs, y = self._tensor(observations), self._chunks(chunks)
@@ -231,6 +237,14 @@ class DiffusionPolicy:
         t = ((k + 0.5) * cfg.diffusion_steps / cfg.loss_samples).long().to(self.device)  # over T
         eps = torch.randn((cfg.loss_samples, cfg.chunk, self.action_dim),
                           generator=generator).to(self.device)
+        if self.device.type == "cuda" if batched is None else batched:
+            n, samples = len(obs), cfg.loss_samples
+            ab = self.abar[t].view(-1, 1, 1, 1)  # (S, 1, 1, 1)
+            noisy = ab.sqrt() * y.unsqueeze(0) + (1 - ab).sqrt() * eps.unsqueeze(1)  # (S, B, H, A)
+            pred = net(noisy.flatten(0, 1), t.repeat_interleave(n),
+                       obs.repeat((samples,) + (1,) * (obs.dim() - 1)))
+            terms = ((pred.view(samples, n, *y.shape[1:]) - eps.unsqueeze(1)) ** 2).mean(dim=(2, 3))
+            return to_numpy(terms.mean(dim=0))
         total = torch.zeros(len(obs), device=self.device)
         for s in range(cfg.loss_samples):
             ab = self.abar[t[s]]

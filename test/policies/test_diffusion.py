@@ -81,6 +81,21 @@ def test_per_step_loss_is_deterministic_and_flags_off_policy_actions(fitted):
     assert policy.loss(obs[:32], wrong).mean() > 2 * first.mean()
 
 
+def test_the_batched_per_step_loss_matches_the_step_by_step_one(fitted):
+    """One forward pass over the S diffusion steps (the GPU's path) gives the loss of S
+    passes (the CPU's, unchanged) up to float rounding; on the CPU the default is S passes."""
+    policy, obs, chunks, _ = fitted
+    looped = policy.loss(obs[:32], chunks[:32])
+    np.testing.assert_array_equal(looped, policy.loss(obs[:32], chunks[:32], batched=False))
+    np.testing.assert_allclose(policy.loss(obs[:32], chunks[:32], batched=True), looped,
+                               rtol=1e-5, atol=1e-7)
+    images = np.random.default_rng(1).integers(0, 255, (6, 3, 84, 84), dtype=np.uint8)
+    cnn = DiffusionPolicy((3, 84, 84), 2, SMALL.model_copy(update={"train_steps": 3}))
+    cnn.fit(images, chunks[:6], seed=1)
+    np.testing.assert_allclose(cnn.loss(images, chunks[:6], batched=True),
+                               cnn.loss(images, chunks[:6]), rtol=1e-5, atol=1e-7)
+
+
 def test_shapes_are_checked_and_images_are_encoded():
     policy = DiffusionPolicy((3, 84, 84), 7, SMALL.model_copy(update={"train_steps": 3}))
     with pytest.raises(RuntimeError, match="not been fitted"):
