@@ -24,14 +24,18 @@ pip_q() {
 
 stamp_of() { sha256sum "$@" | sha256sum | cut -d' ' -f1; }
 
-# The teacher station's browser test drives Debian's chromium through its driver.
-if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
+# The teacher station's browser test drives Debian's chromium through its driver; the
+# two-host graph and Ray cluster tests build network namespaces with iproute2's `ip`.
+if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null \
+    || ! command -v ip >/dev/null; then
   if [[ "$(id -u)" -eq 0 ]]; then
-    log "installing chromium and chromium-driver (about 1 min)"
+    log "installing chromium, chromium-driver and iproute2 (about 1 min)"
     apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver iproute2 \
+      >/dev/null
   else
-    log "not root: install chromium and chromium-driver (apt) for the station's browser test"
+    log "not root: install chromium, chromium-driver and iproute2 (apt) for the browser, " \
+        "two-host and Ray tests"
   fi
 fi
 

@@ -1,10 +1,11 @@
 """The benchmark harness: a grid of task x obs x method x seed x budget, run in parallel
-processes, resumable (a run whose summary.json exists is skipped), then aggregated.
+processes or as Ray tasks on a cluster (``bench_ray``), resumable (a run whose
+summary.json exists is skipped), then aggregated.
 
 With ``graph`` every job runs through the node graph (``nodes.coordinator.run_graph``), in
 a fresh process of its own (so the coordinator can fork its nodes before it loads ROS), on
-a ROS domain no other running job of this bench holds; the summaries aggregate exactly
-like in-process ones."""
+a ROS domain no other run on its host holds (``nodes.domains``); the summaries aggregate
+exactly like in-process ones."""
 from __future__ import annotations
 
 import json
@@ -35,20 +36,29 @@ class Job:
         return f"{self.task}-{self.obs}-{self.method}-B{self.budget}-s{self.seed}"
 
 
+# the harness's own tests (DISEIL_BENCH_TINY=1): small and fast
+TINY_OVERRIDES: dict[str, Any] = {"rollouts_per_round": 12, "d0_size": 10,
+                                  "policy": {"train_steps": 40}}
+
+
+def job_overrides(overrides: dict[str, Any] | None) -> dict[str, Any]:
+    """The config values every job of this bench takes, as the driver sends them."""
+    return {**(overrides or {}), **(TINY_OVERRIDES if os.environ.get("DISEIL_BENCH_TINY") else {})}
+
+
 def _run(job: Job, runs_dir: str, settings: dict[str, Any] | None = None,
-         domains: Any = None) -> tuple[str, float]:
-    """One job; ``domains`` (a queue of free ROS domain ids) runs it through the graph."""
+         graph: bool = False) -> tuple[str, float]:
+    """One job, in this process or (``graph``) through the node graph; a graph job must
+    run in a process of its own (the coordinator forks its nodes before it loads ROS)."""
     from diseil_ros.config import load_config
     from diseil_ros.runner.summary import write_summary
 
     start = time.perf_counter()
     overrides: dict[str, Any] = {**(settings or {}), "obs": job.obs, "method": job.method,
                                  "seed": job.seed, "budget": job.budget}
-    if os.environ.get("DISEIL_BENCH_TINY"):  # the harness's own tests: small and fast
-        overrides.update(rollouts_per_round=12, d0_size=10, policy={"train_steps": 40})
     cfg = load_config(task=job.task, overrides=overrides)
     out = Path(runs_dir) / job.name
-    if domains is None:
+    if not graph:
         from diseil_ros.runner.loop import run_in_process
 
         write_summary(run_in_process(cfg, progress=False), out)
@@ -58,19 +68,10 @@ def _run(job: Job, runs_dir: str, settings: dict[str, Any] | None = None,
         from diseil_ros.nodes.coordinator import run_graph
 
         shutil.rmtree(out, ignore_errors=True)  # an unfinished earlier try of this job
-        domain = domains.get()
-        os.environ["ROS_DOMAIN_ID"] = str(domain)
-        try:
-            run_graph(cfg, out)  # writes out/summary.json from the bags
-        finally:
-            domains.put(domain)
+        # the coordinator takes a ROS domain no other run on this host holds (nodes.domains)
+        os.environ.pop("ROS_DOMAIN_ID", None)
+        run_graph(cfg, out)  # writes out/summary.json from the bags
     return job.name, time.perf_counter() - start
-
-
-def first_domain(workers: int) -> int:
-    """The first of ``workers`` ROS domains for a graph bench, chosen from this process id
-    so that two benches on one machine are unlikely to share one (ids stay <= 232)."""
-    return 20 + (os.getpid() * 7) % (200 - workers)
 
 
 def grid(tasks, obs, methods, seeds: int, budgets) -> list[Job]:
@@ -80,11 +81,15 @@ def grid(tasks, obs, methods, seeds: int, budgets) -> list[Job]:
 
 def run_bench(jobs: list[Job], out: Path, workers: int = 2,
               overrides: dict[str, Any] | None = None, aggregate_only: bool = False,
-              graph: bool = False) -> dict[str, Any]:
+              graph: bool = False, ray: str | None = None, ray_cpus: float = 1.0,
+              ray_gpus: float = 0.0) -> dict[str, Any]:
     """Run what is not done yet (``overrides``: config values every run takes), then
     aggregate everything in ``jobs``; with ``aggregate_only``, run nothing and aggregate
     the finished ones (a partial grid, e.g. while the rest runs elsewhere); with ``graph``,
-    run each job through the node graph."""
+    run each job through the node graph. ``ray`` (a cluster address, or 'auto'): run the
+    jobs as Ray tasks holding ``ray_cpus`` CPUs and ``ray_gpus`` GPUs each
+    (``analysis.bench_ray``) instead of on ``workers`` local processes. A job that fails
+    does not stop the others; the bench then says which failed and aggregates nothing."""
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     todo = [j for j in jobs if not (runs_dir / j.name / "summary.json").exists()]
@@ -92,26 +97,41 @@ def run_bench(jobs: list[Job], out: Path, workers: int = 2,
         print(f"bench: aggregating {len(jobs) - len(todo)} finished runs; not run: "
               f"{', '.join(j.name for j in todo) or 'none'}", file=sys.stderr, flush=True)
         jobs, todo = [j for j in jobs if j not in todo], []
+    where = f"Ray ({ray})" if ray else f"{workers} processes"
     print(f"bench: {len(jobs)} runs, {len(jobs) - len(todo)} already done, {len(todo)} to run "
-          f"on {workers} processes", file=sys.stderr, flush=True)
+          f"on {where}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
-    if todo:
-        pool_args: dict[str, Any] = {}
-        domains = None
-        if graph:
-            context = multiprocessing.get_context("spawn")
-            domains = context.Manager().Queue()
-            for i in range(workers):
-                domains.put(first_domain(workers) + i)
-            pool_args = {"mp_context": context, "max_tasks_per_child": 1}
+    failed: list[str] = []
+    if todo and ray:
+        from diseil_ros.analysis.bench_ray import run_on_ray
+
+        failed = run_on_ray(todo, runs_dir, job_overrides(overrides), graph, ray, ray_cpus,
+                            ray_gpus)
+    elif todo:
+        # a graph job needs a fresh process: the coordinator forks its nodes before ROS loads
+        pool_args: dict[str, Any] = {"mp_context": multiprocessing.get_context("spawn"),
+                                     "max_tasks_per_child": 1} if graph else {}
         with ProcessPoolExecutor(workers, **pool_args) as pool:
-            futures = [pool.submit(_run, j, str(runs_dir), overrides, domains) for j in todo]
+            futures = {pool.submit(_run, j, str(runs_dir), job_overrides(overrides), graph): j
+                       for j in todo}
             for done, future in enumerate(as_completed(futures), start=1):
-                name, seconds = future.result()
+                try:
+                    name, seconds = future.result()
+                except Exception as err:
+                    failed.append(futures[future].name)
+                    print(f"bench: [{done}/{len(todo)}] {futures[future].name} FAILED: "
+                          f"{type(err).__name__}: {err}", file=sys.stderr, flush=True)
+                    continue
                 elapsed = time.perf_counter() - t0
                 eta = elapsed / done * (len(todo) - done)
                 print(f"bench: [{done}/{len(todo)}] {name} {seconds:.1f} s "
                       f"(elapsed {elapsed:.0f} s, about {eta:.0f} s left)", file=sys.stderr, flush=True)
+    if failed:
+        raise RuntimeError(f"{len(failed)} of {len(todo)} runs failed ({', '.join(failed)}); "
+                           "the others are saved, and the same command runs only what is "
+                           "not done")
+    print(f"bench: {len(todo)} runs in {time.perf_counter() - t0:.1f} s", file=sys.stderr,
+          flush=True)
     summaries = [json.loads((runs_dir / j.name / "summary.json").read_text()) for j in jobs]
     results = aggregate(summaries)
     (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
