@@ -149,6 +149,15 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--graph", action="store_true",
                        help="run every job through the ROS 2 node graph (one domain per "
                             "running job) instead of in process")
+    bench.add_argument("--ray", metavar="ADDRESS", default=None,
+                       help="run each job as a Ray task on the cluster at ADDRESS (host:port "
+                            "of its head, or 'auto': the cluster this machine is in) instead "
+                            "of on --jobs local processes; every node needs diseil_ros")
+    bench.add_argument("--ray-cpus", type=float, default=None,
+                       help="CPUs each Ray job holds (default 1, or 2 with --graph)")
+    bench.add_argument("--ray-gpus", type=float, default=0.0,
+                       help="GPUs each Ray job holds, e.g. 0.25 to share one GPU among four "
+                            "jobs (default 0: the job sees no GPU)")
     bench.add_argument("--aggregate-only", action="store_true",
                        help="run nothing; aggregate the runs of the grid that have finished")
     bench.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
@@ -210,6 +219,13 @@ def _parser() -> argparse.ArgumentParser:
                        help="comma-separated prefix sizes")
     sweep.add_argument("--jobs", type=int, default=1, help="seeds swept at once, one process each")
     sweep.add_argument("--out", type=Path, default=None, help="also write the sweep as JSON")
+
+    profile = sub.add_parser("dds-profile", help="the Fast DDS profile for this host of a node "
+                                                 "graph split across hosts (README, Across hosts)")
+    profile.add_argument("--host", required=True, help="this host's IPv4 address")
+    profile.add_argument("--hosts", type=csv(str), required=True,
+                         help="comma-separated IPv4 addresses of every host of the graph")
+    profile.add_argument("--out", type=Path, default=None, help="write it here (default: print)")
     return parser
 
 
@@ -330,6 +346,19 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _dds_profile(args: argparse.Namespace) -> int:
+    from diseil_ros.nodes.dds_profile import hosts_profile
+
+    text = hosts_profile(args.host, args.hosts)
+    if args.out is None:
+        print(text, end="")
+    else:
+        args.out.write_text(text)
+        print(f"export FASTRTPS_DEFAULT_PROFILES_FILE={args.out.resolve()} "
+              "ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT ROS_DOMAIN_ID=<one id on every host>")
+    return 0
+
+
 def _report(args: argparse.Namespace) -> int:
     folder = args.folder
     if (folder / "results.json").is_file():
@@ -375,8 +404,10 @@ def _bench(args: argparse.Namespace) -> int:
     methods = {t: named(t) for t in args.task}
     jobs = [job for t in args.task
             for job in grid([t], args.obs, methods[t], args.seeds, args.budget)]
+    ray_cpus = args.ray_cpus if args.ray_cpus is not None else 2.0 if args.graph else 1.0
     run_bench(jobs, args.out, workers=args.jobs, overrides=_settings(args),
-              aggregate_only=args.aggregate_only, graph=args.graph)
+              aggregate_only=args.aggregate_only, graph=args.graph, ray=args.ray,
+              ray_cpus=ray_cpus, ray_gpus=args.ray_gpus)
     print(args.out / "table.md")
     return 0
 
@@ -385,7 +416,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay, "bench": _bench,
                 "expert-eval": _expert_eval, "teach": _teach, "render": _render,
-                "report": _report}
+                "report": _report, "dds-profile": _dds_profile}
     try:
         return commands[args.command](args)
     except KeyboardInterrupt:
