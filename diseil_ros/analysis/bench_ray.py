@@ -1,10 +1,11 @@
 """The bench's jobs as Ray tasks, for a grid larger than one machine (``diseil bench --ray``).
 
-Each job is one Ray task that declares what it holds (``num_cpus``, ``num_gpus``) and gets
-a fresh worker process (``max_calls=1``), as a process-pool job gets a fresh process. A
-task runs its job into a scratch folder on whichever node runs it and returns the folder
-packed; the driver unpacks it under ``runs/`` (summary.json last, so a job counts as done
-only once all of it is there). The nodes need no shared file system, only diseil_ros
+Each job is one Ray task that declares what it holds (``num_cpus``, ``num_gpus``). Its
+worker process goes on to another job of the bench when it is done, as a process-pool
+worker does (a fresh worker per job re-imports torch and the tasks). A task runs its job
+into a scratch folder on whichever node runs it and returns the folder packed; the driver
+unpacks it under ``runs/`` (summary.json last, so a job counts as done only once all of it
+is there). The nodes need no shared file system, only diseil_ros
 installed at the same commit. A job that fails is reported and the others go on; running
 the same command again runs only what is not done.
 
@@ -103,7 +104,7 @@ def run_on_ray(todo: list[Any], runs_dir: Path, overrides: dict[str, Any] | None
                 gpus > max((n["Resources"].get("GPU", 0) for n in nodes), default=0):
             raise ConfigError(f"no node of the Ray cluster has {cpus:g} CPUs and {gpus:g} GPUs "
                               "free for one job: lower --ray-cpus / --ray-gpus")
-        task = ray.remote(num_cpus=cpus, num_gpus=gpus, max_calls=1, max_retries=0)(run_job)
+        task = ray.remote(num_cpus=cpus, num_gpus=gpus, max_retries=0)(run_job)
         pending = {task.remote(job, overrides, graph, gpus): job for job in todo}
         failed: list[str] = []
         t0 = time.perf_counter()
