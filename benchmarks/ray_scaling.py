@@ -68,11 +68,13 @@ def figure(rows: list[dict[str, Any]], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 3.2))
-    labels = [f"{r['engine']}\n{r['workers']} {'node' if r['engine'] == 'Ray' else 'process'}"
-              f"{'s' if r['workers'] > 1 else ''}" for r in rows]
+    units = {"Ray": ("node", "nodes"), "process pool": ("process", "processes")}
+    labels = [f"{r['engine']}\n{r['workers']} {units[r['engine']][r['workers'] > 1]}"
+              for r in rows]
     bars = ax.bar(labels, [r["wall_seconds"] for r in rows],
                   color=["#9aa5b1" if r["engine"] != "Ray" else "#2f6fb0" for r in rows])
     ax.bar_label(bars, fmt="%.0f s")
+    ax.set_ylim(0, 1.15 * max(r["wall_seconds"] for r in rows))
     ax.set_ylabel("bench wall time (s)")
     ax.set_title("8-job GridWorld grid (4 methods x 2 seeds, B = 10), one CPU per worker",
                  fontsize=9)
@@ -83,7 +85,13 @@ def figure(rows: list[dict[str, Any]], path: Path) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("results/ray_scaling"))
+    parser.add_argument("--figure-only", action="store_true",
+                        help="redraw OUT.png from OUT.json, running nothing")
     args = parser.parse_args()
+    if args.figure_only:
+        figure(json.loads(args.out.with_suffix(".json").read_text())["rows"],
+               args.out.with_suffix(".png"))
+        return
     rows: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as scratch:
         for processes in (1, 2):
