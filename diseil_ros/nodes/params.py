@@ -59,7 +59,8 @@ def declare_run_config(node: Any, prefixes: Iterable[str] = ("",),
         choices = literal_choices(info)
         if choices:
             descriptor.additional_constraints = "one of: " + ", ".join(choices)
-        _set_range(descriptor, default, *_range(info))
+        # an unset optional integer takes the integer range of its bounds all the same
+        _set_range(descriptor, 0 if name in optional else default, *_range(info))
         try:
             value = node.declare_parameter(name, default, descriptor,
                                            ignore_override=given is not None).value

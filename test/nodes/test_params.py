@@ -76,6 +76,7 @@ def test_every_run_parameter_describes_itself_and_refuses_changes(domain):
     assert descriptors["budget_unit"]["choices"] == ("one of: demonstrations, expert_steps, "
                                                      "teacher_seconds")
     assert descriptors["flag.eta_quantile"]["range"] and descriptors["budget"]["range"]
+    assert descriptors["partition.fixed_k"]["range"]  # unset, and still bounded 2..100
     assert not out["refused"]["successful"] and "read-only" in out["refused"]["reason"]
     assert out["budget"] == RunConfig().budget
     from diseil_ros.nodes import params
