@@ -155,6 +155,11 @@ def test_any_request_is_answered_and_the_node_lives(clients, name):
     def fuzz(request):
         if request == srv.Request():
             return  # the all-empty request is the connection probe
+        wait = getattr(request, "timeout_s", None)
+        if wait is not None and (wait == 0 or 0.2 < wait <= 86_400):
+            # a valid wait is waited out in full (0: the node's default, 10 s); a short one
+            # keeps each request quick; invalid waits (< 0, nan, inf, > a day) stay fuzzed
+            request.timeout_s = 0.2
         _ask(clients, name, request)
 
     fuzz()
