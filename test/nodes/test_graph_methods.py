@@ -1,6 +1,7 @@
-"""Every registered method that needs no model server runs through the node graph and makes
-the decisions it makes in process (GridWorld state, seed 0, B = 3), via ``diseil bench
---graph``: one fresh coordinator process and one ROS domain per running job."""
+"""Every registered method that needs no model server (of the four fixed-k knockouts, one)
+runs through the node graph and makes the decisions it makes in process (GridWorld state,
+seed 0, B = 3), via ``diseil bench --graph``: one fresh coordinator process and one ROS
+domain per running job."""
 import json
 
 import pytest
@@ -13,7 +14,8 @@ from diseil_ros.runner.loop import run_in_process
 
 from .conftest import our_node_processes, run_cli
 
-METHODS = methods_for("gridworld")
+# a11-k3 stands for the four fixed-k knockouts: k is a value of one code path
+METHODS = [m for m in methods_for("gridworld") if m not in ("a11-k2", "a11-k4", "a11-k5")]
 BUDGET = 3
 
 
