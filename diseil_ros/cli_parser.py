@@ -102,9 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="run each job as a Ray task on the cluster at ADDRESS (host:port "
                             "of its head, or 'auto': the cluster this machine is in) instead "
                             "of on --jobs local processes; every node needs diseil_ros")
-    bench.add_argument("--ray-cpus", type=float, default=None,
+    bench.add_argument("--ray-cpus", type=float, default=None, metavar="N",
                        help="CPUs each Ray job holds (default 1, or 2 with --graph)")
-    bench.add_argument("--ray-gpus", type=float, default=0.0,
+    bench.add_argument("--ray-gpus", type=float, default=0.0, metavar="N",
                        help="GPUs each Ray job holds, e.g. 0.25 to share one GPU among four "
                             "jobs (default 0: the job sees no GPU)")
     bench.add_argument("--aggregate-only", action="store_true",
