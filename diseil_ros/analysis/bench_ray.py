@@ -100,10 +100,10 @@ def run_on_ray(todo: list[Any], runs_dir: Path, overrides: dict[str, Any] | None
         print(f"bench: Ray cluster at {address}: {len(nodes)} nodes, "
               f"{total.get('CPU', 0):g} CPUs, {total.get('GPU', 0):g} GPUs; each job holds "
               f"{cpus:g} CPUs and {gpus:g} GPUs", file=sys.stderr, flush=True)
-        if cpus > max((n["Resources"].get("CPU", 0) for n in nodes), default=0) or \
-                gpus > max((n["Resources"].get("GPU", 0) for n in nodes), default=0):
+        if not any(n["Resources"].get("CPU", 0) >= cpus and n["Resources"].get("GPU", 0) >= gpus
+                   for n in nodes):  # the job would wait for ever
             raise ConfigError(f"no node of the Ray cluster has {cpus:g} CPUs and {gpus:g} GPUs "
-                              "free for one job: lower --ray-cpus / --ray-gpus")
+                              "for one job: lower --ray-cpus / --ray-gpus")
         task = ray.remote(num_cpus=cpus, num_gpus=gpus, max_retries=0)(run_job)
         pending = {task.remote(job, overrides, graph, gpus): job for job in todo}
         failed: list[str] = []

@@ -48,6 +48,10 @@ def test_a_two_node_ray_cluster_runs_the_grid_as_the_process_pool_does(tmp_path,
             [sys.executable, "-m", "diseil_ros.cli", "bench", *GRID[:-2], "--seeds", "1",
              "--budget=1,-1", "--out", str(out), "--ray", HEAD]),
             env=tiny, capture_output=True, text=True, timeout=300)
+        no_gpu = subprocess.run(ray_namespace.command(
+            [sys.executable, "-m", "diseil_ros.cli", "bench", *GRID, "--seeds", "3", "--out",
+             str(out), "--ray", HEAD, "--ray-gpus", "1"]),
+            env=tiny, capture_output=True, text=True, timeout=300)
     assert "2 nodes, 2 CPUs, 0 GPUs" in bench.stderr, bench.stderr
     where = {line.split(" on ")[1].split(" (elapsed")[0] for line in bench.stderr.splitlines()
              if line.startswith("bench: [")}
@@ -64,3 +68,7 @@ def test_a_two_node_ray_cluster_runs_the_grid_as_the_process_pool_does(tmp_path,
         and "gridworld-state-a2-random-B-1-s0" in verdict, bad.stderr
     assert bad.stderr.count("FAILED: ") == 2 and "Traceback" not in bad.stderr, bad.stderr
     assert json.loads((out / "results.json").read_text()) == ray_results
+    # a job no node can hold is refused before anything is submitted
+    assert no_gpu.returncode == 2 and "no node of the Ray cluster has 1 CPUs and 1 GPUs" \
+        in no_gpu.stderr, no_gpu.stderr
+    assert not (out / "runs" / "gridworld-state-diseil-B1-s2").exists()
