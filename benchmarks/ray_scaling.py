@@ -24,7 +24,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the test helpers
 
 from test.netns import NetworkNamespace  # noqa: E402
-from test.ray_cluster import HEAD, ray_env, start_cluster  # noqa: E402
+from test.ray_cluster import HEAD, ray_env, start_cluster, without_wall_times  # noqa: E402
 
 # 4 methods x 2 seeds, the shipped GridWorld settings at B = 10
 GRID = ["--task", "gridworld", "--obs", "state",
@@ -53,12 +53,6 @@ def on_ray(nodes: int, out: Path) -> dict[str, Any]:
             return bench(ns.command(CLI + ["bench", *GRID, "--ray", HEAD]), out, ray_env())
     finally:
         ns.close()
-
-
-def without_wall_times(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: without_wall_times(v) for k, v in value.items() if k != "wall_seconds"}
-    return value
 
 
 def figure(rows: list[dict[str, Any]], path: Path) -> None:

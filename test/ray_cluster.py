@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from .netns import NetworkNamespace
 
@@ -51,3 +52,10 @@ def _wait_for_nodes(ns: NetworkNamespace, count: int, procs: list[subprocess.Pop
             return
         time.sleep(1)
     raise AssertionError(f"the Ray cluster did not reach {count} nodes in {timeout:.0f} s")
+
+
+def without_wall_times(value: Any) -> Any:
+    """A results.json without its wall times: what two engines running one grid share."""
+    if isinstance(value, dict):
+        return {k: without_wall_times(v) for k, v in value.items() if k != "wall_seconds"}
+    return value

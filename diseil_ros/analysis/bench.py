@@ -74,6 +74,19 @@ def _run(job: Job, runs_dir: str, settings: dict[str, Any] | None = None,
     return job.name, time.perf_counter() - start
 
 
+def report_done(done: int, total: int, name: str, seconds: float, t0: float,
+                where: str = "") -> None:
+    """The progress line of a finished job (``where``: the node it ran on)."""
+    elapsed = time.perf_counter() - t0
+    eta = elapsed / done * (total - done)
+    print(f"bench: [{done}/{total}] {name} {seconds:.1f} s{f' on {where}' if where else ''} "
+          f"(elapsed {elapsed:.0f} s, about {eta:.0f} s left)", file=sys.stderr, flush=True)
+
+
+def report_failed(done: int, total: int, name: str, why: str) -> None:
+    print(f"bench: [{done}/{total}] {name} FAILED: {why}", file=sys.stderr, flush=True)
+
+
 def grid(tasks, obs, methods, seeds: int, budgets) -> list[Job]:
     return [Job(t, o, m, s, b) for t in tasks for o in obs for b in budgets for m in methods
             for s in range(seeds)]
@@ -111,21 +124,18 @@ def run_bench(jobs: list[Job], out: Path, workers: int = 2,
         # a graph job needs a fresh process: the coordinator forks its nodes before ROS loads
         pool_args: dict[str, Any] = {"mp_context": multiprocessing.get_context("spawn"),
                                      "max_tasks_per_child": 1} if graph else {}
+        sent = job_overrides(overrides)
         with ProcessPoolExecutor(workers, **pool_args) as pool:
-            futures = {pool.submit(_run, j, str(runs_dir), job_overrides(overrides), graph): j
-                       for j in todo}
+            futures = {pool.submit(_run, j, str(runs_dir), sent, graph): j for j in todo}
             for done, future in enumerate(as_completed(futures), start=1):
                 try:
                     name, seconds = future.result()
                 except Exception as err:
                     failed.append(futures[future].name)
-                    print(f"bench: [{done}/{len(todo)}] {futures[future].name} FAILED: "
-                          f"{type(err).__name__}: {err}", file=sys.stderr, flush=True)
+                    report_failed(done, len(todo), futures[future].name,
+                                  f"{type(err).__name__}: {err}")
                     continue
-                elapsed = time.perf_counter() - t0
-                eta = elapsed / done * (len(todo) - done)
-                print(f"bench: [{done}/{len(todo)}] {name} {seconds:.1f} s "
-                      f"(elapsed {elapsed:.0f} s, about {eta:.0f} s left)", file=sys.stderr, flush=True)
+                report_done(done, len(todo), name, seconds, t0)
     if failed:
         raise RuntimeError(f"{len(failed)} of {len(todo)} runs failed ({', '.join(failed)}); "
                            "the others are saved, and the same command runs only what is "

@@ -87,6 +87,8 @@ def run_on_ray(todo: list[Any], runs_dir: Path, overrides: dict[str, Any] | None
                address: str, cpus: float, gpus: float) -> list[str]:
     """Run ``todo`` as Ray tasks on the cluster at ``address`` ('auto': the one this machine
     belongs to); returns the names of the jobs that failed, each reported as it failed."""
+    from diseil_ros.analysis.bench import report_done, report_failed
+
     ray = import_ray()
     if cpus <= 0 or gpus < 0:
         raise ConfigError(f"--ray-cpus must be > 0 and --ray-gpus >= 0, not {cpus} and {gpus}")
@@ -117,14 +119,10 @@ def run_on_ray(todo: list[Any], runs_dir: Path, overrides: dict[str, Any] | None
                 name, seconds, host, packed = ray.get(ready[0])
             except Exception as err:  # a job's own error, as Ray re-raises it
                 failed.append(job.name)
-                print(f"bench: [{done}/{len(todo)}] {job.name} FAILED: "
-                      f"{str(err).strip().splitlines()[-1]}", file=sys.stderr, flush=True)
+                report_failed(done, len(todo), job.name, str(err).strip().splitlines()[-1])
                 continue
             unpack(runs_dir, name, packed)
-            elapsed = time.perf_counter() - t0
-            print(f"bench: [{done}/{len(todo)}] {name} {seconds:.1f} s on {host} (elapsed "
-                  f"{elapsed:.0f} s, about {elapsed / done * len(pending):.0f} s left)",
-                  file=sys.stderr, flush=True)
+            report_done(done, len(todo), name, seconds, t0, where=host)
         return failed
     finally:
         ray.shutdown()

@@ -12,16 +12,10 @@ import pytest
 from diseil_ros.analysis.bench import Job, run_bench
 
 from ..netns import NetworkNamespace, skip_unless_root_with_ip
-from ..ray_cluster import HEAD, ray_env, start_cluster
+from ..ray_cluster import HEAD, ray_env, start_cluster, without_wall_times
 
 GRID = ["--task", "gridworld", "--obs", "state", "--methods", "diseil,a2-random",
         "--seeds", "2", "--budget", "1"]  # the 4 jobs of test_bench's grid
-
-
-def _without_wall_times(value):
-    if isinstance(value, dict):
-        return {k: _without_wall_times(v) for k, v in value.items() if k != "wall_seconds"}
-    return value
 
 
 @pytest.fixture
@@ -57,7 +51,7 @@ def test_a_two_node_ray_cluster_runs_the_grid_as_the_process_pool_does(tmp_path,
              if line.startswith("bench: [")}
     assert len(where) == 2, bench.stderr  # both nodes ran jobs
     ray_results = json.loads((out / "results.json").read_text())
-    assert _without_wall_times(ray_results) == _without_wall_times(pool)
+    assert without_wall_times(ray_results) == without_wall_times(pool)
     assert sorted(p.name for p in (out / "runs").iterdir()) == sorted(j.name for j in jobs)
     assert all((out / "runs" / j.name / "summary.json").is_file() for j in jobs)
     # a job that fails on its node is named, the done ones are not run again, nothing is lost
