@@ -215,6 +215,9 @@ class DiffusionPolicy:
             ab = self.abar[t]
             eps = net(a, t.repeat(len(obs)), obs)
             a0 = ((a - (1 - ab).sqrt() * eps) / ab.sqrt()).clamp(-1.0, 1.0)
+            # the noise that the clipped estimate implies, so that the step stays on the
+            # DDIM path through a0 (DDIM's clip_sample re-derives it the same way)
+            eps = (a - ab.sqrt() * a0) / (1 - ab).sqrt()
             ab_next = self.abar[steps[i + 1]] if i + 1 < len(steps) else \
                 torch.tensor(1.0, device=self.device)
             a = ab_next.sqrt() * a0 + (1 - ab_next).sqrt() * eps
