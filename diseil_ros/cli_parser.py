@@ -7,7 +7,7 @@ from pathlib import Path
 
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task", default="gridworld",
-                        help="gridworld, pusht, lift, door or wipe (default gridworld)")
+                        help="gridworld, pusht, pusht_full, lift, door or wipe (default gridworld)")
     parser.add_argument("--obs", choices=["state", "image"], default=None,
                         help="what the policy observes (default: the task config's)")
     parser.add_argument("--config", type=Path, default=None,
@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="run a grid of methods and seeds, then aggregate")
     csv = lambda cast: (lambda text: [cast(v) for v in text.split(",") if v])  # noqa: E731
     bench.add_argument("--task", type=csv(str), default=["gridworld"],
-                       help="comma-separated tasks: gridworld, pusht, lift, door, wipe "
+                       help="comma-separated tasks: gridworld, pusht, pusht_full, lift, door, wipe "
                             "(default gridworld)")
     bench.add_argument("--obs", type=csv(str), default=["state"],
                        help="comma-separated observations: state, image (default state)")
@@ -114,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "(repeatable; VALUE is read as YAML)")
 
     expert = sub.add_parser("expert-eval", help="success rate of the task's scripted expert")
-    expert.add_argument("--task", required=True, help="lift, door, wipe or pusht")
+    expert.add_argument("--task", required=True, help="lift, door, wipe, pusht or pusht_full")
     expert.add_argument("--episodes", type=int, default=100,
                         help="held-out starts (or takeovers) to try (default 100)")
     expert.add_argument("--takeover", action="store_true",

@@ -67,7 +67,7 @@ _METHODS: dict[str, Entry] = {
 # continuous forms (five diffusion policies per round) are not built yet
 _DISCRETE_ONLY = {"ensembledagger", "thriftydagger"}
 _NOT_FOR = {"gridworld": {"diffdagger"}, "lift": _DISCRETE_ONLY, "door": _DISCRETE_ONLY,
-            "wipe": _DISCRETE_ONLY, "pusht": _DISCRETE_ONLY}
+            "wipe": _DISCRETE_ONLY, "pusht": _DISCRETE_ONLY, "pusht_full": _DISCRETE_ONLY}
 _ONLY_FOR = {"stagger": {"gridworld"}}
 
 

@@ -73,7 +73,26 @@ class SymbolicChecker:
 
     def _check_box(self, values: np.ndarray) -> tuple[str, str] | None:
         named = dict(zip(self.fields, values))
-        return self._check_ranges(named) or self._check_reach(named) or self._check_clearance(named)
+        return (self._check_ranges(named) or self._check_reach(named)
+                or self._check_containment(named) or self._check_clearance(named))
+
+    def _check_containment(self, named: dict[str, float]) -> tuple[str, str] | None:
+        """Containment nodes: every vertex of a body made of ``polygons`` (its own frame),
+        posed at ``body_fields`` (x, y, angle), inside ``region`` ([[x_lo, x_hi], [y_lo, y_hi]])."""
+        for node in self.store.nodes_of("Containment"):
+            props = node.properties
+            bx, by, angle = (named[f] for f in props["body_fields"])
+            c, s = np.cos(angle), np.sin(angle)
+            vertices = np.concatenate([np.asarray(poly, float) for poly in props["polygons"]])
+            world = vertices @ np.array([[c, s], [-s, c]]) + np.array([bx, by])
+            (x_lo, x_hi), (y_lo, y_hi) = props["region"]
+            outside = np.maximum.reduce([x_lo - world[:, 0], world[:, 0] - x_hi,
+                                         y_lo - world[:, 1], world[:, 1] - y_hi])
+            if outside.max() > 0:
+                return ("workspace", f"the body at ({', '.join(props['body_fields'])}) = "
+                        f"({bx:.4g}, {by:.4g}, {angle:.3g}) reaches {outside.max():.1f} outside "
+                        f"[{x_lo:g}, {x_hi:g}] x [{y_lo:g}, {y_hi:g}] ({node.label})")
+        return None
 
     def _check_clearance(self, named: dict[str, float]) -> tuple[str, str] | None:
         """Clearance nodes: a point (``point_fields``) at least ``min_distance`` from a body

@@ -12,7 +12,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 NodeType = Literal[
     "Workspace", "Controller", "SuccessCondition", "Grid", "Agent", "Goal", "Obstacle",
-    "Object", "Robot", "Fixture", "Spawn", "Clearance",
+    "Object", "Robot", "Fixture", "Spawn", "Clearance", "Containment",
 ]
 
 

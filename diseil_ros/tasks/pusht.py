@@ -60,16 +60,18 @@ class PushTState(TaskState):
 
 
 class PushT(Task[PushTState]):
-    name = "pusht"
+    name = "pusht"  # or pusht_full: the store's task name, set per variant
     action_kind = "continuous"
     n_actions = 0
     observation_kinds = ("state", "image")
     action_dim = 2  # type: ignore[misc]
     state_observation_bound = 2.0
     teleop_kind = "pointer"  # the station's mouse sets the pusher's target
+    action_origin = (0, 1)  # the pusher's position, (p - 256) / 256 like the action
 
     def __init__(self, store: ConstraintStore, cameras: bool = False) -> None:
         super().__init__(store)
+        self.name = store.metadata.task
         succ = self.store.node("succ").properties
         self.horizon = int(succ["horizon"])
         self.success_coverage = float(succ["coverage"])
@@ -128,18 +130,34 @@ class PushT(Task[PushTState]):
     # configurations --------------------------------------------------------------------
     def sample_configs(self, rng: np.random.Generator, n: int,
                        exclude: set[tuple[float, ...]] | None = None) -> np.ndarray:
-        """n starts drawn uniformly from the store's workspace (rounded to 0.01 px / 1e-4
-        rad), each passing the store's checks (the pusher clear of the block) and none in
-        ``exclude``; a start that fails is drawn again."""
-        ranges = list(self.workspace().values())
+        """n starts from the variant's start distribution (rounded to 0.01 px / 1e-4 rad),
+        each passing the store's checks and none in ``exclude``; a start that fails is drawn
+        again. With a Spawn node (the paper's variant) that is its box, any angle and the
+        fixed pusher; without one, uniform over the store's workspace."""
         out = np.zeros((0, self.config_length))
         while len(out) < n:
-            draw = np.stack([rng.uniform(lo, hi, 2 * (n - len(out)) + 8) for lo, hi in ranges], 1)
+            draw = self._draw(rng, 2 * (n - len(out)) + 8)
             draw = np.round(draw * ROUNDING) / ROUNDING
             ok = [c for c in draw if self.checker.check(c) is None
                   and not (exclude and self.layout_key(c) in exclude)]
             out = np.concatenate([out, np.array(ok).reshape(-1, self.config_length)])
         return out[:n]
+
+    def _draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        spawns = self.store.nodes_of("Spawn")
+        if not spawns:
+            return np.stack([rng.uniform(lo, hi, n) for lo, hi in self.workspace().values()], 1)
+        props = spawns[0].properties
+        edges = np.asarray(props["centre_edges"], float)
+        centres = np.asarray(props["centre_corner"], float) + rng.uniform(0.0, 1.0, (n, 2)) @ edges
+        theta_lo, theta_hi = (float(v) for v in props["block_theta"])
+        theta = rng.uniform(theta_lo, theta_hi, n)
+        c, s = np.cos(theta), np.sin(theta)
+        ox, oy = props["centre_in_block"]
+        # the centre is (ox, oy) in the block's frame (to_world's rotation), so the origin is
+        origin = centres - np.stack([c * ox - s * oy, s * ox + c * oy], 1)
+        agent = np.broadcast_to(np.asarray(props["agent_start"], float), (n, 2))
+        return np.column_stack([origin, theta, agent])
 
     # the batched interface ---------------------------------------------------------------
     def reset(self, configs: np.ndarray) -> PushTState:

@@ -33,13 +33,21 @@ def _wipe(cameras: bool = False) -> Task:
 
 
 def _pusht(cameras: bool = False) -> Task:
+    """The paper's Push-T: ManiSkill3 PushT-v1's starts in gym-pusht's pixels."""
     from diseil_ros.tasks.pusht import PushT
 
     return PushT(load_store(config_dir() / "constraints" / "pusht.json"), cameras=cameras)
 
 
+def _pusht_full(cameras: bool = False) -> Task:
+    """Push-T from anywhere on the table: gym-pusht's own sampler, narrowed off the walls."""
+    from diseil_ros.tasks.pusht import PushT
+
+    return PushT(load_store(config_dir() / "constraints" / "pusht_full.json"), cameras=cameras)
+
+
 _TASKS: dict[str, Callable[..., Task]] = {"gridworld": _gridworld, "lift": _lift, "door": _door,
-                                          "wipe": _wipe, "pusht": _pusht}
+                                          "wipe": _wipe, "pusht": _pusht, "pusht_full": _pusht_full}
 
 
 def task_names() -> list[str]:
