@@ -85,6 +85,15 @@ class DiffusionConfig(_Strict):
                            description="fixes the loss's noise, so the loss is deterministic")
     threads: int = Field(1, ge=1, le=64,
                          description="torch threads of a fit and of inference")
+    prediction: Literal["epsilon", "sample"] = Field(
+        "epsilon", description="what the denoiser predicts: the noise (DDPM's epsilon) or the "
+                               "clean chunk (Diffusion Policy's prediction_type 'sample'); the "
+                               "training and per-step loss compare the same quantity")
+    relative_actions: bool = Field(False, description="predict the chunk relative to the "
+                                   "task's action origin in the state observation (Push-T: "
+                                   "the pusher's position); state observations only")
+    normalize_actions: bool = Field(False, description="min-max normalise each chunk step "
+                                    "and action dimension to [-1, 1] from the training data")
     ema_decay: float = Field(0.0, ge=0.0, lt=1.0,
                              description="exponential moving average of the weights the policy "
                                          "acts with (0: the last iterate; 0.995 measured no "
@@ -198,7 +207,7 @@ class TeacherConfig(_Strict):
 
 class RunConfig(_Strict):
     task: str = Field("gridworld",
-                      description="gridworld, pusht, lift, door or wipe")
+                      description="gridworld, pusht (the paper's starts), pusht_full, lift, door or wipe")
     obs: Literal["state", "image"] = Field("state",
                                            description="what the policy observes")
     method: str = Field("diseil",

@@ -3,7 +3,12 @@ DISEIL flags failures by and Diff-DAgger gates on.
 
 Shapes: observations (B, *obs_shape) -> an action chunk (B, H, A), H = ``chunk``. Training
 is DDPM (epsilon prediction, T = ``diffusion_steps``, squared-cosine schedule) on
-(observation, next-H-actions) pairs, the chunk padded with the episode's last action.
+(observation, next-H-actions) pairs, the chunk padded with the episode's last action. The
+denoiser works on the chunk as given, or (``relative_actions``) minus the task's action
+origin in the observation (Push-T's pusher position: the chunk becomes the pusher's coming
+displacements, a few pixels each, instead of absolute targets that differ mostly by where
+the pusher is), and (``normalize_actions``) min-max normalised per chunk step and action
+dimension from the training data, Diffusion Policy's normaliser.
 Rollouts sample with ``sampling_steps`` deterministic DDIM steps, batched over episodes,
 and execute the chunk's first action at every step (receding horizon). The per-step loss is
 the denoising loss of the executed (observation, chunk): the mean over ``loss_samples``
@@ -122,10 +127,19 @@ class DiffusionPolicy:
     deterministic = False  # every rollout samples fresh noise from the fit's stream
 
     def __init__(self, obs_shape: tuple[int, ...], action_dim: int, config: DiffusionConfig,
-                 dropout: float = 0.0, device: str = "auto") -> None:
+                 dropout: float = 0.0, device: str = "auto",
+                 action_origin: tuple[int, ...] | None = None) -> None:
         """``device``: ``policy.device`` (``policies.device``); the noise is drawn on the
-        CPU and moved, so a CPU fit is the same whichever way the CPU was chosen."""
+        CPU and moved, so a CPU fit is the same whichever way the CPU was chosen.
+        ``action_origin``: the observation entries (A of them) that actions are relative
+        to; the denoiser then works on chunk - origin (``relative_actions``)."""
         self.obs_shape, self.action_dim, self.config = tuple(obs_shape), action_dim, config
+        if action_origin is not None and len(action_origin) != action_dim:
+            raise ValueError(f"an action origin names {action_dim} observation entries, "
+                             f"got {action_origin}")
+        self.action_origin = None if action_origin is None else list(action_origin)
+        self._centre = torch.zeros(config.chunk, action_dim)  # (H, A): the data's mid-range
+        self._half_range = torch.ones(config.chunk, action_dim)  # and half its range
         self.dropout = dropout
         self.device = resolve_device(device)
         self.abar = cosine_alpha_bars(config.diffusion_steps).to(self.device)
@@ -143,6 +157,34 @@ class DiffusionPolicy:
             raise ValueError(f"action chunks must be (B, {want[0]}, {want[1]}), got {tuple(y.shape)}")
         return y.to(self.device)
 
+    def _origin(self, obs: torch.Tensor) -> torch.Tensor:
+        """(B, 1, A): what a chunk is relative to (zeros for absolute actions)."""
+        if self.action_origin is None:
+            return torch.zeros(len(obs), 1, self.action_dim, device=obs.device)
+        return obs[:, self.action_origin].unsqueeze(1)
+
+    def _encode(self, obs: torch.Tensor, chunks: torch.Tensor) -> torch.Tensor:
+        """Chunks in action units (B, H, A) -> the denoiser's space: relative to the origin,
+        then min-max normalised per chunk step and dimension (identity when both are off)."""
+        return (chunks - self._origin(obs) - self._centre) / self._half_range
+
+    def _decode(self, obs: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        return (z * self._half_range + self._centre + self._origin(obs)).clamp(-1.0, 1.0)
+
+    def _fit_normaliser(self, obs: torch.Tensor, chunks: torch.Tensor) -> None:
+        self._centre = torch.zeros(self.config.chunk, self.action_dim, device=self.device)
+        self._half_range = torch.ones_like(self._centre)
+        if self.config.normalize_actions:
+            relative = chunks - self._origin(obs)
+            low, high = relative.amin(dim=0), relative.amax(dim=0)
+            self._centre = (high + low) / 2
+            self._half_range = ((high - low) / 2).clamp_min(1e-3)  # a constant step stays finite
+
+    def _target(self, eps: torch.Tensor, chunks: torch.Tensor) -> torch.Tensor:
+        """What the denoiser is trained to output for noise ``eps`` on ``chunks`` (either
+        broadcasts against the denoiser's output)."""
+        return chunks if self.config.prediction == "sample" else eps
+
     def _require_fit(self) -> _NoiseNet:
         if self.net is None:
             raise RuntimeError("the policy has not been fitted")
@@ -158,6 +200,8 @@ class DiffusionPolicy:
         torch.manual_seed(seed)
         generator = torch.Generator().manual_seed(seed)
         self._noise = torch.Generator().manual_seed(seed + 1)
+        self._fit_normaliser(x, y)
+        y = self._encode(x, y)
         self.net = _NoiseNet(self.obs_shape, cfg.chunk, self.action_dim, cfg.hidden,
                              self.dropout).to(self.device)
         optimizer = torch.optim.AdamW(self.net.parameters(), lr=cfg.learning_rate,
@@ -175,7 +219,7 @@ class DiffusionPolicy:
             ab = self.abar[t][:, None, None]
             noisy = ab.sqrt() * y[idx] + (1 - ab).sqrt() * eps
             optimizer.zero_grad(set_to_none=True)
-            loss = ((self.net(noisy, t, x[idx]) - eps) ** 2).mean()
+            loss = ((self.net(noisy, t, x[idx]) - self._target(eps, y[idx])) ** 2).mean()
             loss.backward()
             optimizer.step()
             schedule.step()
@@ -213,15 +257,16 @@ class DiffusionPolicy:
                                device=self.device).round().long()
         for i, t in enumerate(steps):
             ab = self.abar[t]
-            eps = net(a, t.repeat(len(obs)), obs)
-            a0 = ((a - (1 - ab).sqrt() * eps) / ab.sqrt()).clamp(-1.0, 1.0)
+            out = net(a, t.repeat(len(obs)), obs)
+            a0 = out if cfg.prediction == "sample" else (a - (1 - ab).sqrt() * out) / ab.sqrt()
+            a0 = a0.clamp(-1.0, 1.0)
             # the noise that the clipped estimate implies, so that the step stays on the
             # DDIM path through a0 (DDIM's clip_sample re-derives it the same way)
             eps = (a - ab.sqrt() * a0) / (1 - ab).sqrt()
             ab_next = self.abar[steps[i + 1]] if i + 1 < len(steps) else \
                 torch.tensor(1.0, device=self.device)
             a = ab_next.sqrt() * a0 + (1 - ab_next).sqrt() * eps
-        return to_numpy(a)
+        return to_numpy(self._decode(obs, a))
 
     @torch.no_grad()
     def loss(self, observations: np.ndarray, chunks: np.ndarray,
@@ -234,7 +279,8 @@ class DiffusionPolicy:
         computed with (a batch of another size may round differently)."""
         net = self._require_fit()
         cfg = self.config
-        obs, y = self._tensor(observations), self._chunks(chunks)
+        obs = self._tensor(observations)
+        y = self._encode(obs, self._chunks(chunks))
         generator = torch.Generator().manual_seed(cfg.loss_seed)
         k = torch.arange(cfg.loss_samples, dtype=torch.float64)
         t = ((k + 0.5) * cfg.diffusion_steps / cfg.loss_samples).long().to(self.device)  # over T
@@ -246,14 +292,15 @@ class DiffusionPolicy:
             noisy = ab.sqrt() * y.unsqueeze(0) + (1 - ab).sqrt() * eps.unsqueeze(1)  # (S, B, H, A)
             pred = net(noisy.flatten(0, 1), t.repeat_interleave(n),
                        obs.repeat((samples,) + (1,) * (obs.dim() - 1)))
-            terms = ((pred.view(samples, n, *y.shape[1:]) - eps.unsqueeze(1)) ** 2).mean(dim=(2, 3))
+            target = self._target(eps.unsqueeze(1), y.unsqueeze(0))
+            terms = ((pred.view(samples, n, *y.shape[1:]) - target) ** 2).mean(dim=(2, 3))
             return to_numpy(terms.mean(dim=0))
         total = torch.zeros(len(obs), device=self.device)
         for s in range(cfg.loss_samples):
             ab = self.abar[t[s]]
             noisy = ab.sqrt() * y + (1 - ab).sqrt() * eps[s]
             pred = net(noisy, t[s].repeat(len(obs)), obs)
-            total += ((pred - eps[s]) ** 2).mean(dim=(1, 2))
+            total += ((pred - self._target(eps[s], y)) ** 2).mean(dim=(1, 2))
         return to_numpy(total / cfg.loss_samples)
 
     def predict(self, observations: np.ndarray, seed: int | None = None) -> np.ndarray:

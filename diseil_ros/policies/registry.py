@@ -34,7 +34,14 @@ def make_task_policy(task: Task, obs_kind: str, cfg: RunConfig, dropout: float =
     if task.action_kind == "continuous":
         from diseil_ros.policies.diffusion import DiffusionPolicy
 
-        return DiffusionPolicy(shape, task.action_dim, cfg.diffusion, dropout, cfg.policy.device)
+        origin = None
+        if cfg.diffusion.relative_actions and obs_kind == "state":
+            if task.action_origin is None:
+                raise ValueError(f"diffusion.relative_actions: {task.name}'s action is not a "
+                                 "position in its state observation")
+            origin = task.action_origin
+        return DiffusionPolicy(shape, task.action_dim, cfg.diffusion, dropout, cfg.policy.device,
+                               action_origin=origin)
     policy = make_policy(obs_kind, shape, task.n_actions, cfg.policy, dropout)
     if cfg.policy.augment_symmetries:
         policy.augment = partial(task.symmetric_copies, kind=obs_kind)

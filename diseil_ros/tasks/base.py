@@ -93,6 +93,11 @@ class Task(ABC, Generic[StateT]):
     """How a person at the station drives a continuous-action task: ``keys`` (held keys
     make end-effector deltas) or ``pointer`` (the mouse on the picture is the target)."""
 
+    action_origin: tuple[int, ...] | None = None
+    """The entries of the state observation that an action is a position relative to, in
+    the action's own units (Push-T: the pusher's position, since its action is the
+    pusher's target); None where the action is not a position (the robots' deltas)."""
+
     state_observation_bound: float = 1e6
     """No component of a state observation of this task exceeds this magnitude: a
     demonstration that holds one did not come from it (and would swamp the fit)."""

@@ -117,3 +117,26 @@ def test_rollout_noise_is_fresh_each_call_and_repeats_after_the_same_fit(fitted)
     np.testing.assert_array_equal(first, again.sample(obs[:4]))
     np.testing.assert_array_equal(second, again.sample(obs[:4]))
     np.testing.assert_array_equal(policy.sample(obs[:4], seed=7), policy.sample(obs[:4], seed=7))
+
+
+def test_relative_normalised_chunks_round_trip_and_are_learned():
+    """Chunks relative to observation entries (0, 1), min-max normalised per step: the
+    encoding inverts exactly, the training chunks span [-1, 1] in the denoiser's space, and
+    a fitted policy acts in the task's absolute units."""
+    cfg = SMALL.model_copy(update={"relative_actions": True, "normalize_actions": True})
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-0.8, 0.8, (512, 3)).astype(np.float32)
+    steps = 0.02 * (1 + np.arange(cfg.chunk))[None, :, None]  # the pusher moving +x, +y
+    chunks = (obs[:, None, :2] + steps * np.sign(obs[:, None, 2:3])).astype(np.float32)
+    policy = DiffusionPolicy((3,), 2, cfg, action_origin=(0, 1))
+    policy.fit(obs, chunks, seed=0)
+    x, y = torch.as_tensor(obs), torch.as_tensor(chunks)
+    z = policy._encode(x, y)
+    assert float(z.min()) == pytest.approx(-1.0) and float(z.max()) == pytest.approx(1.0)
+    torch.testing.assert_close(policy._decode(x, z), y)
+    # step h's displacement is +-0.02 (h + 1): half-range 0.02 (h + 1), centre 0
+    torch.testing.assert_close(policy._half_range[:, 0], torch.tensor([0.02, 0.04, 0.06, 0.08]))
+    actions = policy.predict(obs[:64])
+    assert np.abs(actions - chunks[:64, 0]).mean() < 0.01  # a fifth of one step
+    with pytest.raises(ValueError, match="origin"):
+        DiffusionPolicy((3,), 2, cfg, action_origin=(0,))
