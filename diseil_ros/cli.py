@@ -139,8 +139,10 @@ def _sweep(args: argparse.Namespace) -> int:
     cfg = load_config(args.config, task=args.task, overrides=_overrides(args, ["obs", "seed"]))
     result = sweep_d0(cfg, args.sizes or DEFAULT_SIZES, seeds=args.seeds, target=args.target,
                       jobs=args.jobs, progress=True)
-    for size, rate in zip(result.sizes, result.success_rates):
-        print(f"|D0|={size:4d}  validation SR {rate:.3f}")
+    for size, rate, error, train in zip(result.sizes, result.success_rates,
+                                        result.training_error or [], result.training_success or []):
+        print(f"|D0|={size:4d}  validation SR {rate:.3f}  training: action error {error:.3f}, "
+              f"SR from training starts {train:.3f}")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps({**result.__dict__, "in_band": result.in_band}, indent=2) + "\n")

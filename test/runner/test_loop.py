@@ -61,6 +61,8 @@ def test_sweep_rows_are_the_same_in_parallel_processes():
     one_by_one = sweep_d0(cfg, sizes=(2, 6), seeds=2)
     parallel = sweep_d0(cfg, sizes=(2, 6), seeds=2, jobs=2)
     assert parallel.per_seed == one_by_one.per_seed and parallel.chosen == one_by_one.chosen
+    assert parallel.training_error == one_by_one.training_error
+    assert all(0.0 <= v <= 1.0 for v in [*parallel.training_error, *parallel.training_success])
     with pytest.raises(ValueError, match="jobs"):
         sweep_d0(cfg, sizes=(2,), seeds=1, jobs=0)
 
@@ -108,3 +110,19 @@ def test_a_sweep_says_when_no_size_reaches_the_competence_band():
     assert inside.chosen_success_rate == 0.6 and inside.in_band
     nowhere = SweepResult([20, 40], [0.0, 0.0], [[0.0, 0.0]], chosen=20, target=0.5)
     assert nowhere.chosen_success_rate == 0.0 and not nowhere.in_band  # Push-T's sweep
+
+
+def test_the_training_action_error_counts_directions_off_by_more_than_45_degrees():
+    from diseil_ros.runner.sweep import action_error
+    from diseil_ros.tasks import make_task
+
+    pusht = make_task("pusht")
+    obs = np.zeros((3, 6))
+    obs[:, :2] = [0.5, -0.5]  # the pusher, the origin of Push-T's actions
+    expert = obs[:, :2] + [0.1, 0.0]
+    # 26.6 degrees off, 90 degrees off, 44.0 degrees off (atan(0.29 / 0.3))
+    predicted = obs[:, :2] + np.array([[0.1, 0.05], [0.0, 0.1], [0.3, 0.29]])
+    assert action_error(pusht, "state", obs, predicted, expert) == pytest.approx(1 / 3)
+    assert np.isnan(action_error(pusht, "image", obs, predicted, expert))
+    grid = make_task("gridworld")
+    assert action_error(grid, "state", obs, np.array([0, 1, 2]), np.array([0, 1, 3])) == pytest.approx(1 / 3)
