@@ -53,7 +53,9 @@ def test_dropoutdagger_spread_on_the_diffusion_policy():
     gate.prepare_round(ctx)
     obs, _ = data.arrays()
     spread = gate._spread(obs[:5])
-    assert spread.shape == (5,) and (spread > 0).all()  # dropout makes the samples differ
+    # dropout makes the samples differ, except where every sample lands on the action bound
+    # (Lift's expert often commands the full delta, and DDIM clips each estimate to [-1, 1])
+    assert spread.shape == (5,) and (spread >= 0).all() and spread.max() > 0
     np.testing.assert_allclose(gate._spread(obs[:5]), spread)  # seeded: the same spread
     far = obs[:5] + 5.0  # far off the data, the samples disagree more
     fires, signal = gate.gate(ctx, far, None, None, None)
