@@ -1,4 +1,4 @@
-# Push-T (gym-pusht, pymunk, horizon 300): the diffusion policy's settings and the loop's.
+# Push-T with the paper's starts (ManiSkill3 PushT-v1's, in gym-pusht's pixels; horizon 300): the diffusion policy's settings and the loop's.
 # ROS 2 parameter-file format, read by `diseil run` and by every node.
 /**:
   ros__parameters:
@@ -13,6 +13,9 @@
       steps_per_sample: 0  # a fixed train_steps, as measured
       augment_symmetries: false  # no symmetries on a robot task
     diffusion:
+      prediction: sample       # the clean chunk: 21 % wrong directions on the training states, against 50 % predicting the noise
+      relative_actions: true   # the chunk relative to the pusher
+      normalize_actions: true  # min-max per chunk step
       chunk: 8
       diffusion_steps: 50
       sampling_steps: 4

@@ -17,7 +17,7 @@ def test_bad_input_is_a_clear_error(tmp_path, capsys):
     assert main(["run", "--in-process", "--budget", "-2", "--out", str(tmp_path)]) == 2
     assert "budget" in capsys.readouterr().err
     assert main(["run", "--in-process", "--task", "chess", "--out", str(tmp_path)]) == 2
-    assert ("unknown task 'chess'; the tasks are: door, gridworld, lift, pusht, wipe"
+    assert ("unknown task 'chess'; the tasks are: door, gridworld, lift, pusht, pusht_full, wipe"
             in capsys.readouterr().err)
     bad = tmp_path / "bad.yaml"
     bad.write_text("task: gridworld\nrollouts: 5\n")
