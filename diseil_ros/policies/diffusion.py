@@ -2,22 +2,22 @@
 DISEIL flags failures by and Diff-DAgger gates on.
 
 Shapes: observations (B, *obs_shape) -> an action chunk (B, H, A), H = ``chunk``. Training
-is DDPM (epsilon prediction, T = ``diffusion_steps``, squared-cosine schedule) on
-(observation, next-H-actions) pairs, the chunk padded with the episode's last action. The
-denoiser works on the chunk as given, or (``relative_actions``) minus the task's action
-origin in the observation (Push-T's pusher position: the chunk becomes the pusher's coming
-displacements, a few pixels each, instead of absolute targets that differ mostly by where
-the pusher is), and (``normalize_actions``) min-max normalised per chunk step and action
-dimension from the training data, Diffusion Policy's normaliser.
-Rollouts sample with ``sampling_steps`` deterministic DDIM steps, batched over episodes,
-and execute the chunk's first action at every step (receding horizon). The per-step loss is
-the denoising loss of the executed (observation, chunk): the mean over ``loss_samples``
-diffusion steps spread evenly over [0, T) (Diff-DAgger cycles through all of them) of
-||eps - eps_theta(x_t, t, o)||^2 / (H A), with noise drawn from ``loss_seed``, so the same
-observation and chunk always get the same loss. The observation encoder is trained from
-scratch with the noise predictor:
-an MLP for state vectors, a small CNN for 84 x 84 images (pretrained R3M weights cannot be
-downloaded here).
+is DDPM (T = ``diffusion_steps``, squared-cosine schedule) on (observation, next-H-actions)
+pairs, the chunk padded with the episode's last action; the denoiser predicts the noise,
+or (``prediction: sample``) the clean chunk. It works on the chunk as given, or
+(``relative_actions``) minus the task's action origin in the observation (Push-T's pusher
+position: the chunk becomes the pusher's coming displacements, a few pixels each, instead
+of absolute targets that differ mostly by where the pusher is), and (``normalize_actions``)
+min-max normalised per chunk step and action dimension from the training data, Diffusion
+Policy's normaliser. Rollouts sample with ``sampling_steps`` deterministic DDIM steps,
+batched over episodes, and execute the chunk's first action at every step (receding
+horizon). The per-step loss is the denoising loss of the executed (observation, chunk):
+the mean over ``loss_samples`` diffusion steps spread evenly over [0, T) (Diff-DAgger
+cycles through all of them) of ||target - f_theta(x_t, t, o)||^2 / (H A), the target being
+the noise or the clean chunk as the denoiser predicts, with noise drawn from
+``loss_seed``, so the same observation and chunk always get the same loss. The
+observation encoder is trained from scratch with the denoiser: an MLP for state vectors,
+a small CNN for 84 x 84 images (pretrained R3M weights cannot be downloaded here).
 """
 from __future__ import annotations
 

@@ -140,3 +140,18 @@ def test_relative_normalised_chunks_round_trip_and_are_learned():
     assert np.abs(actions - chunks[:64, 0]).mean() < 0.01  # a fifth of one step
     with pytest.raises(ValueError, match="origin"):
         DiffusionPolicy((3,), 2, cfg, action_origin=(0,))
+
+
+def test_clean_chunk_prediction_learns_and_its_loss_flags_off_policy_chunks():
+    """prediction: sample trains f_theta(x_t, t, o) towards the chunk itself; the policy
+    still acts in the task's units, and the per-step loss compares f_theta with the chunk."""
+    cfg = SMALL.model_copy(update={"prediction": "sample"})
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-1, 1, (512, 3)).astype(np.float32)
+    chunks = np.repeat((-0.5 * obs[:, :2])[:, None, :], cfg.chunk, axis=1)
+    policy = DiffusionPolicy((3,), 2, cfg)
+    policy.fit(obs, chunks, seed=0)
+    assert np.abs(policy.predict(obs[:64]) - chunks[:64, 0]).mean() < 0.15
+    first = policy.loss(obs[:32], chunks[:32])
+    assert np.array_equal(first, policy.loss(obs[:32], chunks[:32]))
+    assert policy.loss(obs[:32], np.clip(chunks[:32] + 0.8, -1, 1)).mean() > 2 * first.mean()
