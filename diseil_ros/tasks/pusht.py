@@ -3,9 +3,12 @@ push a T-shaped block into a fixed goal pose with a round pusher (Appendix B).
 
 Configuration xi = (block_x, block_y, block_theta, agent_x, agent_y): the block's pose
 (its body origin, the middle of the bar's top edge, in px of the 512 x 512 arena, and its
-angle) and the pusher's start. The task's own sampler draws the pusher in [50, 450) and the
-block in [100, 400) with any angle; the store narrows the block to where the expert is
-reliable and keeps the pusher clear of it (``config/constraints/pusht.json``).
+angle) and the pusher's start. Two variants differ only in their store: ``pusht`` draws the
+paper's starts (ManiSkill3 PushT-v1's, mapped through the goal's frame: the store's Spawn
+node holds the box the T's centre of mass is drawn in, at any angle, and the pusher's fixed
+start; ``config/constraints/pusht.json``), ``pusht_full`` draws uniformly over its store's
+workspace (gym-pusht's own sampler, the block narrowed to where the expert is reliable;
+``pusht_full.json``). Both keep the pusher clear of the block.
 
 One pymunk space serves the whole batch. Each control step rebuilds it (gym-pusht's
 ``_setup``) from the episode's state vector, steps it (gym-pusht's own ``step``: ten 10 ms
