@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from diseil_ros.core.context import ContextRule
 from diseil_ros.paths import config_dir
@@ -62,6 +62,9 @@ class DiffusionConfig(_Strict):
     """The robot tasks' diffusion policy: DDPM training, few-step DDIM sampling, chunks."""
 
     chunk: int = Field(8, ge=1, le=64, description="actions predicted per inference")
+    execute: int = Field(1, ge=1, le=64, description="actions of each sampled chunk executed "
+                                                     "before the next sample (at most chunk; "
+                                                     "1: a fresh chunk every step)")
     diffusion_steps: int = Field(50, ge=2, le=1000, description="DDPM training steps T")
     sampling_steps: int = Field(4, ge=1, le=1000, description="DDIM steps at rollout")
     hidden: int = Field(256, ge=16, le=4096,
@@ -98,6 +101,13 @@ class DiffusionConfig(_Strict):
                              description="exponential moving average of the weights the policy "
                                          "acts with (0: the last iterate; 0.995 measured no "
                                          "better on Lift from 8 demonstrations)")
+
+
+    @model_validator(mode="after")
+    def _execute_within_chunk(self) -> DiffusionConfig:
+        if self.execute > self.chunk:
+            raise ValueError(f"execute ({self.execute}) cannot exceed chunk ({self.chunk})")
+        return self
 
 
 class FlagConfig(_Strict):

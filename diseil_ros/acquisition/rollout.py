@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from diseil_ros.acquisition.chunks import actor_for
 from diseil_ros.tasks.base import Task, TaskState, drive
 
 if TYPE_CHECKING:  # the policy module imports torch; rollouts themselves do not need it
@@ -41,9 +42,11 @@ def run_policy(task: Task, policy: Policy, obs_kind: str, state: TaskState,
     actions: list[list[np.ndarray]] = [[] for _ in range(b)]
     losses: list[list[float]] = [[] for _ in range(b)]
     anchors: list[list[np.ndarray]] = [[] for _ in range(b)]
+    actor = actor_for(policy)
 
     def learner(state: TaskState, live: np.ndarray) -> np.ndarray:
-        act, loss = policy.act(task.observe(state, obs_kind)[live])
+        act, loss = actor.step(task.observe(state, obs_kind)[live], list(live), state.t[live], True)
+        assert loss is not None
         anchor = task.anchor(state)
         for j, i in enumerate(live):
             actions[i].append(act[j])
@@ -72,7 +75,9 @@ def run_to_outcome(task: Task, policy: Policy, obs_kind: str, state: TaskState) 
     the outcome is read (held-out evaluation, the solvability screen) no per-step loss is
     computed, which on the diffusion policy is most of a step's network passes. The actions
     are those ``run_policy`` takes from the same state."""
-    state = drive(task, state, lambda s, live: policy.predict(task.observe(s, obs_kind)[live]))
+    actor = actor_for(policy)
+    state = drive(task, state, lambda s, live: actor.step(task.observe(s, obs_kind)[live],
+                                                          list(live), s.t[live], False)[0])
     return np.asarray(state.success, bool)
 
 
@@ -87,10 +92,12 @@ def run_watched(task: Task, policy: Policy, obs_kind: str, configs: np.ndarray,
     episodes are the pool indices); what the watch found."""
     state = task.reset(configs)
     watch.begin(state.batch)
+    actor = actor_for(policy)
 
     def learner(state: TaskState, live: np.ndarray) -> np.ndarray:
         obs = task.observe(state, obs_kind)[live]
-        acts, losses = policy.act(obs)
+        acts, losses = actor.step(obs, list(live), state.t[live], True)
+        assert losses is not None
         watch.step(live, state.t[live], obs, acts, losses, task.anchor(state)[live])
         return acts
 

@@ -16,6 +16,7 @@ import time
 import numpy as np
 from rclpy.node import Node
 
+from diseil_ros.acquisition.chunks import ChunkExecution, StepActor, actor_for
 from diseil_ros.acquisition.dataset import Dataset, fit_policy
 from diseil_ros.acquisition.registry import make_watch
 from diseil_ros.acquisition.watch import PolicySide
@@ -52,6 +53,8 @@ class PolicyNode(Node):
         self.watching: int | None = None  # the watched rollout in progress
         self.data = Dataset()
         self.lock = threading.Lock()
+        self._actor: StepActor | ChunkExecution = actor_for(self.policy)
+        self._actor_rollout: int | None = None  # the rollout whose chunks _actor holds
         self.action_pub = self.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
         self.loss_pub = self.create_publisher(StepLossBatch, topics.STEP_LOSS, STREAM_QOS)
         observations = DirectReader(self.context, "observations", under=self)
@@ -73,10 +76,11 @@ class PolicyNode(Node):
                 self.get_logger().error("observations arrived before the first fit")
                 return
             observations = unpack_observations(msg)
-            if msg.purpose in OUTCOME_ONLY:
-                actions, losses = self.policy.predict(observations), None
-            else:
-                actions, losses = self.policy.act(observations)
+            if msg.rollout_id != self._actor_rollout:  # each rollout executes its own chunks
+                self._actor, self._actor_rollout = actor_for(self.policy), msg.rollout_id
+            actions, losses = self._actor.step(
+                observations, [(msg.rollout_id, e) for e in msg.episode_ids],
+                np.full(len(observations), msg.step), msg.purpose not in OUTCOME_ONLY)
             key = (msg.rollout_id, msg.step)
             # a resent step is answered again but its loss published (and watched) once
             first_loss = losses is not None and key not in self._answered
@@ -161,6 +165,7 @@ class PolicyNode(Node):
                     self.data.add(demo)
                 if len(self.data) == 0:
                     raise ValueError("D is empty: send demonstrations with the first fit")
+                self._actor_rollout = None  # chunks of the old fit are not executed on
                 res.eta, res.fit_seconds = fit_policy(self.policy, self.data, req.seed,
                                                       self.cfg.flag.eta_quantile)
             res.ok = True

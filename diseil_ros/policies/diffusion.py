@@ -10,8 +10,10 @@ position: the chunk becomes the pusher's coming displacements, a few pixels each
 of absolute targets that differ mostly by where the pusher is), and (``normalize_actions``)
 min-max normalised per chunk step and action dimension from the training data, Diffusion
 Policy's normaliser. Rollouts sample with ``sampling_steps`` deterministic DDIM steps,
-batched over episodes, and execute the chunk's first action at every step (receding
-horizon). The per-step loss is the denoising loss of the executed (observation, chunk):
+batched over episodes; a rollout executes the chunk's first action and samples again at
+every step (receding horizon), or (``execute`` = n) its first n actions
+(``acquisition/chunks.py``, which also says what the per-step loss is then). The per-step
+loss is the denoising loss of the executed (observation, chunk):
 the mean over ``loss_samples`` diffusion steps spread evenly over [0, T) (Diff-DAgger
 cycles through all of them) of ||target - f_theta(x_t, t, o)||^2 / (H A), the target being
 the noise or the clean chunk as the denoiser predicts, with noise drawn from
@@ -140,6 +142,7 @@ class DiffusionPolicy:
         self.action_origin = None if action_origin is None else list(action_origin)
         self._centre = torch.zeros(config.chunk, action_dim)  # (H, A): the data's mid-range
         self._half_range = torch.ones(config.chunk, action_dim)  # and half its range
+        self.execute = config.execute  # actions of a chunk a rollout executes (acquisition.chunks)
         self.dropout = dropout
         self.device = resolve_device(device)
         self.abar = cosine_alpha_bars(config.diffusion_steps).to(self.device)
