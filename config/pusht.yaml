@@ -7,7 +7,7 @@
     method: diseil
     budget: 20            # B (Table 1)
     seed: 0
-    d0_size: 20           # the paper's |D0|; sweep-d0 finds no size in the band here (0 % at 20-80)
+    d0_size: 40           # sweep-d0's choice (24 % on validation; 16 % at the paper's 20; none in the band)
     rollouts_per_round: 10  # fresh resets screened per round
     policy:               # the gates' auxiliary MLPs (the policy is the diffusion one)
       steps_per_sample: 0  # a fixed train_steps, as measured
@@ -17,6 +17,7 @@
       relative_actions: true   # the chunk relative to the pusher
       normalize_actions: true  # min-max per chunk step
       chunk: 8
+      execute: 4               # actions of each chunk executed: 24 % at |D0| = 40 against 22 % with 1 (8: 11 %)
       diffusion_steps: 50
       sampling_steps: 4
       hidden: 256
