@@ -7,7 +7,7 @@
     method: diseil
     budget: 20            # B (Table 1)
     seed: 0
-    d0_size: 20           # the paper's |D0|; sweep-d0 finds no size in the band here (0 % at 20-80)
+    d0_size: 40           # sweep-d0's choice (12 % on validation; 9 % at the paper's 20; none in the band)
     rollouts_per_round: 10  # fresh resets screened per round
     policy:               # the gates' auxiliary MLPs (the policy is the diffusion one)
       steps_per_sample: 0  # a fixed train_steps, as measured
