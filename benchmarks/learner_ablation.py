@@ -31,7 +31,7 @@ from diseil_ros.config import load_config, with_overrides
 from diseil_ros.paths import config_dir
 from diseil_ros.policies import make_task_policy
 from diseil_ros.runner.seeds import SeedStreams
-from diseil_ros.runner.sweep import TRAINING_STARTS, training_fit
+from diseil_ros.runner.sweep import TRAINING_STARTS, d0_pool, training_fit
 from diseil_ros.tasks import make_task
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,7 +50,7 @@ def pool_of(task, obs: str, seed: int, demos: int, cache: Path) -> tuple[Dataset
     sources = [config_dir() / "constraints" / f"{task.name}.json",
                ROOT / "diseil_ros" / "tasks" / "pusht_expert.py", ROOT / "diseil_ros" / "tasks" / "pusht.py"]
     key = hashlib.sha256(b"".join(p.read_bytes() for p in sources if p.is_file())).hexdigest()[:12]
-    configs = task.sample_configs(SeedStreams(seed).d0, demos, exclude=task.reserved_layouts())
+    configs = d0_pool(task, seed, demos)
     path = cache / f"{task.name}_{obs}_seed{seed}_{demos}_{key}.npz"
     if path.is_file():
         saved = np.load(path)

@@ -112,10 +112,9 @@ def sweep_row(cfg: RunConfig, sizes: tuple[int, ...], offset: int,
     success and its training fit; ``fitted`` is called after each size is fitted and
     evaluated. The pool is collected once: a prefix's demonstrations are the pool's first."""
     task = make_task(cfg.task, cameras=needs_cameras(cfg))
-    excluded = task.reserved_layouts()
     validation = task.validation_configs()[:cfg.heldout_limit]
     streams = SeedStreams(cfg.seed + offset)
-    pool = task.sample_configs(streams.d0, sizes[-1], exclude=excluded)
+    pool = d0_pool(task, cfg.seed + offset, sizes[-1])
     demos = collect_demonstrations(task, cfg.obs, pool)
     row = SweepRow([], [], [])
     for size in sizes:
@@ -129,6 +128,12 @@ def sweep_row(cfg: RunConfig, sizes: tuple[int, ...], offset: int,
         if fitted is not None:
             fitted()
     return row
+
+
+def d0_pool(task: Task, seed: int, size: int) -> np.ndarray:
+    """The first ``size`` collection starts of run seed ``seed``'s D0 stream (never a
+    held-out or validation start): the pool the sweep's prefixes come from."""
+    return task.sample_configs(SeedStreams(seed).d0, size, exclude=task.reserved_layouts())
 
 
 def training_fit(task: Task, policy: Policy, obs_kind: str, data: Dataset,
