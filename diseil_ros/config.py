@@ -69,6 +69,11 @@ class DiffusionConfig(_Strict):
     sampling_steps: int = Field(4, ge=1, le=1000, description="DDIM steps at rollout")
     hidden: int = Field(256, ge=16, le=4096,
                         description="hidden units of the denoiser")
+    denoiser: Literal["mlp", "film"] = Field(
+        "mlp", description="mlp: one MLP over [chunk, observation, step]; film: residual blocks "
+                           "over the chunk, scaled and shifted by the observation and step "
+                           "(policies/denoisers.py)")
+    film_blocks: int = Field(3, ge=1, le=32, description="residual blocks of the film denoiser")
     train_steps: int = Field(5000, ge=1, le=1_000_000,
                              description="optimizer steps of a fit")
     batch_size: int = Field(128, ge=1, le=65_536,

@@ -18,8 +18,9 @@ the mean over ``loss_samples`` diffusion steps spread evenly over [0, T) (Diff-D
 cycles through all of them) of ||target - f_theta(x_t, t, o)||^2 / (H A), the target being
 the noise or the clean chunk as the denoiser predicts, with noise drawn from
 ``loss_seed``, so the same observation and chunk always get the same loss. The
-observation encoder is trained from scratch with the denoiser: an MLP for state vectors,
-a small CNN for 84 x 84 images (pretrained R3M weights cannot be downloaded here).
+denoiser (``policies/denoisers.py``: an MLP, or FiLM-conditioned residual blocks) trains
+its observation encoder from scratch with it (pretrained R3M weights cannot be downloaded
+here).
 """
 from __future__ import annotations
 
@@ -29,10 +30,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-from torch import nn
 
 from diseil_ros.config import DiffusionConfig
 from diseil_ros.policies.base import observation_tensor
+from diseil_ros.policies.denoisers import Denoiser, make_denoiser
 from diseil_ros.policies.device import resolve_device, to_numpy
 
 
@@ -77,52 +78,6 @@ def action_chunks(actions: np.ndarray, chunk: int) -> np.ndarray:
     return acts[idx]
 
 
-class _Encoder(nn.Module):
-    def __init__(self, obs_shape: tuple[int, ...], width: int) -> None:
-        super().__init__()
-        if len(obs_shape) == 1:
-            self.net = nn.Sequential(nn.Linear(obs_shape[0], width), nn.Mish(),
-                                     nn.Linear(width, width), nn.Mish())
-        else:
-            c, h, w = obs_shape
-            conv = nn.Sequential(nn.Conv2d(c, 16, 8, 4), nn.ReLU(), nn.Conv2d(16, 32, 4, 2),
-                                 nn.ReLU(), nn.Conv2d(32, 32, 3, 1), nn.ReLU(), nn.Flatten())
-            with torch.no_grad():
-                flat = conv(torch.zeros(1, c, h, w)).shape[1]
-            self.net = nn.Sequential(conv, nn.Linear(flat, width), nn.Mish())
-        self.image = len(obs_shape) == 3
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.net(obs / 255.0 if self.image else obs)
-
-
-class _NoiseNet(nn.Module):
-    """eps_theta(x_t, t, o): MLP over [flattened noisy chunk, encoded obs, t embedding];
-    ``dropout`` > 0 puts dropout after each hidden layer of the MLP (DropoutDAgger's
-    Monte-Carlo samples)."""
-
-    def __init__(self, obs_shape, chunk: int, action_dim: int, width: int,
-                 dropout: float = 0.0) -> None:
-        super().__init__()
-        self.encoder = _Encoder(obs_shape, width)
-        self.chunk, self.action_dim = chunk, action_dim
-        self.t_embed = nn.Sequential(nn.Linear(32, width), nn.Mish())
-        drop = [nn.Dropout(dropout)] if dropout > 0 else []
-        self.body = nn.Sequential(nn.Linear(chunk * action_dim + 2 * width, width), nn.Mish(),
-                                  *drop, nn.Linear(width, width), nn.Mish(), *drop,
-                                  nn.Linear(width, chunk * action_dim))
-
-    @staticmethod
-    def sinusoid(t: torch.Tensor, dim: int = 32) -> torch.Tensor:
-        freqs = torch.exp(-math.log(1000.0) * torch.arange(dim // 2, device=t.device) / (dim // 2))
-        angles = t.float()[:, None] * freqs[None, :]
-        return torch.cat([angles.sin(), angles.cos()], dim=1)
-
-    def forward(self, noisy: torch.Tensor, t: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
-        h = torch.cat([noisy.flatten(1), self.encoder(obs), self.t_embed(self.sinusoid(t))], dim=1)
-        return self.body(h).view(-1, self.chunk, self.action_dim)
-
-
 class DiffusionPolicy:
     kind = "continuous"
     stackable = False  # fit_stacked fits several in turn
@@ -146,7 +101,7 @@ class DiffusionPolicy:
         self.dropout = dropout
         self.device = resolve_device(device)
         self.abar = cosine_alpha_bars(config.diffusion_steps).to(self.device)
-        self.net: _NoiseNet | None = None
+        self.net: Denoiser | None = None
         self._noise = torch.Generator().manual_seed(0)  # reseeded by every fit
         torch.set_num_threads(config.threads)
 
@@ -188,7 +143,7 @@ class DiffusionPolicy:
         broadcasts against the denoiser's output)."""
         return chunks if self.config.prediction == "sample" else eps
 
-    def _require_fit(self) -> _NoiseNet:
+    def _require_fit(self) -> Denoiser:
         if self.net is None:
             raise RuntimeError("the policy has not been fitted")
         return self.net
@@ -205,8 +160,7 @@ class DiffusionPolicy:
         self._noise = torch.Generator().manual_seed(seed + 1)
         self._fit_normaliser(x, y)
         y = self._encode(x, y)
-        self.net = _NoiseNet(self.obs_shape, cfg.chunk, self.action_dim, cfg.hidden,
-                             self.dropout).to(self.device)
+        self.net = make_denoiser(self.obs_shape, self.action_dim, cfg, self.dropout).to(self.device)
         optimizer = torch.optim.AdamW(self.net.parameters(), lr=cfg.learning_rate,
                                       weight_decay=cfg.weight_decay)
         schedule = torch.optim.lr_scheduler.LambdaLR(
