@@ -233,7 +233,8 @@ def _bench(args: argparse.Namespace) -> int:
         load_config(task=task)
     methods = {t: named(t) for t in args.task}
     jobs = [job for t in args.task
-            for job in grid([t], args.obs, methods[t], args.seeds, args.budget)]
+            for job in grid([t], args.obs, methods[t], args.seeds, args.budget,
+                            first_seed=args.first_seed)]
     ray_cpus = args.ray_cpus if args.ray_cpus is not None else 2.0 if args.graph else 1.0
     run_bench(jobs, args.out, workers=args.jobs, overrides=_settings(args),
               aggregate_only=args.aggregate_only, graph=args.graph, ray=args.ray,

@@ -42,6 +42,13 @@ EXAMPLES = """examples:
 """
 
 
+def seed_number(text: str) -> int:
+    value = int(text)
+    if not 0 <= value <= 2**31 - 1:
+        raise argparse.ArgumentTypeError(f"a seed lies in [0, 2^31 - 1], got {value}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="diseil", epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -88,7 +95,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--methods", default="all",
                        help="comma-separated method names, 'all' (every method for the task "
                             "that needs no model server) or 'models' (those that do)")
-    bench.add_argument("--seeds", type=int, default=9, help="seeds 0..N-1 per cell (default 9)")
+    bench.add_argument("--seeds", type=int, default=9,
+                       help="seeds per cell: FIRST..FIRST+N-1 (default 9)")
+    bench.add_argument("--first-seed", type=seed_number, default=0, metavar="FIRST",
+                       help="the first seed (default 0; the study protocol develops on seeds "
+                            "from 1000, results/README.md)")
     bench.add_argument("--budget", type=csv(int), default=[20],
                        help="comma-separated budgets, e.g. 10,20,40 (default 20)")
     bench.add_argument("--jobs", type=int, default=2,

@@ -13,6 +13,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from diseil_ros.core.context import ContextRule
+from diseil_ros.core.prioritize import TargetRule
 from diseil_ros.paths import config_dir
 
 
@@ -165,6 +166,11 @@ class PrescribeConfig(_Strict):
         "prescriber is the deterministic rule (A4 keeps labelling)")
     bridging: bool = Field(True, description="offer BRIDGE where the store allows it (A7: false)")
     context_rule: ContextRule = Field("full", description="context-set composition (A9, A12)")
+    target_rule: TargetRule = Field(
+        "severity", description="the target mode: severity (eq:target, the arg-max of the "
+        "memory-adjusted severity among the largest modes) or a draw, P(C) by size "
+        "(size_sampled), by size x severity (size_severity_sampled) or uniform "
+        "(uniform_mode); core.prioritize")
 
     @property
     def uses_models(self) -> bool:
@@ -240,6 +246,10 @@ class RunConfig(_Strict):
                          "validation success nearest 50 %")
     rollouts_per_round: int = Field(60, ge=1, le=100_000,
                                     description="screening rollouts per round (failures come from these)")
+    evaluate_on: Literal["heldout", "validation"] = Field(
+        "heldout", description="the starts each round's success rate is measured on: the "
+                               "held-out set (reported numbers), or the validation set "
+                               "(choosing a rule or a setting; results/README.md, protocol)")
     heldout_limit: int | None = Field(None, ge=1, le=100_000,
                                       description="evaluate on the first N held-out starts only "
                                                   "(small CPU runs of the robot tasks)")

@@ -18,3 +18,5 @@ uint32 action_dim
 float64[] actions         # row-major (T_i, action_dim): the policy's action at each step
 string root_cause          # from the task store's vocabulary; empty when unlabelled
 string phase
+string true_cause          # ground truth from the privileged trajectory (Task.failure_cause);
+string true_phase          # empty where the task has no oracle for it

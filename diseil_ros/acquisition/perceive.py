@@ -31,11 +31,14 @@ def perceive(task: Task, episodes: list[Episode], eta: float, run_length: int) -
             continue
         flag = flag_step(ep.losses, eta, run_length)
         anchor = ep.anchors[flag.t_star]
+        truth = task.failure_cause(ep.anchors, ep.actions, ep.final_state) \
+            if ep.final_state is not None else None
         failures.append(Failure(
             episode_id=ep.episode_id, start_config=ep.config, loss_trace=ep.losses,
             t_star=flag.t_star, crossed=flag.crossed, anchor_state=anchor,
             descriptor=task.descriptor(anchor, flag.t_star, ep.length), episode_length=ep.length,
             final_state=ep.final_state, states=ep.anchors, actions=ep.actions,
+            true_cause=truth[0] if truth else None, true_phase=truth[1] if truth else None,
         ))
     return failures
 
@@ -92,7 +95,8 @@ def allocate_round(cfg: RunConfig, failures: list[Failure], memory: ClusterMemor
     p = cfg.partition
     return allocate(failures, memory, round_index, min_to_cluster=p.min_to_cluster,
                     k_cap=p.k_cap, fixed_k=p.fixed_k, kappa=cfg.prescribe.kappa,
-                    context_rule=cfg.prescribe.context_rule, seed=cfg.seed)
+                    context_rule=cfg.prescribe.context_rule,
+                    target_rule=cfg.prescribe.target_rule, seed=cfg.seed)
 
 
 def new_memory(cfg: RunConfig, entries: Sequence[MemoryEntry] = ()) -> ClusterMemory:

@@ -44,6 +44,18 @@ _METHODS: dict[str, Entry] = {
     "thriftydagger": Entry("gate", "thriftydagger.ThriftyDAgger"),
     "diffdagger": Entry("gate", "diffdagger.DiffDAgger"),
     "stagger": Entry("states", "stagger.StaggerWatch"),
+    # why a uniformly drawn failure (A2) does as well as DISEIL: knockouts that swap one of
+    # its choices for A2's (results/README.md, the prescription-rule study)
+    "k-size-sampled": Entry("diseil", changes={"prescribe.target_rule": "size_sampled"}),
+    "k-uniform-mode": Entry("diseil", changes={"prescribe.target_rule": "uniform_mode"}),
+    "k-random-member": Entry("diseil", changes={"prescribe.prescriber": "representative",
+                                                "prescribe.context_rule": "random"}),
+    "k-size-random-member": Entry("diseil", changes={"prescribe.target_rule": "size_sampled",
+                                                     "prescribe.prescriber": "representative",
+                                                     "prescribe.context_rule": "random"}),
+    # candidate prescription rules
+    "r-size-severity": Entry("diseil", changes={"prescribe.target_rule": "size_severity_sampled"}),
+    "r-exclude-corrected": Entry("diseil", changes={"memory.weight": 1.0, "memory.recency": 1.0}),
     # the reasoning stack: these need an OpenAI-compatible server
     "diseil-llm": _lm(),
     "a4-select-representative": Entry("diseil", changes={"prescribe.prescriber": "representative"}),

@@ -87,9 +87,9 @@ def report_failed(done: int, total: int, name: str, why: str) -> None:
     print(f"bench: [{done}/{total}] {name} FAILED: {why}", file=sys.stderr, flush=True)
 
 
-def grid(tasks, obs, methods, seeds: int, budgets) -> list[Job]:
+def grid(tasks, obs, methods, seeds: int, budgets, first_seed: int = 0) -> list[Job]:
     return [Job(t, o, m, s, b) for t in tasks for o in obs for b in budgets for m in methods
-            for s in range(seeds)]
+            for s in range(first_seed, first_seed + seeds)]
 
 
 def run_bench(jobs: list[Job], out: Path, workers: int = 2,

@@ -25,6 +25,22 @@ def mean_silhouette(runs: Sequence[dict[str, Any]]) -> dict[str, float] | None:
     return {"mean": m, "se": se, "n": len(values)}
 
 
+def true_cause_purity(runs: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
+    """A13's purity against the ground-truth causes (``Task.failure_cause``) over every
+    clustered round, beside its chance level and their paired difference (mean ± s.e. over
+    rounds); None where no round recorded one (no oracle, or summaries from before)."""
+    pairs = [(r["cause_purity"], r["cause_purity_chance"]) for r in _rounds(runs)
+             if r.get("cause_purity") is not None and r.get("cause_purity_chance") is not None]
+    if not pairs:
+        return None
+    purity_m, purity_se = mean_se([p for p, _ in pairs])
+    chance_m, chance_se = mean_se([c for _, c in pairs])
+    lift_m, lift_se = mean_se([p - c for p, c in pairs])
+    return {"purity": purity_m, "purity_se": purity_se, "chance": chance_m,
+            "chance_se": chance_se, "above_chance": lift_m, "above_chance_se": lift_se,
+            "n": len(pairs)}
+
+
 def label_purity(run_dirs: Sequence[Path]) -> Purity | None:
     """A13's purity of every clustered round's modes against the failures' root-cause
     labels, read from the runs' bags (None: no bags, or no labelled failure)."""

@@ -18,6 +18,7 @@ import yaml
 
 from diseil_ros.analysis.bench_analyses import (bridged_share, cost_rows, k_distribution,
                                                  label_purity, confidence_correlations,
+                                                 true_cause_purity,
                                                  mean_silhouette)
 from diseil_ros.analysis.figures import png_data_uri
 from diseil_ros.analysis.html import figure, page, paragraph, table
@@ -219,18 +220,28 @@ class BenchReport:
             diseil = self.bench.of(key, "diseil")
             sil = mean_silhouette(diseil)
             pur = label_purity(self.bench.run_dirs.get(key, []))
+            truth = true_cause_purity(diseil)
             paper_row = src["rows"].get(self._where(s), {})
             rows.append((key, _ms(sil, 3) if sil else "–", sil["n"] if sil else 0,
                          f"{pur.purity:.2f}" if pur else "no labels",
                          f"{pur.causes:.2f}" if pur else "–",
+                         f"{truth['purity']:.2f} (chance {truth['chance']:.2f}; "
+                         f"{truth['above_chance']:+.3f} ± {truth['above_chance_se']:.3f})"
+                         if truth else "no oracle",
                          paper_row.get("silhouette", "–"), paper_row.get("purity", "–"),
                          paper_row.get("causes", "–")))
         return (table(["setting", "ours: silhouette (mean ± s.e. over rounds)", "clustered rounds",
-                       "ours: purity", "ours: causes/cluster", "paper: silhouette",
+                       "ours: purity", "ours: causes/cluster",
+                       "ours: purity against ground truth (chance; difference)",
+                       "paper: silhouette",
                        "paper: purity", "paper: causes"], rows)
                 + paragraph(src["source"] + ". Our silhouette is that of the chosen k in each "
                             "clustered DISEIL round; purity needs root-cause labels on the "
-                            "failures (the reasoning stack's labelling) and the bags.", "note"))
+                            "failures (the reasoning stack's labelling) and the bags. Purity "
+                            "against ground truth scores the same modes against the task's "
+                            "oracle for causes (GridWorld: tasks/gridworld_causes.py), beside "
+                            "the purity of the same cluster sizes with the labels dealt at "
+                            "random.", "note"))
 
     def a14(self) -> str:
         src = self.paper["a14"]

@@ -4,11 +4,14 @@ with a Fisher-z confidence interval (confidence against improvement)."""
 from __future__ import annotations
 
 import math
-from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from diseil_ros.core.causes import Purity, purity
+
+__all__ = ["Correlation", "Purity", "pca_2d", "pearson", "purity", "silhouette"]
 
 
 def silhouette(points: np.ndarray, labels: Sequence[int]) -> float:
@@ -31,30 +34,6 @@ def silhouette(points: np.ndarray, labels: Sequence[int]) -> float:
         b = min(dist[i, lab == c].mean() for c in clusters if c != lab[i])
         scores[i] = (b - a) / max(a, b) if max(a, b) > 0 else 0.0
     return float(scores.mean())
-
-
-@dataclass(frozen=True)
-class Purity:
-    purity: float  # mean over clusters of the dominant label's share of the cluster
-    causes: float  # mean number of distinct labels per cluster
-    clusters: int  # clusters that had labels
-
-
-def purity(clusters: Sequence[Sequence[str | None]]) -> Purity | None:
-    """A13's purity: each cluster is its members' labels (None: unlabelled, left out); the
-    mean over labelled clusters of the dominant label's share, and of the number of distinct
-    labels. None when no cluster has a label."""
-    shares, causes = [], []
-    for members in clusters:
-        labels = [m for m in members if m]
-        if not labels:
-            continue
-        counts = Counter(labels)
-        shares.append(max(counts.values()) / len(labels))
-        causes.append(len(counts))
-    if not shares:
-        return None
-    return Purity(float(np.mean(shares)), float(np.mean(causes)), len(shares))
 
 
 @dataclass(frozen=True)

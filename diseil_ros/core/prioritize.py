@@ -20,6 +20,7 @@ do not matter. Why this shape:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -92,3 +93,44 @@ def select_target(partition: Partition, memory: ClusterMemory, round_index: int)
     star = largest_mode(partition.modes)
     candidates = [m for m in partition.modes if m.size >= star.size - 1]
     return max(candidates, key=lambda m: (m.adjusted_severity, m.size, -m.index))
+
+
+TargetRule = Literal["severity", "size_sampled", "size_severity_sampled", "uniform_mode"]
+TARGET_RULES: tuple[str, ...] = get_args(TargetRule)
+"""How the target mode is chosen. ``severity`` is eq:target (above); the others draw it:
+
+- ``size_sampled``: P(C) = |C| / N, the mode of a failure drawn uniformly (what A2's
+  uniform failure pick does to the modes);
+- ``size_severity_sampled``: P(C) proportional to |C| * L^M_C, the memory-adjusted
+  severity weighting the draw;
+- ``uniform_mode``: P(C) = 1 / k, variety across rounds without the size weighting.
+"""
+
+
+def choose_target(partition: Partition, memory: ClusterMemory, round_index: int,
+                  rule: TargetRule = "severity",
+                  rng: np.random.Generator | None = None) -> FailureMode:
+    """C_tgt by ``rule``; a drawn rule needs ``rng``. Every mode's ``adjusted_severity`` is
+    set whatever the rule (it is recorded)."""
+    if rule not in TARGET_RULES:
+        raise ValueError(f"unknown target rule {rule!r}; use one of {TARGET_RULES}")
+    if rule == "severity":
+        return select_target(partition, memory, round_index)
+    if rng is None:
+        raise ValueError(f"the {rule} target rule draws, and needs a generator")
+    modes = partition.modes
+    for mode in modes:
+        mode.adjusted_severity = memory.adjusted_severity(mode, partition, round_index)
+    weights = np.array([target_weight(m, rule) for m in modes], float)
+    if not np.all(np.isfinite(weights)) or weights.sum() <= 0:
+        weights = np.array([float(m.size) for m in modes])  # every severity zero: by size
+    return modes[int(rng.choice(len(modes), p=weights / weights.sum()))]
+
+
+def target_weight(mode: FailureMode, rule: TargetRule) -> float:
+    """A mode's unnormalised probability under a drawn rule."""
+    if rule == "size_sampled":
+        return float(mode.size)
+    if rule == "size_severity_sampled":
+        return float(mode.size) * max(0.0, float(mode.adjusted_severity or 0.0))
+    return 1.0

@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from diseil_ros.core.budget import Budget, BudgetUnit
+from diseil_ros.core.causes import cause_counts, chance_purity, purity
 from diseil_ros.core.prescribe import Kind, Prescription
 from diseil_ros.core.prioritize import MemoryEntry
 from diseil_ros.core.types import Allocation, Failure
@@ -131,6 +132,12 @@ class RoundRecord(_Record):
     taught_by: str = "scripted"  # the scripted oracle, or the teacher who demonstrated
     success_rate: float  # held-out success after this round's refit
     timings: RoundTimings
+    # ground-truth failure causes (Task.failure_cause; null where the task has no oracle):
+    failure_causes: dict[str, int] | None = None  # of the round's failures
+    cited_causes: list[str] | None = None  # of the failures the prescription cites
+    target_mode_causes: dict[str, int] | None = None  # of the target mode's members
+    cause_purity: float | None = None  # A13's purity of the modes (clustered rounds)
+    cause_purity_chance: float | None = None  # the same sizes, labels dealt at random
 
 
 class Fairness(_Record):
@@ -209,7 +216,8 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
     """The record of one round from what the method decided and what followed."""
     fields: dict[str, Any] = {name: None for name in RoundRecord.model_fields}
     if failures is not None:
-        fields.update(n_failures=len(failures), n_crossed=int(sum(f.crossed for f in failures)))
+        fields.update(n_failures=len(failures), n_crossed=int(sum(f.crossed for f in failures)),
+                      **cause_fields(failures, prescription, allocation))
     if allocation is not None:
         partition, target = allocation.partition, allocation.target
         ids = [f.episode_id for f in failures or ()]
@@ -240,6 +248,26 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
         expert_steps=int(expert_steps), expert_success=bool(expert_success),
         taught_by=taught_by or "scripted", success_rate=float(success_rate), timings=timings)
     return RoundRecord(**fields)
+
+
+def cause_fields(failures: Sequence[Failure], prescription: Prescription,
+                 allocation: Allocation | None) -> dict[str, Any]:
+    """The round's ground-truth cause fields (all null when no failure is labelled)."""
+    labels = [f.true_cause for f in failures]
+    if not any(labels):
+        return {}
+    by_id = {f.episode_id: f.true_cause for f in failures}
+    out: dict[str, Any] = {
+        "failure_causes": cause_counts(labels),
+        "cited_causes": [by_id.get(int(c)) or "" for c in prescription.cited]}
+    if allocation is not None:
+        out["target_mode_causes"] = cause_counts([labels[i] for i in allocation.target.members])
+        if allocation.partition.clustered:
+            clusters = [[labels[i] for i in m.members] for m in allocation.partition.modes]
+            found = purity(clusters)
+            out["cause_purity"] = found.purity if found else None
+            out["cause_purity_chance"] = chance_purity(clusters)
+    return out
 
 
 def run_summary(start: RunStart, rounds: Sequence[RoundRecord], initial_success_rate: float,

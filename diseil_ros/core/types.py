@@ -27,6 +27,8 @@ class Failure:
     final_state: np.ndarray | None = None  # privileged state when the episode ended
     states: np.ndarray | None = None  # (T, P) privileged state before each step
     actions: np.ndarray | None = None  # (T,) discrete or (T, A) continuous: the policy's
+    true_cause: str | None = None  # ground truth from the privileged trajectory, where the
+    true_phase: str | None = None  # task has an oracle for it (Task.failure_cause)
 
     @property
     def peak_loss(self) -> float:

@@ -86,7 +86,8 @@ def failure_msg(f: Failure, round_index: int, eta: float) -> FailureRecord:
         final_state=f64(f.final_state).tolist() if f.final_state is not None else [],
         start_config=f64(f.start_config).tolist(), descriptor=f64(f.descriptor).tolist(),
         peak_loss=f.peak_loss, loss_trace=f64(f.loss_trace).tolist(),
-        root_cause=f.root_cause or "", phase=f.phase or "", **trajectory_fields(f))
+        root_cause=f.root_cause or "", phase=f.phase or "", true_cause=f.true_cause or "",
+        true_phase=f.true_phase or "", **trajectory_fields(f))
 
 
 def trajectory_fields(f: Failure) -> dict[str, Any]:

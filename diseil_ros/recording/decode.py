@@ -75,6 +75,8 @@ def failure(msg: Any) -> Failure:
                    anchor_state=f64(msg.anchor_state), descriptor=f64(msg.descriptor),
                    episode_length=msg.episode_length, root_cause=msg.root_cause or None,
                    phase=msg.phase or None,
+                   true_cause=getattr(msg, "true_cause", "") or None,  # older bags lack it
+                   true_phase=getattr(msg, "true_phase", "") or None,
                    final_state=f64(msg.final_state) if len(msg.final_state) else None,
                    **failure_trajectory(msg))
 

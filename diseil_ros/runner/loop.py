@@ -71,7 +71,7 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
     if cfg.obs not in task.observation_kinds:
         raise ValueError(f"task {cfg.task} has no {cfg.obs!r} observations")
     excluded = task.reserved_layouts()  # held-out and validation, whatever the limit
-    heldout = task.heldout_configs()[:cfg.heldout_limit]
+    heldout = evaluation_starts(task, cfg)
     run = _Run(cfg, SeedStreams(cfg.seed), make_method(cfg), new_memory(cfg))
     bar = progress_bar(cfg, progress, 0 if resume is None else len(resume.rounds))
     run.phase = PhaseClock(bar)
@@ -289,6 +289,13 @@ class _Run:
                 backend.label_states(round_index, states) if states is not None
                 else backend.demonstrate(round_index, acquisition.start, step_cap))
         return self.answered[key]
+
+
+def evaluation_starts(task: Any, cfg: RunConfig) -> np.ndarray:
+    """The starts success is measured on (``evaluate_on``), the first ``heldout_limit``."""
+    starts = task.validation_configs() if cfg.evaluate_on == "validation" \
+        else task.heldout_configs()
+    return starts[:cfg.heldout_limit]
 
 
 def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:

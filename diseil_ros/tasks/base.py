@@ -245,6 +245,14 @@ class Task(ABC, Generic[StateT]):
     def describe_state(self, anchor: np.ndarray) -> str:
         """One line of text naming what a privileged state holds (the prompts' evidence)."""
 
+    def failure_cause(self, states: np.ndarray, actions: np.ndarray,
+                      final_state: np.ndarray) -> tuple[str, str] | None:
+        """Ground truth for a failed episode: (root cause, phase) in the store's vocabulary,
+        from its privileged states (T, P) before each step, its T actions and its final
+        state; None where the task has no such oracle (the reasoning stack's labels are
+        then the only ones)."""
+        return None
+
     def expert_actions_at(self, anchors: np.ndarray) -> np.ndarray:
         """The expert's actions at privileged states (B, P), read as they are: a
         demonstration may run past the horizon, where ``restore`` would refuse them."""

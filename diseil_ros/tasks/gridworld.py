@@ -26,6 +26,7 @@ import numpy as np
 from diseil_ros.constraints import ConstraintStore
 from diseil_ros.constraints.checks import bfs_path
 from diseil_ros.tasks.base import InvalidConfiguration, Task, TaskState
+from diseil_ros.tasks.gridworld_causes import gridworld_cause
 from diseil_ros.tasks.symmetry import dihedral_copies
 
 MOVES = np.array([[-1, 0], [1, 0], [0, -1], [0, 1]], dtype=np.int64)
@@ -216,6 +217,12 @@ class GridWorld(Task[GridState]):
         d_row, d_col = goal_row - row, goal_col - col
         progress = t_star / max(1, episode_length)
         return np.array([row, col, d_row, d_col, progress, abs(d_row) + abs(d_col)], dtype=float)
+
+    def failure_cause(self, states: np.ndarray, actions: np.ndarray,
+                      final_state: np.ndarray) -> tuple[str, str] | None:
+        """The terminal cycle and the first off-path step (``tasks.gridworld_causes``)."""
+        cause = gridworld_cause(states, actions, final_state, self.rows, self.cols)
+        return cause.root_cause, cause.phase
 
     def bridge_starts(self, first: np.ndarray, second: np.ndarray) -> np.ndarray:
         """New starts between two failures: every cell of the rectangle spanned by their

@@ -1,8 +1,10 @@
 import math
 
+import numpy as np
+
 import pytest
 
-from diseil_ros.core.prioritize import ClusterMemory, largest_mode, select_target
+from diseil_ros.core.prioritize import ClusterMemory, choose_target, largest_mode, select_target
 
 from .helpers import mode, partition
 
@@ -74,3 +76,45 @@ def test_memory_uses_the_current_rounds_standardization():
 def test_memory_parameters_are_range_checked(kwargs):
     with pytest.raises(ValueError):
         ClusterMemory(**kwargs)
+
+
+def _draw_shares(rule, modes, draws=6000):
+    part = partition(modes)
+    memory = ClusterMemory(weight=0.0)
+    rng = np.random.default_rng(7)
+    counts = np.zeros(len(modes))
+    for _ in range(draws):
+        counts[choose_target(part, memory, 1, rule, rng).index] += 1
+    return counts / draws
+
+
+def test_the_severity_rule_is_eq_target():
+    """Sizes 2 and 3: both are candidates (|C| >= 3 - 1), and the severer smaller one wins."""
+    modes = [mode(0, [0, 1], [0.0], 1.0), mode(1, [2, 3, 4], [1.0], 0.5)]
+    memory = ClusterMemory(weight=0.0)
+    assert choose_target(partition(modes), memory, 1).index == \
+        select_target(partition(modes), memory, 1).index == 0
+
+
+@pytest.mark.parametrize("rule, want", [
+    ("size_sampled", [2 / 3, 1 / 3]),  # sizes 2 and 1
+    ("size_severity_sampled", [1 / 3, 2 / 3]),  # 2 x 1.0 against 1 x 4.0
+    ("uniform_mode", [1 / 2, 1 / 2]),
+])
+def test_drawn_rules_pick_each_mode_with_its_probability(rule, want):
+    modes = [mode(0, [0, 1], [0.0], 1.0), mode(1, [2], [5.0], 4.0)]
+    assert _draw_shares(rule, modes) == pytest.approx(want, abs=0.02)
+
+
+def test_a_drawn_rule_with_every_severity_zero_falls_back_to_size():
+    modes = [mode(0, [0, 1, 2], [0.0], 0.0), mode(1, [3], [5.0], 0.0)]
+    assert _draw_shares("size_severity_sampled", modes, 4000) == pytest.approx([0.75, 0.25],
+                                                                              abs=0.03)
+
+
+def test_rules_are_named_and_a_draw_needs_a_generator():
+    modes = [mode(0, [0], [0.0], 1.0), mode(1, [1], [1.0], 1.0)]
+    with pytest.raises(ValueError, match="unknown target rule"):
+        choose_target(partition(modes), ClusterMemory(), 1, "biggest")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="needs a generator"):
+        choose_target(partition(modes), ClusterMemory(), 1, "size_sampled")
