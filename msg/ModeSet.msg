@@ -10,6 +10,7 @@ float64[] silhouette_scores
 FailureMode[] modes
 uint32 largest_mode_index  # C*
 uint32 target_mode_index   # C_tgt (eq:target)
+string target_reason       # why C_tgt: the rule's terms and the competing modes' scores
 uint32[] context_indices   # S as failure indices, in context order
 uint32[] context_episode_ids
 uint32 descriptor_dim

@@ -12,5 +12,6 @@ uint32[] cited_episode_ids
 Start start
 RejectedAttempt[] rejected
 int32 confidence           # 0-100 when the prescriber reports one, -1 otherwise
-string rationale
+string rationale           # the prescriber's: why this start for the target mode
 string target_label       # the target mode's majority root-cause label; empty when unlabelled
+string target_reason       # why the target mode (ModeSet.target_reason)

@@ -114,7 +114,8 @@ def prescription_request(cfg: RunConfig, task: Task, round_index: int, alloc: Al
     return PrescriptionRequest(round_index, alloc.target, [failures[i] for i in alloc.context],
                                failures, alloc.partition, task.config_length,
                                bridging_allowed=bridging_allowed(cfg, task),
-                               coverage=coverage or CoverageRecord())
+                               coverage=coverage or CoverageRecord(),
+                               target_reason=alloc.target_reason)
 
 
 def admitted(cfg: RunConfig, task: Task) -> StoreCheck:

@@ -128,7 +128,8 @@ class RunReport:
                      ("cited episodes", ", ".join(map(str, r.cited_episode_ids)) or "–"),
                      ("start", "anchor at step " + str(r.anchor_step) if r.anchor_step is not None
                       else "configuration " + " ".join(f"{v:.3g}" for v in r.start_config)),
-                     ("confidence", _fmt(r.confidence)), ("rationale", msg.rationale or "–")]
+                     ("confidence", _fmt(r.confidence)), ("why this start", msg.rationale or "–"),
+                     ("why this mode", msg.target_reason or "–")]
             out.append(f"<h3>Round {r.round}</h3>" + table(None, facts, text_columns=(0, 1)))
             if r.rejected:
                 out.append(table(["attempt", "kind", "cited", "check", "reason"],

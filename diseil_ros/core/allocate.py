@@ -9,7 +9,8 @@ import numpy as np
 
 from diseil_ros.core.context import ContextRule, context_set
 from diseil_ros.core.partition import partition_failures
-from diseil_ros.core.prioritize import ClusterMemory, TargetRule, choose_target, largest_mode
+from diseil_ros.core.prioritize import (ClusterMemory, TargetRule, choose_target, largest_mode,
+                                        target_reason)
 from diseil_ros.core.types import Allocation, Failure
 
 __all__ = ["Allocation", "allocate"]
@@ -38,4 +39,5 @@ def allocate(failures: list[Failure], memory: ClusterMemory, round_index: int, *
     rng = np.random.default_rng([seed, round_index]) if context_rule == "random" else None
     context = context_set(target, partition.standardized, peaks, kappa, context_rule, rng)
     memory.add(target, round_index)
-    return Allocation(partition, target, largest_mode(partition.modes), context)
+    return Allocation(partition, target, largest_mode(partition.modes), context,
+                      target_reason(partition, target, target_rule))

@@ -97,12 +97,29 @@ class CoveragePrescriber:
     def propose(self, request: PrescriptionRequest, feedback: Sequence[Rejection]) -> Proposal:
         refused = {(r.kind, r.cited, r.config if r.kind is Kind.BRIDGE else None)
                    for r in feedback}
-        for option in self.options(request):
-            if option.key in refused:
-                continue
-            where = "a cited failure" if option.kind is Kind.SELECT else "a new start between two"
-            gap = "nothing demonstrated yet" if np.isinf(option.gap) else f"{option.gap:.2f}"
-            return Proposal(option.kind, option.cited, option.config, rationale=(
-                f"{where}: the least-covered option of the target mode "
-                f"(distance to the nearest demonstrated state {gap})"))
-        raise ProposalError("every SELECT and BRIDGE of the target mode was refused")
+        open_options = [o for o in self.options(request) if o.key not in refused]
+        if not open_options:
+            raise ProposalError("every SELECT and BRIDGE of the target mode was refused")
+        option, rivals = open_options[0], open_options[1:]
+        return Proposal(option.kind, option.cited, option.config,
+                        rationale=option_reason(option, rivals))
+
+
+RIVALS_SHOWN = 3
+
+
+def option_reason(option: Option, rivals: Sequence[Option]) -> str:
+    """The chosen option's term (its coverage gap) and the best rivals', in words."""
+    def name(o: Option) -> str:
+        return f"{o.kind.value} {'+'.join(f'#{c}' for c in o.cited)}"
+    def gap(o: Option) -> str:
+        return "inf" if np.isinf(o.gap) else f"{o.gap:.2f}"
+    where = "a cited failure" if option.kind is Kind.SELECT else "a new start between two"
+    head = (f"{name(option)}, {where}: the least-covered open option of the target mode "
+            "(distance to the nearest demonstrated state "
+            f"{'none: nothing demonstrated yet' if np.isinf(option.gap) else gap(option)})")
+    if not rivals:
+        return head + "; the only open option"
+    shown = ", ".join(f"{name(o)} {gap(o)}" for o in rivals[:RIVALS_SHOWN])
+    more = f" and {len(rivals) - RIVALS_SHOWN} more" if len(rivals) > RIVALS_SHOWN else ""
+    return f"{head}; against {shown}{more}"

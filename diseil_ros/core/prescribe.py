@@ -8,7 +8,7 @@ the target mode. Rejected proposals never reach the expert and cost no budget.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Protocol
 from collections.abc import Callable, Sequence
@@ -83,6 +83,7 @@ class Candidate(_StartFields):
     kind: Kind
     cited: tuple[int, ...]
     start: Start
+    rationale: str = ""  # the proposal's, shown to a teacher consulted on the candidate
 
 
 @dataclass(frozen=True)
@@ -108,6 +109,7 @@ class PrescriptionRequest:
     bridging_allowed: bool = True
     target_label: str | None = None  # set by a prescriber that labels the failures
     coverage: CoverageRecord = field(default_factory=CoverageRecord)  # what D demonstrates
+    target_reason: str = ""  # why the target was chosen (Allocation.target_reason)
 
 
 @dataclass
@@ -121,8 +123,9 @@ class Prescription(_StartFields):
     prescriber: str
     rejected: list[Rejection] = field(default_factory=list)
     confidence: int | None = None
-    rationale: str = ""
+    rationale: str = ""  # the prescriber's: why this start for the target mode
     target_label: str | None = None  # the target mode's majority root-cause label
+    target_reason: str = ""  # why the target mode (Allocation.target_reason)
 
 
 class Prescriber(Protocol):
@@ -250,6 +253,7 @@ def prescribe(prescriber: Prescriber, request: PrescriptionRequest, verify: Veri
             rejected.append(Rejection(attempt, err.check, err.reason, kind, cited, config))
             continue
         config = tuple(float(v) for v in candidate.config)
+        candidate = replace(candidate, rationale=proposal.rationale)
         if candidate.kind is Kind.SELECT:
             tried.update(candidate.cited)
         verdict = verify(candidate)
@@ -260,10 +264,13 @@ def prescribe(prescriber: Prescriber, request: PrescriptionRequest, verify: Veri
             candidate = verdict
         return Prescription(candidate.kind, candidate.cited, candidate.start, prescriber.name,
                             rejected, proposal.confidence, proposal.rationale,
-                            request.target_label)
+                            request.target_label, request.target_reason)
     failure = nearest_untried(request, tried)
     return Prescription(Kind.FALLBACK, (failure.episode_id,), Start.at(failure),
-                        prescriber.name, rejected, target_label=request.target_label)
+                        prescriber.name, rejected, rationale=(
+                            f"every proposal was refused ({j_max}): the failure nearest the "
+                            "target mode's centre not yet tried"),
+                        target_label=request.target_label, target_reason=request.target_reason)
 
 
 class RepresentativePrescriber:

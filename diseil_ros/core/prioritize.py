@@ -121,10 +121,16 @@ def choose_target(partition: Partition, memory: ClusterMemory, round_index: int,
     modes = partition.modes
     for mode in modes:
         mode.adjusted_severity = memory.adjusted_severity(mode, partition, round_index)
+    return modes[int(rng.choice(len(modes), p=draw_probabilities(modes, rule)))]
+
+
+def draw_probabilities(modes: list[FailureMode], rule: TargetRule) -> np.ndarray:
+    """P(C) of each mode under a drawn rule (when every weight is zero: by size)."""
     weights = np.array([target_weight(m, rule) for m in modes], float)
     if not np.all(np.isfinite(weights)) or weights.sum() <= 0:
-        weights = np.array([float(m.size) for m in modes])  # every severity zero: by size
-    return modes[int(rng.choice(len(modes), p=weights / weights.sum()))]
+        weights = np.array([float(m.size) for m in modes])
+    probabilities: np.ndarray = weights / weights.sum()
+    return probabilities
 
 
 def target_weight(mode: FailureMode, rule: TargetRule) -> float:
@@ -134,3 +140,41 @@ def target_weight(mode: FailureMode, rule: TargetRule) -> float:
     if rule == "size_severity_sampled":
         return float(mode.size) * max(0.0, float(mode.adjusted_severity or 0.0))
     return 1.0
+
+
+_DRAWN_BY = {"size_sampled": "P proportional to its size",
+             "size_severity_sampled": "P proportional to size x memory-adjusted severity",
+             "uniform_mode": "every mode equally likely"}
+RIVALS_SHOWN = 4
+
+
+def target_reason(partition: Partition, target: FailureMode, rule: TargetRule) -> str:
+    """Why ``target`` was chosen, in words: the rule's terms for it and the scores of the
+    modes it competed with (at most ``RIVALS_SHOWN``, best first). The modes' adjusted
+    severities must be set, as ``choose_target`` leaves them."""
+    modes = partition.modes
+    n = sum(m.size for m in modes)
+    def severity(m: FailureMode) -> float:
+        return float(m.adjusted_severity if m.adjusted_severity is not None else m.mean_peak_loss)
+    head = (f"mode {target.index}: {target.size} of {n} failures, severity "
+            f"{target.mean_peak_loss:.2f}, memory-adjusted {severity(target):.2f}")
+    if not partition.clustered:
+        head += " (too few failures to cluster: each is its own mode)"
+    if rule == "severity":
+        floor = largest_mode(modes).size - 1
+        eligible = [m for m in modes if m.size >= floor]
+        why = (f"the highest memory-adjusted severity of the {len(eligible)} mode(s) with at "
+               f"least {floor} failures")
+        rivals = sorted((m for m in eligible if m is not target), key=severity, reverse=True)
+        scores = [f"mode {m.index} {severity(m):.2f} ({m.size})" for m in rivals]
+        left_out = len(modes) - len(eligible)
+        tail = f"; {left_out} smaller mode(s) not candidates" if left_out else ""
+    else:
+        p = dict(zip((m.index for m in modes), draw_probabilities(modes, rule)))
+        why = f"drawn with probability {p[target.index]:.2f} ({_DRAWN_BY[rule]})"
+        rivals = sorted((m for m in modes if m is not target), key=lambda m: -p[m.index])
+        scores = [f"mode {m.index} {p[m.index]:.2f}" for m in rivals]
+        tail = ""
+    shown = "; against " + ", ".join(scores[:RIVALS_SHOWN]) if scores else "; the only mode"
+    more = f" and {len(scores) - RIVALS_SHOWN} more" if len(scores) > RIVALS_SHOWN else ""
+    return f"{head}: {why}{shown}{more}{tail}"

@@ -138,6 +138,9 @@ class RoundRecord(_Record):
     target_mode_causes: dict[str, int] | None = None  # of the target mode's members
     cause_purity: float | None = None  # A13's purity of the modes (clustered rounds)
     cause_purity_chance: float | None = None  # the same sizes, labels dealt at random
+    # why: the target mode's choice (prioritize.target_reason) and the prescriber's words
+    target_reason: str | None = None
+    rationale: str | None = None
 
 
 class Fairness(_Record):
@@ -228,6 +231,7 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
             target_mode_size=target.size, target_mean_peak_loss=float(target.mean_peak_loss),
             target_adjusted_severity=target.adjusted_severity,
             target_mode_label=prescription.target_label,
+            target_reason=prescription.target_reason or allocation.target_reason or None,
             context_episode_ids=[ids[i] for i in allocation.context])
     if query is not None and prescription.kind is Kind.STATES:
         fields.update(n_failures=query.n_failed, queries=query.candidates,
@@ -240,7 +244,7 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
         prescriber=prescription.prescriber, cited_episode_ids=[int(c) for c in prescription.cited],
         start_config=[float(v) for v in prescription.config],
         anchor_step=int(prescription.anchor_step) if prescription.from_anchor else None,
-        confidence=prescription.confidence,
+        confidence=prescription.confidence, rationale=prescription.rationale or None,
         rejected=[RejectedRecord(attempt=r.attempt, check=r.check, reason=r.reason,
                                  kind=r.kind.value if r.kind else None, cited=list(r.cited))
                   for r in prescription.rejected],

@@ -85,6 +85,7 @@ class Allocation:
     target: FailureMode
     largest: FailureMode
     context: list[int]  # failure indices of S, in context order
+    target_reason: str = ""  # why the target was chosen, in words (prioritize.target_reason)
 
 
 @dataclass(frozen=True)

@@ -125,6 +125,7 @@ def mode_set_msg(alloc: Allocation, failures: list[Failure], round_index: int) -
         silhouette=part.silhouette if part.silhouette is not None else math.nan,
         silhouette_k=list(part.silhouette_by_k), silhouette_scores=list(part.silhouette_by_k.values()),
         modes=modes, largest_mode_index=alloc.largest.index, target_mode_index=alloc.target.index,
+        target_reason=alloc.target_reason,
         context_indices=list(alloc.context), context_episode_ids=[ids[i] for i in alloc.context],
         descriptor_dim=part.standardized.shape[1], standardized=part.standardized.ravel().tolist(),
         mean=f64(part.mean).tolist(), scale=f64(part.scale).tolist())
@@ -146,7 +147,7 @@ def prescription_msg(p: Prescription, round_index: int) -> PrescriptionMsg:
             config=list(r.config) if r.config is not None else [], check=r.check, reason=r.reason)
             for r in p.rejected],
         confidence=p.confidence if p.confidence is not None else -1, rationale=p.rationale,
-        target_label=p.target_label or "")
+        target_label=p.target_label or "", target_reason=p.target_reason)
 
 
 def query_msg(q: Query, round_index: int) -> QueryMsg:

@@ -107,8 +107,9 @@ class PrescriberNode(Node):
 
         def consult(candidate: Candidate, refused: str) -> TeacherAnswer:
             shown = Prescription(candidate.kind, candidate.cited, candidate.start,
-                                 self.prescriber.name, list(seen),
-                                 target_label=request.target_label)
+                                 self.prescriber.name, list(seen), rationale=candidate.rationale,
+                                 target_label=request.target_label,
+                                 target_reason=request.target_reason)
             ask = ConsultTeacher.Request(
                 round_index=req.round_index, attempt=next(asked), j_max=self.cfg.prescribe.j_max,
                 prescription=prescription_msg(shown, req.round_index),

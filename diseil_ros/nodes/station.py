@@ -139,7 +139,8 @@ class Station:
             "round": msg.round_index, "attempt": msg.attempt, "j_max": msg.j_max,
             "kind": p.kind, "cited": list(p.cited_episode_ids), "start": list(p.start.config),
             "from_anchor": bool(p.start.from_anchor), "anchor_step": p.start.anchor_step,
-            "rationale": p.rationale, "confidence": p.confidence, "label": p.target_label,
+            "rationale": p.rationale, "target_reason": p.target_reason,
+            "confidence": p.confidence, "label": p.target_label,
             "rejected": [{"attempt": r.attempt, "check": r.check, "reason": r.reason}
                          for r in p.rejected],
             "target_size": msg.target_mode_size, "target_severity": msg.target_severity,

@@ -99,6 +99,7 @@ def failure_records(msgs: Sequence[Any], task: Task[Any] | None = None) -> list[
 
 
 MAX_COVERAGE_VALUES = 10_000_000
+MAX_REASON_CHARS = 4000  # a target_reason names at most RIVALS_SHOWN rivals: a few hundred
 """The most descriptor values a Prescribe request's coverage record may carry."""
 
 
@@ -139,6 +140,9 @@ def mode_set(msg: Any, failures: Sequence[Failure]) -> Allocation:
                              "is not one of its members")
         if not (np.all(np.isfinite(mode.centroid)) and np.all(np.isfinite(mode.standardized_centroid))):
             raise ValueError(f"mode {mode.index}: centroid is not finite")
+    if len(alloc.target_reason) > MAX_REASON_CHARS:
+        raise ValueError(f"mode_set.target_reason has {len(alloc.target_reason)} characters, "
+                         f"at most {MAX_REASON_CHARS}")
     if not alloc.context:
         raise ValueError("mode_set.context_indices is empty: the prescriber needs a context set")
     if any(not 0 <= i < n for i in alloc.context) or len(set(alloc.context)) != len(alloc.context):

@@ -110,7 +110,7 @@ def allocation(msg: Any) -> Allocation:
         silhouette=None if math.isnan(msg.silhouette) else msg.silhouette,
         silhouette_by_k=dict(zip((int(k) for k in msg.silhouette_k), msg.silhouette_scores)))
     return Allocation(part, by_index[msg.target_mode_index], by_index[msg.largest_mode_index],
-                      [int(i) for i in msg.context_indices])
+                      [int(i) for i in msg.context_indices], msg.target_reason)
 
 
 def start(msg: Any) -> Start:
@@ -126,7 +126,7 @@ def prescription(msg: Any) -> Prescription:
                             tuple(int(c) for c in r.cited_episode_ids),
                             tuple(r.config) if len(r.config) else None) for r in msg.rejected],
         confidence=None if msg.confidence < 0 else msg.confidence, rationale=msg.rationale,
-        target_label=msg.target_label or None)
+        target_label=msg.target_label or None, target_reason=msg.target_reason)
 
 
 def query(msg: Any) -> Query:

@@ -145,3 +145,17 @@ def test_every_bridge_it_emits_passes_the_store(grid_store, gridworld):
     assert bridges and all(task.checker.check(np.array(o.config)) is None for o in bridges)
     result = prescribe(rule, request, lambda candidate: None)
     assert result.kind is Kind.BRIDGE and task.checker.check(result.config) is None
+
+
+def test_the_rationale_names_the_chosen_gap_and_the_best_rivals():
+    # failures at 0, 1, 2; D at -3: SELECT 12 gap 5, then bridge (11, 12) at 1.5 gap 4.5,
+    # SELECT 11 gap 4, bridge (10, 12) at 1 gap 4, ... (6 options in all)
+    request = _request([0.0, 1.0, 2.0], covered=[-3.0])
+    assert _rule().propose(request, []).rationale == (
+        "SELECT #12, a cited failure: the least-covered open option of the target mode "
+        "(distance to the nearest demonstrated state 5.00); against BRIDGE #11+#12 4.50, "
+        "SELECT #11 4.00, BRIDGE #10+#12 4.00 and 2 more")
+    # with the first two refused the third leads and the refused are not rivals
+    refused = [Rejection(1, "solved", "x", Kind.SELECT, (12,)),
+               Rejection(2, "solved", "x", Kind.BRIDGE, (11, 12), (1.5,))]
+    assert _rule().propose(request, refused).rationale.startswith("SELECT #11, a cited")

@@ -4,7 +4,8 @@ import numpy as np
 
 import pytest
 
-from diseil_ros.core.prioritize import ClusterMemory, choose_target, largest_mode, select_target
+from diseil_ros.core.prioritize import (ClusterMemory, choose_target, largest_mode, select_target,
+                                        target_reason)
 
 from .helpers import mode, partition
 
@@ -118,3 +119,32 @@ def test_rules_are_named_and_a_draw_needs_a_generator():
         choose_target(partition(modes), ClusterMemory(), 1, "biggest")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="needs a generator"):
         choose_target(partition(modes), ClusterMemory(), 1, "size_sampled")
+
+
+def test_the_target_reason_names_the_rule_terms_and_the_rivals():
+    # sizes 5, 4, 1; no memory: candidates are the modes of >= 4 failures, mode 1 is more severe
+    modes = [mode(0, [0, 1, 2, 3, 4], [0], 1.0), mode(1, [5, 6, 7, 8], [5], 1.5),
+             mode(2, [9], [-5], 9.0)]
+    part = partition(modes)
+    target = choose_target(part, ClusterMemory(), 1)
+    assert target_reason(part, target, "severity") == (
+        "mode 1: 4 of 10 failures, severity 1.50, memory-adjusted 1.50: the highest "
+        "memory-adjusted severity of the 2 mode(s) with at least 4 failures; against "
+        "mode 0 1.00 (5); 1 smaller mode(s) not candidates")
+
+
+def test_a_drawn_targets_reason_gives_each_modes_probability():
+    modes = [mode(0, [0, 1, 2], [0], 1.0), mode(1, [3], [5], 1.0)]
+    part = partition(modes)
+    choose_target(part, ClusterMemory(), 1, "size_sampled", np.random.default_rng(0))
+    # P = 3/4 and 1/4
+    assert target_reason(part, modes[1], "size_sampled") == (
+        "mode 1: 1 of 4 failures, severity 1.00, memory-adjusted 1.00: drawn with probability "
+        "0.25 (P proportional to its size); against mode 0 0.75")
+
+
+def test_the_target_reason_of_a_single_mode_says_so():
+    modes = [mode(0, [0, 1], [0], 2.0)]
+    part = partition(modes)
+    choose_target(part, ClusterMemory(), 1)
+    assert target_reason(part, modes[0], "severity").endswith("; the only mode")

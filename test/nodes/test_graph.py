@@ -53,6 +53,10 @@ def test_bags_hold_each_round(graph_run):
         prescription = bag["/diseil/prescription"][0]
         assert prescription.kind == row["prescription_kind"]
         assert len(prescription.rejected) == len(row["rejected"])
+        # the why travels with the decision: the mode set's and the prescription's words
+        assert row["target_reason"].startswith(f"mode {modes.target_mode_index}: ")
+        assert modes.target_reason == prescription.target_reason == row["target_reason"]
+        assert row["rationale"] and prescription.rationale == row["rationale"]
         demo = bag["/diseil/demonstration"][0]
         assert demo.expert_steps == row["expert_steps"] == demo.length
         assert len(demo.actions) == demo.length and len(demo.state) == demo.length * demo.state_dim

@@ -69,6 +69,8 @@ def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
             if request["phase"] == "deciding" and request["request_id"] not in answered:
                 answered.add(request["request_id"])
                 shots.append(driver.get_screenshot_as_png())
+                ask = driver.find_element(By.ID, "ask").text  # the teacher reads why
+                assert "Why this start: " in ask and "Why this mode: mode " in ask, ask
                 if len(answered) == 1:
                     driver.find_element(By.ID, "reason").send_keys(REASON)
                     driver.find_element(By.ID, "decline").click()
