@@ -13,7 +13,22 @@ from pathlib import Path
 
 import pytest
 
-_DOMAINS = itertools.count(100 + os.getpid() % 60)
+
+
+def _domain_block() -> range:
+    """The ROS domains this pytest process may use. Under ``pytest -n N`` (xdist) each
+    worker gets its own slice of 100-232, so two workers never share a domain."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    if worker.startswith("gw"):
+        size = 133 // int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+        first = 100 + int(worker[2:]) * size
+        return range(first, first + size)
+    first = 100 + os.getpid() % 60
+    return range(first, 233)
+
+
+DOMAIN_BLOCK = _domain_block()
+_DOMAINS = itertools.count(DOMAIN_BLOCK.start)
 VENV_BIN = Path(sys.executable).parent
 GRAPH_RUN_BUDGET = 20  # the README default
 
@@ -28,7 +43,7 @@ def ros_env(domain: int) -> dict[str, str]:
 @pytest.fixture
 def domain() -> int:
     value = next(_DOMAINS)
-    assert value <= 232
+    assert value in DOMAIN_BLOCK, f"domain {value} is outside this worker's {DOMAIN_BLOCK}"
     return value
 
 
