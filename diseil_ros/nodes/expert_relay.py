@@ -85,6 +85,10 @@ class ExpertRelay(Node):
         try:
             if labels:
                 states = rows(req.label_states, req.state_length)
+                limit = self.task.expert_step_limit  # STAGGER asks a demonstration's worth
+                if len(states) > limit:
+                    raise ValueError(f"label_states holds {len(states)} states; at most {limit} "
+                                     "(the expert step limit) are labelled in one request")
                 rollout.anchor_length, rollout.anchors = states.shape[1], states.ravel().tolist()
                 rollout.max_steps = 1
             else:

@@ -28,6 +28,11 @@ from diseil_ros.acquisition.rollout import Episode
 from diseil_ros.srv import GetFailures
 from diseil_ros.tasks import make_task
 
+# A rollout the monitor has heard nothing of this long after a GetFailures names it is
+# unknown: its episode-start events go out when it begins, long before its Rollout call
+# returns, so only a stream lagging by seconds could still bring them.
+UNKNOWN_ROLLOUT_GRACE_S = 5.0
+
 
 @dataclass
 class EpisodeTrace:
@@ -123,10 +128,16 @@ class FailureMonitor(Node):
         except ValueError as err:
             res.ok, res.message = False, str(err)
             return res
-        deadline = time.monotonic() + timeout
+        asked = time.monotonic()
+        deadline = asked + timeout
         wanted = list(req.episode_ids)
         while True:
             with self.lock:
+                if req.rollout_id in self.ignored:
+                    res.ok, res.message = False, (f"rollout {req.rollout_id} is not a watched "
+                                                  "policy rollout: it has no failures to flag")
+                    return res
+                known = req.rollout_id in self.traces
                 traces = self.traces.get(req.rollout_id, {})
                 missing = [i for i in wanted if i not in traces or not traces[i].complete()]
                 if not missing:
@@ -135,6 +146,11 @@ class FailureMonitor(Node):
                     break
             if shutting_down(self.context):
                 res.ok, res.message = False, "failure_monitor is shutting down"
+                return res
+            if not known and time.monotonic() > asked + min(timeout, UNKNOWN_ROLLOUT_GRACE_S):
+                res.ok, res.message = False, (
+                    f"rollout {req.rollout_id} is unknown: nothing of it arrived in "
+                    f"{min(timeout, UNKNOWN_ROLLOUT_GRACE_S):.0f} s")
                 return res
             if time.monotonic() > deadline:
                 res.ok = False

@@ -33,7 +33,8 @@ from diseil_ros.tasks.base import ExpertTrajectory, TaskState, drive
 class SimBridge(Node):
     def __init__(self) -> None:
         super().__init__("sim_bridge")
-        cfg = declare_run_config(self, ["task", "obs"])
+        cfg = declare_run_config(self, ["task", "obs", "expert"])
+        self.teaching = cfg.expert == "teacher"
         self.task = make_task(cfg.task, cameras=cfg.obs == "image")
         self.obs_kind = cfg.obs
         own = declare_node_parameters(self, SIM_BRIDGE_PARAMETERS)
@@ -135,6 +136,14 @@ class SimBridge(Node):
                              f"got {req.controller!r}")
         if req.purpose not in topics.PURPOSES:
             raise ValueError(f"purpose must be one of {sorted(topics.PURPOSES)}, got {req.purpose!r}")
+        if (req.controller == topics.POLICY) != (req.purpose in topics.POLICY_PURPOSES):
+            who = "the policy" if req.purpose in topics.POLICY_PURPOSES else "the expert or a teacher"
+            raise ValueError(f"a {req.purpose} rollout is controlled by {who}, not {req.controller}")
+        if req.controller == topics.TEACHER and not self.teaching:
+            raise ValueError("controller teacher: this run has no teacher (expert is not "
+                             "'teacher'), so no one would answer its steps")
+        if len(req.anchors) and len(req.configs):
+            raise ValueError("a rollout starts from configs or from anchors, not both")
         if len(req.anchors):
             anchors = rows(req.anchors, req.anchor_length)
             state = self.task.restore(anchors)

@@ -17,6 +17,7 @@ EXPERT = _Rollout.Request.EXPERT
 TEACHER = _Rollout.Request.TEACHER  # a person, or any teacher client, answers the expert stream
 PURPOSES = frozenset({SCREENING, HELDOUT, SOLVABILITY, WATCHED_PURPOSE, DEMONSTRATION, LABELS})
 CONTROLLERS = frozenset({POLICY, EXPERT, TEACHER})
+POLICY_PURPOSES = frozenset({SCREENING, HELDOUT, SOLVABILITY, WATCHED_PURPOSE})  # the rest: expert
 # Rollouts of which only the outcome is read: their steps get actions and no per-step loss.
 OUTCOME_ONLY = frozenset({HELDOUT, SOLVABILITY})
 # Every name is relative: it resolves under the node's namespace, so that

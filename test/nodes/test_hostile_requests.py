@@ -73,7 +73,20 @@ def test_the_failure_monitor_refuses_unbounded_waits(graph, timeout):  # noqa: F
     assert not res.ok and "timeout_s" in res.message
     res = call(client, GetFailures.Request(rollout_id=5, eta=0.1, run_length=2,
                                            episode_ids=[0], timeout_s=0.2), 10)
-    assert not res.ok and "incomplete" in res.message  # still serving
+    assert not res.ok and "unknown" in res.message  # still serving
+    assert children.dead() is None
+
+
+def test_the_failure_monitor_answers_an_unknown_rollout_at_once(graph):  # noqa: F811
+    """H2: a long wait for a rollout nothing was heard of is refused after a short grace,
+    not held for the whole timeout (the call's 60 s is the hang guard)."""
+    from diseil_ros.srv import GetFailures
+
+    node, children = graph
+    client = _client(node, GetFailures, topics.GET_FAILURES)
+    res = call(client, GetFailures.Request(rollout_id=987_654, eta=0.1, run_length=2,
+                                           episode_ids=[0], timeout_s=599.0), 60)
+    assert not res.ok and "rollout 987654 is unknown" in res.message
     assert children.dead() is None
 
 
@@ -171,4 +184,45 @@ def test_the_clusterer_takes_the_memory_it_is_sent_and_refuses_a_bad_one(graph):
                           "not before round")):
         res = call(partition, Partition.Request(round_index=2, failures=failures, memory=[entry]), 30)
         assert not res.ok and field in res.message, res.message
+    assert children.dead() is None
+
+
+def test_the_relay_refuses_more_labels_than_one_demonstrations_worth(graph):  # noqa: F811
+    """H3: 100,000 label states were labelled (18 s) and the relay stalled after; more
+    states than the expert step limit are refused before any rollout."""
+    from diseil_ros.srv import Demonstrate
+    from diseil_ros.tasks import make_task
+
+    node, children = graph
+    client = _client(node, Demonstrate, topics.DEMONSTRATE)
+    state = [0.0, 0.0, 0.0, *map(float, GOOD)]
+    n = make_task("gridworld").expert_step_limit + 1
+    res = call(client, Demonstrate.Request(state_length=len(state), label_states=state * n), 30)
+    assert not res.ok and f"holds {n} states" in res.message
+    res = call(client, Demonstrate.Request(state_length=len(state), label_states=state * 2), 30)
+    assert res.ok, res.message
+    assert children.dead() is None
+
+
+def test_sim_bridge_refuses_rollouts_no_one_could_answer_or_that_mix_starts(graph):  # noqa: F811
+    """H1, W1, W2: a teacher rollout in a run without a teacher waited forever; a rollout
+    with both configs and anchors, and an expert-controlled screening rollout, ran."""
+    from diseil_ros.srv import Rollout
+
+    node, children = graph
+    rollout = _client(node, Rollout, topics.ROLLOUT)
+    config = [float(v) for v in GOOD]
+    res = call(rollout, Rollout.Request(rollout_id=21, purpose="demonstration", controller="teacher",
+                                        step_timeout_s=0.0, config_length=10, configs=config), 30)
+    assert not res.ok and "no teacher" in res.message
+    res = call(rollout, Rollout.Request(rollout_id=22, purpose="heldout", controller="policy",
+                                        config_length=10, configs=config, anchor_length=13,
+                                        anchors=[0.0, 0.0, 0.0, *config]), 30)
+    assert not res.ok and "not both" in res.message
+    res = call(rollout, Rollout.Request(rollout_id=23, purpose="screening", controller="expert",
+                                        config_length=10, configs=config), 30)
+    assert not res.ok and "controlled by the policy" in res.message
+    res = call(rollout, Rollout.Request(rollout_id=24, purpose="heldout", controller="policy",
+                                        config_length=10, configs=config), 60)
+    assert res.ok, res.message
     assert children.dead() is None

@@ -118,7 +118,7 @@ def test_failure_monitor_rejects_an_unknown_rollout(graph):
     client = _client(node, GetFailures, topics.GET_FAILURES)
     res = call(client, GetFailures.Request(rollout_id=424242, eta=0.1, run_length=2,
                                            episode_ids=[0, 1], timeout_s=0.5), 30)
-    assert not res.ok and "incomplete" in res.message
+    assert not res.ok and "rollout 424242 is unknown" in res.message
     assert children.dead() is None
 
 
@@ -140,7 +140,7 @@ def test_failure_monitor_drops_malformed_stream_messages_and_keeps_serving(graph
     client = _client(node, GetFailures, topics.GET_FAILURES)
     res = call(client, GetFailures.Request(rollout_id=7, eta=0.1, run_length=2,
                                            episode_ids=[0, 1], timeout_s=0.5), 30)
-    assert not res.ok and "incomplete" in res.message
+    assert not res.ok and "rollout 7 is unknown" in res.message  # nothing of it was kept
     assert children.dead() is None
     wanted = [f"dropped a malformed message on /{t}" for t in (topics.EPISODE_EVENTS,
                                                                  topics.STEP_LOSS)]
