@@ -82,6 +82,10 @@ def demonstration(msg: Any, task: Task[Any], obs_kind: str) -> ExpertTrajectory:
     return traj
 
 
+MAX_DESCRIPTOR_VALUES = 256
+"""The longest descriptor phi a failure may carry (the tasks' have 6 to 16)."""
+
+
 def failure_records(msgs: Sequence[Any], task: Task[Any] | None = None) -> list[Failure]:
     """A round's FailureRecords: decoded, finite, unique, and (given the task) from starts
     the task takes."""
@@ -89,6 +93,12 @@ def failure_records(msgs: Sequence[Any], task: Task[Any] | None = None) -> list[
     ids = [f.episode_id for f in failures]
     if len(set(ids)) != len(ids):
         raise ValueError(f"failures name episode ids more than once: {sorted(ids)}")
+    widths = sorted({len(f.descriptor) for f in failures})
+    if len(widths) > 1:
+        raise ValueError(f"failures' descriptors have different lengths: {widths}")
+    if widths and not 0 < widths[0] <= MAX_DESCRIPTOR_VALUES:
+        raise ValueError(f"a descriptor has {widths[0]} values; a task's has 1 to "
+                         f"{MAX_DESCRIPTOR_VALUES}")
     for f in failures:
         for field in ("start_config", "anchor_state", "descriptor", "loss_trace", "states"):
             if getattr(f, field) is not None and not np.all(np.isfinite(getattr(f, field))):
@@ -99,8 +109,8 @@ def failure_records(msgs: Sequence[Any], task: Task[Any] | None = None) -> list[
 
 
 MAX_COVERAGE_VALUES = 10_000_000
-MAX_REASON_CHARS = 4000  # a target_reason names at most RIVALS_SHOWN rivals: a few hundred
 """The most descriptor values a Prescribe request's coverage record may carry."""
+MAX_REASON_CHARS = 4000  # a target_reason names at most RIVALS_SHOWN rivals: a few hundred
 
 
 def coverage(req: Any, failures: Sequence[Failure]) -> CoverageRecord:
@@ -124,6 +134,9 @@ def mode_set(msg: Any, failures: Sequence[Failure]) -> Allocation:
     """A ModeSet that fits the failures it came with."""
     alloc = allocation(msg)
     n, part = len(failures), alloc.partition
+    if msg.n_failures != n or msg.k != len(part.modes):
+        raise ValueError(f"the mode set says {msg.n_failures} failures in {msg.k} modes but "
+                         f"holds {len(part.modes)} modes of {n} failures")
     if part.standardized.shape[0] != n:
         raise ValueError(f"the mode set covers {part.standardized.shape[0]} failures but {n} "
                          "were sent")
@@ -140,6 +153,9 @@ def mode_set(msg: Any, failures: Sequence[Failure]) -> Allocation:
                              "is not one of its members")
         if not (np.all(np.isfinite(mode.centroid)) and np.all(np.isfinite(mode.standardized_centroid))):
             raise ValueError(f"mode {mode.index}: centroid is not finite")
+    members = sorted(i for mode in part.modes for i in mode.members)
+    if members != list(range(n)):
+        raise ValueError(f"the modes do not partition the {n} failures: each belongs to one mode")
     if len(alloc.target_reason) > MAX_REASON_CHARS:
         raise ValueError(f"mode_set.target_reason has {len(alloc.target_reason)} characters, "
                          f"at most {MAX_REASON_CHARS}")

@@ -128,8 +128,14 @@ def _bad_mode_sets(modes):
     nan_scale.scale = [NAN] * len(nan_scale.scale)
     nan_centroid = copy.deepcopy(modes)
     nan_centroid.modes[0].centroid = [NAN] * len(nan_centroid.modes[0].centroid)
+    contradicts = copy.deepcopy(modes)  # W6: 10^6 failures in k = 10^6 modes, says the header
+    contradicts.k, contradicts.n_failures = 10**6, 10**6
+    overlapping = copy.deepcopy(modes)
+    overlapping.modes[0].member_indices = list(overlapping.modes[0].member_indices) + \
+        [overlapping.modes[-1].member_indices[0]]
     return {"representative_index": out_of_range, "context_indices": no_context,
-            "scale": nan_scale, "centroid": nan_centroid}
+            "scale": nan_scale, "centroid": nan_centroid, "but holds": contradicts,
+            "partition": overlapping}
 
 
 def test_the_prescriber_refuses_malformed_rounds(graph):  # noqa: F811
@@ -225,4 +231,24 @@ def test_sim_bridge_refuses_rollouts_no_one_could_answer_or_that_mix_starts(grap
     res = call(rollout, Rollout.Request(rollout_id=24, purpose="heldout", controller="policy",
                                         config_length=10, configs=config), 60)
     assert res.ok, res.message
+    assert children.dead() is None
+
+
+def test_the_clusterer_refuses_descriptors_no_task_has(graph):  # noqa: F811
+    """W4: a Partition of 10^6-value descriptors was clustered."""
+    from diseil_ros.srv import Partition
+
+    node, children = graph
+    failures, _ = _round(node)
+    partition = _client(node, Partition, topics.PARTITION)
+    huge = copy.deepcopy(failures)
+    for f in huge:
+        f.descriptor = [0.5] * 10**6
+    res = call(partition, Partition.Request(round_index=1, failures=huge), 60)
+    assert not res.ok and "a descriptor has 1000000 values" in res.message
+    mixed = copy.deepcopy(failures)
+    mixed[0].descriptor = [0.5] * 5
+    res = call(partition, Partition.Request(round_index=1, failures=mixed), 30)
+    assert not res.ok and "different lengths: [5, 6]" in res.message
+    assert call(partition, Partition.Request(round_index=1, failures=failures), 30).ok
     assert children.dead() is None
