@@ -122,8 +122,13 @@ def _print_result(summary: dict[str, Any], out: Path) -> None:
 def _teach(args: argparse.Namespace) -> int:
     import secrets
 
+    from diseil_ros.nodes import validate
     from diseil_ros.nodes.station import run_station
 
+    try:
+        validate.teacher_name(args.teacher)
+    except ValueError as err:
+        raise ConfigError(f"--teacher: {err}") from None
     if not 1 <= args.port <= 65535:
         raise ConfigError(f"--port must be in 1..65535, got {args.port}")
     if not 1.0 <= args.rate <= 100.0:

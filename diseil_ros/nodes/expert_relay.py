@@ -132,6 +132,11 @@ class ExpertRelay(Node):
     def _consult(self, req: ConsultTeacher.Request, res: ConsultTeacher.Response):
         """The teacher's answer to a proposal (blocks until there is one)."""
         assert self.desk is not None
+        try:
+            validate.consult_request(req, self.task)
+        except ValueError as err:
+            res.ok, res.message = False, str(err)
+            return res
         answer = self.desk.consult(req)
         res.ok, res.verdict, res.reason = True, answer.verdict, answer.reason
         res.teacher, res.decision_seconds = answer.teacher, answer.decision_seconds

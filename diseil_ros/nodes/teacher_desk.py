@@ -140,6 +140,13 @@ class TeacherDesk:
             if req.answer not in (req.ACCEPT, req.DECLINE, req.EDIT):
                 res.ok, res.message = False, f"answer must be ACCEPT, DECLINE or EDIT, not {req.answer}"
                 return res
+            try:
+                validate.teacher_reason(req.reason)
+                if req.teacher:
+                    validate.teacher_name(req.teacher)
+            except ValueError as err:
+                res.ok, res.message = False, str(err)
+                return res
             if req.answer == req.EDIT:
                 try:
                     validate.start(req.start, self.task)

@@ -9,6 +9,7 @@ repeat, configurations the task cannot take, indices outside the round, unbounde
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from typing import Any
 
@@ -203,3 +204,51 @@ def start(msg: Any, task: Task[Any]) -> Start:
         raise ValueError("start.config is not finite")
     task.validate(begin.config)
     return begin
+
+
+# what a teacher types, and what a teacher is asked -------------------------------------
+MAX_TEACHER_NAME = 64
+MAX_TEACHER_REASON = 2000
+MAX_J = 100  # prescribe.j_max's own bound
+# control characters (ESC included), zero-width and bidirectional overrides: they can make
+# a terminal, the page or the report show something other than what was recorded
+_HIDDEN = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u200b-\u200f\u202a-\u202e\u2066-\u2069]")
+_MARKUP = re.compile("[<>&\"'`]")
+
+
+def teacher_name(value: str) -> str:
+    """A teacher's name as recorded (``taught_by``): 1-64 visible characters, no markup.
+    The one check for the station's ``--teacher`` and any client's AnswerTeacher."""
+    if not value or len(value) > MAX_TEACHER_NAME:
+        raise ValueError(f"a teacher's name has 1 to {MAX_TEACHER_NAME} characters, got "
+                         f"{len(value)}")
+    if _HIDDEN.search(value) or "\n" in value or "\t" in value:
+        raise ValueError("a teacher's name holds a control, zero-width or direction character")
+    if _MARKUP.search(value):
+        raise ValueError("a teacher's name holds one of < > & \" ' `")
+    return value
+
+
+def teacher_reason(value: str) -> str:
+    """A decline's reason: at most 2000 characters, lines and tabs allowed, nothing hidden."""
+    if len(value) > MAX_TEACHER_REASON:
+        raise ValueError(f"a reason has at most {MAX_TEACHER_REASON} characters, got {len(value)}")
+    if _HIDDEN.search(value):
+        raise ValueError("a reason holds a control, zero-width or direction character")
+    return value
+
+
+def consult_request(req: Any, task: Task[Any]) -> None:
+    """A ConsultTeacher request the teacher can be shown: 1 <= attempt <= j_max <= 100, a
+    finite severity, a mode size, and cited failures that pass ``failure_records``."""
+    if not 1 <= req.j_max <= MAX_J:
+        raise ValueError(f"j_max must be in [1, {MAX_J}], got {req.j_max}")
+    if not 1 <= req.attempt <= req.j_max:
+        raise ValueError(f"attempt must be in [1, j_max = {req.j_max}], got {req.attempt}")
+    if not math.isfinite(req.target_severity):
+        raise ValueError(f"target_severity must be finite, got {req.target_severity}")
+    if req.target_mode_size < 1:
+        raise ValueError("target_mode_size must be at least 1")
+    if not req.cited:
+        raise ValueError("cited is empty: the teacher is shown the failures a proposal cites")
+    failure_records(req.cited, task)
