@@ -30,7 +30,8 @@ KNOCKOUTS = {
     "k-size-random-member": "A2's own draw, made through the modes",
     "a1-no-memory": "the memory (re-targeting a corrected mode)",
 }
-CANDIDATES = ("r-size-severity", "r-exclude-corrected")
+CANDIDATES = ("r-size-severity", "r-exclude-corrected", "a4-select-representative",
+              "a7-rule-no-bridge")
 
 
 def paired(a: dict[int, float], b: dict[int, float]) -> dict[str, float] | None:
