@@ -1,4 +1,4 @@
-"""diseil_ros: DISEIL interactive imitation learning (see DESIGN.md for the layers).
+"""diseil_ros: DISEIL interactive imitation learning (see docs/DESIGN.md for the layers).
 
 The generated interface modules (``diseil_ros.msg``) are installed by rosidl into
 site-packages while the sources may be imported from the checkout; extending
