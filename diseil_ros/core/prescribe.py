@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from diseil_ros.core.coverage import CoverageRecord
-from diseil_ros.core.types import Failure, FailureMode, Partition, Start
+from diseil_ros.core.types import EPISODE_ID_MAX, Failure, FailureMode, Partition, Start
 
 
 class Kind(str, Enum):
@@ -246,6 +246,10 @@ def prescribe(prescriber: Prescriber, request: PrescriptionRequest, verify: Veri
             rejected.append(Rejection(attempt, "parse", str(err)))
             continue
         kind, cited = proposal.kind, tuple(int(c) for c in proposal.cited)
+        if any(not 0 <= c <= EPISODE_ID_MAX for c in cited):
+            rejected.append(Rejection(attempt, "citation", "cites an episode id outside "
+                                      f"0..{EPISODE_ID_MAX}: no such episode", kind))
+            continue
         config = tuple(proposal.config) if proposal.config is not None else None
         try:
             candidate = decode(proposal, request)

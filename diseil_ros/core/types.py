@@ -6,6 +6,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+EPISODE_ID_MAX = 2**32 - 1
+"""Episode ids are uint32 wherever they are recorded (FailureRecord, Prescription): an id
+beyond this cannot be cited, and is refused where it comes in."""
+
 @dataclass
 class Failure:
     """One failed episode of a round, after flagging (Perceive).

@@ -17,6 +17,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from diseil_ros.core.prescribe import Kind, Proposal
+from diseil_ros.core.types import EPISODE_ID_MAX
 
 MAX_RATIONALE = 300
 MAX_REPLY_CHARS = 20_000  # a reply longer than this is refused before it is parsed
@@ -151,6 +152,9 @@ def parse_prescription(text: str) -> ParsedPrescription:
     if not 0 <= confidence <= 100:
         raise ReplyError(f"confidence must be an integer in 0-100, got {confidence}")
     rationale = conf.group(2).strip()[:MAX_RATIONALE]
+    for token in re.findall(_ID, decision, re.ASCII):
+        if int(token) > EPISODE_ID_MAX:
+            raise ReplyError(f"ep{token} is not an episode id (ids run 0..{EPISODE_ID_MAX})")
     select = _SELECT.fullmatch(decision)
     if select:
         proposal = Proposal(Kind.SELECT, (int(select.group(1)),), None, confidence, rationale)

@@ -107,6 +107,15 @@ def test_malformed_proposals_are_rejected_before_any_check(proposal, check):
     assert [r.check for r in result.rejected] == [check, check]
 
 
+def test_an_id_past_uint32_is_a_citation_rejection_that_can_be_recorded():
+    # any prescriber: an id that no FailureRecord could carry is refused before decoding, and
+    # the rejection keeps no id the Prescription message (uint32) could not hold
+    result = prescribe(Scripted(Proposal(Kind.SELECT, (2**32,))), make_request(), accept_all,
+                       j_max=2)
+    assert [(r.check, r.cited) for r in result.rejected] == [("citation", ())] * 2
+    assert result.kind is Kind.FALLBACK
+
+
 def test_unparsable_replies_are_recorded():
     result = prescribe(Scripted(ProposalError("no decision line")), make_request(), accept_all, j_max=3)
     assert [r.reason for r in result.rejected] == ["no decision line"] * 3

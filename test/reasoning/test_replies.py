@@ -53,6 +53,8 @@ def test_prescription_select_and_bridge():
     ("SELECT ep1\nI am sure", "CONFIDENCE"),
     ("PICK ep1\nCONFIDENCE: 3 - x", "neither"),
     ("BRIDGE ep1,ep2 CONFIG=[1,a,3]\nCONFIDENCE: 3 - x", "not numbers"),
+    ("SELECT ep4294967296\nCONFIDENCE: 3 - x", "not an episode id"),  # 2^32: past uint32
+    ("BRIDGE ep1,ep9999999999 CONFIG=[1]\nCONFIDENCE: 3 - x", "ep9999999999 is not an episode"),
 ])
 def test_prescription_rejects_with_reason(text, reason):
     with pytest.raises(ReplyError, match=reason):
