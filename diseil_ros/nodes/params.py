@@ -61,6 +61,8 @@ def declare_run_config(node: Any, prefixes: Iterable[str] = ("",),
             descriptor.additional_constraints = "one of: " + ", ".join(choices)
         # an unset optional integer takes the integer range of its bounds all the same
         _set_range(descriptor, 0 if name in optional else default, *_range(info))
+        if isinstance(default, float):
+            _integer_override_as_double(node, name)
         try:
             value = node.declare_parameter(name, default, descriptor,
                                            ignore_override=given is not None).value
@@ -69,6 +71,19 @@ def declare_run_config(node: Any, prefixes: Iterable[str] = ("",),
         if value is not None:
             values[name] = value
     return validate_config(unflatten(values), f"parameters of node {node.get_name()}")
+
+
+def _integer_override_as_double(node: Any, name: str) -> None:
+    """A params file may write a real-valued setting as ``10``: YAML reads an integer, and a
+    double parameter would refuse it (the config files are ours and pydantic's too, where
+    10 is a fine float). rclpy keeps the overrides it was started with in
+    ``_parameter_overrides``, which has no public setter; this is the one place it is read."""
+    from rclpy.parameter import Parameter
+
+    overrides = getattr(node, "_parameter_overrides", {})
+    given = overrides.get(name)
+    if given is not None and given.type_ == Parameter.Type.INTEGER:
+        overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(given.value))
 
 
 def _set_range(descriptor: ParameterDescriptor, default: Any, lo: float | None,

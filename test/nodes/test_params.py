@@ -88,3 +88,32 @@ def test_every_run_parameter_describes_itself_and_refuses_changes(domain):
             assert d["description"] and d["description"] != name and d["read_only"], (table, name)
             numeric = isinstance(parameter.default, (int, float)) and not isinstance(parameter.default, bool)
             assert d["range"] == numeric, (table, name)
+
+
+PARAMS_FILE_PROBE = r'''
+import json, sys, rclpy
+from rclpy.node import Node
+from diseil_ros.nodes import params
+
+rclpy.init(args=sys.argv)
+node = Node("probe")
+print(json.dumps(params.declare_run_config(node).model_dump()))
+rclpy.shutdown()
+'''
+
+
+def test_every_shipped_config_is_a_params_file_every_node_takes(domain):
+    """`--ros-args --params-file config/<task>.yaml` (the README's across-hosts recipe): the
+    probe declares every run parameter, the union of what each node declares from its
+    prefixes, so a file every node takes is one the probe takes; it must read back what
+    `diseil run` reads from the same file (a real value written 10 is a double's 10.0)."""
+    from diseil_ros.config import load_config
+    from diseil_ros.paths import config_dir
+
+    for path in sorted(config_dir().glob("*.yaml")):
+        result = subprocess.run([sys.executable, "-c", PARAMS_FILE_PROBE, "--ros-args",
+                                 "--params-file", str(path)], env=ros_env(domain),
+                                capture_output=True, text=True, timeout=120)
+        assert result.returncode == 0, (path.name, result.stderr[-2000:])
+        declared = json.loads(result.stdout.strip().splitlines()[-1])
+        assert flatten(declared) == flatten(load_config(path).model_dump()), path.name
