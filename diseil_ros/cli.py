@@ -253,11 +253,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay, "bench": _bench,
                 "expert-eval": _expert_eval, "teach": _teach, "render": _render,
                 "report": _report, "dds-profile": _dds_profile}
+    from diseil_ros.nodes.termination import exit_status, interrupt_on_sigterm, signal_name
+
+    interrupt_on_sigterm()
     try:
         return commands[args.command](args)
-    except KeyboardInterrupt:
-        print("diseil: interrupted; every node this run started was stopped", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as err:
+        print(f"diseil: interrupted ({signal_name(err)}); every node this run started was "
+              "stopped", file=sys.stderr)
+        return exit_status(err)
     except (ConfigError, ValueError, FileNotFoundError, RuntimeError) as err:
         print(f"diseil: error: {err}", file=sys.stderr)
         return 2

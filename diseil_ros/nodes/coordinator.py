@@ -29,6 +29,7 @@ from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, open
 from diseil_ros.nodes.workarounds.discovery import ros_environment
 from diseil_ros.nodes.lifecycle import spinning_node
 from diseil_ros.nodes.workarounds.shm import clean_orphaned_segments
+from diseil_ros.nodes.termination import exit_status, interrupt_on_sigterm, signal_name
 from diseil_ros.paths import default_run_dir
 
 # The nodes only the rounds need start once D0 is collected: by then sim_bridge and
@@ -187,6 +188,7 @@ def main(args: list[str] | None = None) -> int:
               file=sys.stderr, end="")
         return 2
     ros_environment()
+    interrupt_on_sigterm()
     try:
         pick_domain_id()
         cfg, extra = CoordinatorNode.read(argv)
@@ -196,9 +198,10 @@ def main(args: list[str] | None = None) -> int:
                             startup_timeout=extra["startup_timeout_s"], args=argv,
                             resume=extra["resume"], namespace=extra["namespace"],
                             progress=sys.stderr.isatty())
-    except KeyboardInterrupt:
-        print("coordinator: interrupted; every node was stopped", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as err:
+        print(f"coordinator: interrupted ({signal_name(err)}); every node was stopped",
+              file=sys.stderr)
+        return exit_status(err)
     except (RunFailed, PeerDied, ServiceTimeout, ValueError) as err:
         print(f"coordinator: run stopped: {err}", file=sys.stderr)
         return 1

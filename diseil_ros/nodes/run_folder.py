@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from diseil_ros.config import RunConfig
 from diseil_ros.nodes.services import RunFailed
+from diseil_ros.nodes.termination import signal_name
 
 if TYPE_CHECKING:
     from diseil_ros.nodes.children import Children
@@ -73,8 +74,8 @@ def ending_recorded(manifest: Manifest, round_in_progress: Callable[[], int]) ->
     (Ctrl-C, SIGINT) or crashed (any exception), in the round then in progress."""
     try:
         yield
-    except KeyboardInterrupt:
-        manifest.end("interrupted", round_in_progress(), "interrupted (SIGINT)")
+    except KeyboardInterrupt as err:
+        manifest.end("interrupted", round_in_progress(), f"interrupted ({signal_name(err)})")
         raise
     except BaseException as err:
         text = str(err).splitlines()[0] if str(err) else ""

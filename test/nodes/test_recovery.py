@@ -124,19 +124,23 @@ def test_a_killed_coordinator_resumes_from_its_bags_and_decides_the_same(
     assert not our_node_processes(domain)
 
 
-def test_an_interrupted_run_says_so_and_resumes(tmp_path, domain, graph_run):
+@pytest.mark.parametrize("stop, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_an_interrupted_run_says_so_and_resumes(tmp_path, domain, graph_run, stop, status):
     """The README default (the session's graph run is its undisturbed twin): its 20 rounds
-    leave Ctrl-C a window of seconds after round 1 even on a loaded machine."""
+    leave Ctrl-C a window of seconds after round 1 even on a loaded machine. SIGTERM (what
+    timeout, docker and systemd send) ends it the same way, with 128 + 15."""
     solo, _, _ = graph_run
     undisturbed = decisions(_summary(solo))
     out = tmp_path / "run"
     proc = _start(out, domain, seed=0, budget=GRAPH_RUN_BUDGET)
     _wait_for(lambda: _bags(out) >= 2, proc, "bag of round 1")
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(stop)
     output, _ = proc.communicate(timeout=60)
-    assert proc.returncode == 130, output
+    assert proc.returncode == status, output
+    assert not our_node_processes(domain)
     summary = _summary(out)  # written from the bags the run has, saying how it ended
     assert summary["ended"]["status"] == "interrupted"
+    assert summary["ended"]["reason"] == f"interrupted ({stop.name})"
     assert summary["ended"]["round"] == summary["demonstrations_used"] + 1
     again = run_cli(["run", "--out", str(out)], domain)
     assert again.returncode == 2 and "--resume" in again.stderr  # never overwritten
