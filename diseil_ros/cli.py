@@ -60,7 +60,7 @@ def writable_run_dir(out: Path) -> Path:
 
 
 def _overrides(args: argparse.Namespace, names: Sequence[str]) -> dict[str, Any]:
-    out: dict[str, Any] = {"task": args.task, **_settings(args)}
+    out: dict[str, Any] = {"task": args.task or "gridworld", **_settings(args)}
     for name in names:
         value = getattr(args, name, None)
         if value is not None:
@@ -71,7 +71,7 @@ def _overrides(args: argparse.Namespace, names: Sequence[str]) -> dict[str, Any]
 def _run(args: argparse.Namespace) -> int:
     if args.resume is not None:
         return _resume(args)
-    cfg = load_config(args.config, task=args.task,
+    cfg = load_config(args.config, task=args.task or "gridworld",
                       overrides=_overrides(args, ["obs", "method", "budget", "seed"]))
     out = writable_run_dir(Path(args.out or default_run_dir(cfg)))
     if args.in_process:  # torch: not for the graph's coordinator
@@ -93,12 +93,25 @@ def _resume(args: argparse.Namespace) -> int:
     out = args.resume
     if not out.is_dir():
         raise ConfigError(f"--resume {out}: no such run folder")
+    given = [f"--{name}" for name in ("task", "obs", "method", "budget", "seed", "config")
+             if getattr(args, name) is not None] + (["--set"] if args.settings else []) + \
+        (["--out"] if args.out is not None else [])
+    if given:
+        raise ConfigError(f"--resume continues {out} with the run's own settings; "
+                          f"{', '.join(given)} would be ignored, so leave them out")
     try:
         manifest = json.loads((out / "manifest.json").read_text())
         started_by, namespace = manifest.get("nodes_started_by"), manifest.get("namespace", "/")
     except (OSError, ValueError, AttributeError):
-        started_by, namespace = None, "/"
-    cfg = load_config(args.config, task=args.task)
+        manifest, started_by, namespace = {}, None, "/"
+    ended = manifest.get("ended") if isinstance(manifest, dict) else None
+    if isinstance(ended, dict) and ended.get("status") == "completed" \
+            and (out / "summary.json").is_file():
+        summary = json.loads((out / "summary.json").read_text())
+        print(f"{out}: the run already finished; nothing to resume", file=sys.stderr)
+        _print_result(summary, out)
+        return 0
+    cfg = load_config(task="gridworld")  # replaced by the run's own config, read from its bags
     if args.in_process or started_by == "in-process":
         from diseil_ros.nodes.in_process_run import run_in_process_recorded
 
@@ -196,6 +209,9 @@ def _dds_profile(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace) -> int:
     folder = args.folder
+    if args.out is not None and not args.out.parent.is_dir():
+        raise ConfigError(f"--out {args.out}: the folder {args.out.parent} does not exist; "
+                          "the report is written into an existing folder")
     if (folder / "results.json").is_file():
         from diseil_ros.analysis.bench_report import write_bench_report
 

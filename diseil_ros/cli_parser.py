@@ -5,8 +5,15 @@ import argparse
 from pathlib import Path
 
 
-def _common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--task", default="gridworld",
+def given_path(text: str) -> Path:
+    """A path argument; an empty one (``--out ''``) would mean the current folder, unsaid."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path; name a folder or a file")
+    return Path(text)
+
+
+def _common(parser: argparse.ArgumentParser, task_default: str | None = "gridworld") -> None:
+    parser.add_argument("--task", default=task_default,
                         help="gridworld, pusht, pusht_full, lift, door or wipe (default gridworld)")
     parser.add_argument("--obs", choices=["state", "image"], default=None,
                         help="what the policy observes (default: the task config's)")
@@ -57,7 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run Algorithm 1 and write DIR/summary.json")
-    _common(run)
+    _common(run, task_default=None)  # None: --resume can tell a given --task
     run.add_argument("--method", default=None,
                      help="diseil, a baseline (safedagger, dropoutdagger, ensembledagger, "
                           "thriftydagger, stagger, diffdagger), a control (a2-random, "
@@ -66,7 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--budget", type=int, default=None,
                      help="the budget beyond D0, in the config's budget_unit (demonstrations as "
                           "shipped; default: the config's)")
-    run.add_argument("--out", type=Path, default=None, help="output folder (default bags/<run_id>)")
+    run.add_argument("--out", type=given_path, default=None, help="output folder (default bags/<run_id>)")
     run.add_argument("--in-process", action="store_true",
                      help="run the loop in this process (no ROS graph)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -76,13 +83,13 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the station's ROS namespace, e.g. /station_a: its nodes, topics and "
                           "services move under it, so stations in different namespaces share "
                           "a ROS domain (default /; a resumed run keeps its own)")
-    run.add_argument("--resume", type=Path, default=None, metavar="DIR",
+    run.add_argument("--resume", type=given_path, default=None, metavar="DIR",
                      help="continue the interrupted or crashed run in DIR from its bags, with "
                           "its own config and seed, the way it was run (graph or in process)")
 
     replay = sub.add_parser("replay", help="rebuild a run's summary.json from its bags alone")
-    replay.add_argument("run_dir", type=Path)
-    replay.add_argument("--out", type=Path, default=None,
+    replay.add_argument("run_dir", type=given_path)
+    replay.add_argument("--out", type=given_path, default=None,
                         help="where to write the summary (default: print it)")
 
     bench = sub.add_parser("bench", help="run a grid of methods and seeds, then aggregate")
@@ -104,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="comma-separated budgets, e.g. 10,20,40 (default 20)")
     bench.add_argument("--jobs", type=int, default=2,
                        help="runs at once, one process each (default 2)")
-    bench.add_argument("--out", type=Path, required=True,
+    bench.add_argument("--out", type=given_path, required=True,
                        help="the bench folder: runs/, results.json, tables, figures")
     bench.add_argument("--graph", action="store_true",
                        help="run every job through the ROS 2 node graph (one domain per "
@@ -147,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     render = sub.add_parser("render", help="animate a recorded failure or demonstration "
                                            "(GIF or MP4) from its round's bag alone")
-    render.add_argument("run_dir", type=Path)
+    render.add_argument("run_dir", type=given_path)
     render.add_argument("--round", dest="round_index", type=int, required=True,
                         help="the round whose bag holds the episode (0: D0)")
     render.add_argument("--episode", type=int, default=None,
@@ -155,7 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
                              "round's demonstrations (default 0)")
     render.add_argument("--demonstration", action="store_true",
                         help="render the round's demonstration instead of a failure")
-    render.add_argument("--out", type=Path, default=None,
+    render.add_argument("--out", type=given_path, default=None,
                         help="a .gif or .mp4 (default RUN_DIR/render/round_NNN_....gif)")
     render.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
     render.add_argument("--stride", type=int, default=1,
@@ -164,9 +171,9 @@ def build_parser() -> argparse.ArgumentParser:
     report = sub.add_parser("report", help="one self-contained HTML report of a run (from its "
                                            "bags alone) or of a bench (its results beside the "
                                            "paper's)")
-    report.add_argument("folder", type=Path, help="a run folder (round_NNN bags) or a bench "
+    report.add_argument("folder", type=given_path, help="a run folder (round_NNN bags) or a bench "
                                                   "folder (results.json)")
-    report.add_argument("--out", type=Path, default=None,
+    report.add_argument("--out", type=given_path, default=None,
                         help="the HTML file (default FOLDER/report.html)")
 
     sweep = sub.add_parser("sweep-d0", help="behaviour-cloning sweep that picks |D0|")
@@ -178,14 +185,14 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--sizes", type=lambda s: tuple(int(v) for v in s.split(",")), default=None,
                        help="comma-separated prefix sizes")
     sweep.add_argument("--jobs", type=int, default=1, help="seeds swept at once, one process each")
-    sweep.add_argument("--out", type=Path, default=None, help="also write the sweep as JSON")
+    sweep.add_argument("--out", type=given_path, default=None, help="also write the sweep as JSON")
 
     profile = sub.add_parser("dds-profile", help="the Fast DDS profile for this host of a node "
                                                  "graph split across hosts (README, Across hosts)")
     profile.add_argument("--host", required=True, help="this host's IPv4 address")
     profile.add_argument("--hosts", type=csv(str), required=True,
                          help="comma-separated IPv4 addresses of every host of the graph")
-    profile.add_argument("--out", type=Path, default=None, help="write it here (default: print)")
+    profile.add_argument("--out", type=given_path, default=None, help="write it here (default: print)")
     return parser
 
 

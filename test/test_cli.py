@@ -107,3 +107,38 @@ def test_a_namespace_that_ros_would_refuse_is_a_clear_error(tmp_path, capsys):
             assert stopped.value.code == 2
             assert f"{bad!r} is not a ROS namespace" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+def test_command_line_cases_get_one_line_answers(tmp_path, capsys):
+    """Issue 38's command-line cases: each is refused or answered in one line, no traceback."""
+    import json
+    import socket
+
+    import pytest
+
+    with pytest.raises(SystemExit) as exit_:  # --out '' meant the current folder, unsaid
+        main(["run", "--in-process", "--out", ""])
+    assert exit_.value.code == 2 and "an empty path" in capsys.readouterr().err
+    run = tmp_path / "run"
+    assert main(["run", "--in-process", "--no-progress", "--budget", "1", "--out", str(run)]) == 0
+    capsys.readouterr()
+    assert main(["run", "--resume", str(run), "--budget", "5", "--seed", "3"]) == 2
+    assert ("--budget, --seed would be ignored, so leave them out"
+            in capsys.readouterr().err)
+    manifest = (run / "manifest.json").read_text()
+    assert main(["run", "--resume", str(run)]) == 0  # finished: said, and nothing changes
+    assert "already finished; nothing to resume" in capsys.readouterr().err
+    assert (run / "manifest.json").read_text() == manifest
+    assert not json.loads(manifest).get("resumes")
+    assert main(["report", str(run), "--out", str(tmp_path / "no" / "such" / "r.html")]) == 2
+    assert "does not exist" in capsys.readouterr().err and not (tmp_path / "no").exists()
+    taken = socket.socket()
+    taken.bind(("127.0.0.1", 0))
+    taken.listen()
+    try:
+        port = taken.getsockname()[1]
+        assert main(["teach", "--port", str(port)]) == 2
+        said = capsys.readouterr()
+        assert f"--port {port}" in said.err and "http://" not in said.out
+    finally:
+        taken.close()
