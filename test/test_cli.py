@@ -142,3 +142,30 @@ def test_command_line_cases_get_one_line_answers(tmp_path, capsys):
         assert f"--port {port}" in said.err and "http://" not in said.out
     finally:
         taken.close()
+
+
+def test_a_damaged_bag_is_named_with_its_round_not_a_traceback(tmp_path, capsys):
+    """replay and report on a truncated or garbled bag (mcap raised RecordLengthLimitExceeded
+    and friends): one line that names the file and the round."""
+    import shutil
+
+    run = tmp_path / "run"
+    assert main(["run", "--in-process", "--no-progress", "--budget", "2", "--out", str(run)]) == 0
+    capsys.readouterr()
+    for damage in ("truncate", "garble"):
+        copy = tmp_path / damage
+        shutil.copytree(run, copy)
+        (copy / "summary.json").unlink()
+        bag = sorted((copy / "round_001").glob("*.mcap"))[0]
+        data = bag.read_bytes()
+        if damage == "truncate":
+            bag.write_bytes(data[:len(data) // 2])
+        else:
+            middle = len(data) // 2
+            bag.write_bytes(data[:middle] + bytes(range(256)) * 4 + data[middle + 1024:])
+        for command in (["replay", str(copy), "--out", str(tmp_path / f"{damage}.json")],
+                        ["report", str(copy), "--out", str(tmp_path / f"{damage}.html")]):
+            assert main(command) == 2, (damage, command)
+            err = capsys.readouterr().err
+            assert f"{bag}: the bag of round 001 is damaged" in err, (damage, command, err)
+            assert "Traceback" not in err and len(err.strip().splitlines()) == 1

@@ -23,6 +23,23 @@ from diseil_ros.core.records import (Fairness, RoundRecord, RoundTimings, RunEnd
 from diseil_ros.recording import decode
 
 
+class DamagedBag(ValueError):
+    """A bag file that cannot be read to its end (truncated, garbled)."""
+
+
+def damaged(path: Path, err: Exception) -> DamagedBag:
+    """The one-line account of an unreadable bag file: which file, which round, and what
+    that leaves. A round's bag is moved into place only once complete, so a damaged one was
+    damaged afterwards (a copy cut short, a disk), and no command rebuilds it."""
+    round_name = path.parent.name.replace("round_", "round ") if path.parent.name.startswith(
+        "round_") else path.parent.name
+    detail = str(err).splitlines()[0] if str(err) else ""
+    return DamagedBag(f"{path}: the bag of {round_name} is damaged ({type(err).__name__}"
+                      f"{': ' + detail[:160] if detail else ''}); the run cannot be replayed "
+                      "or resumed past it (--resume reads every bag); the rounds before it "
+                      "are intact")
+
+
 def read_bag(bag_dir: str | Path) -> dict[str, list[Any]]:
     """{topic: [decoded message, ...]} in log order, for every .mcap file of one bag."""
     out: dict[str, list[Any]] = {}
@@ -30,10 +47,15 @@ def read_bag(bag_dir: str | Path) -> dict[str, list[Any]]:
     if not files:
         raise FileNotFoundError(f"no .mcap file in {bag_dir}")
     for path in files:
-        with open(path, "rb") as stream:
-            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-            for _, channel, _, decoded in reader.iter_decoded_messages():
-                out.setdefault(channel.topic, []).append(decoded)
+        try:
+            with open(path, "rb") as stream:
+                reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+                for _, channel, _, decoded in reader.iter_decoded_messages():
+                    out.setdefault(channel.topic, []).append(decoded)
+        except (OSError, DamagedBag):
+            raise
+        except Exception as err:  # mcap and its decoders raise many kinds on a bad file
+            raise damaged(path, err) from None
     return out
 
 

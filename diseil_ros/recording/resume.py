@@ -18,7 +18,7 @@ from mcap_ros2.decoder import DecoderFactory
 from diseil_ros.core.records import Checkpoint, budget_spent_by
 from diseil_ros.recording import decode
 from diseil_ros.recording.bags import round_bag_path
-from diseil_ros.recording.replay import Recorded, recorded, round_bags
+from diseil_ros.recording.replay import Recorded, damaged, recorded, round_bags
 
 RAW_TOPICS = ("/diseil/run_info", "/diseil/d0_demonstrations", "/diseil/demonstration",
               "/diseil/checkpoint")
@@ -44,12 +44,18 @@ def read_bag_with_bytes(bag_dir: Path) -> dict[str, list[tuple[bytes, Any]]]:
     out: dict[str, list[tuple[bytes, Any]]] = {}
     decoders = DecoderFactory()
     for path in sorted(bag_dir.glob("*.mcap")):
-        with open(path, "rb") as stream:
-            for schema, channel, message in make_reader(stream).iter_messages(topics=list(RAW_TOPICS)):
-                decoder = decoders.decoder_for(channel.message_encoding, schema)
-                if decoder is None:
-                    raise ValueError(f"{path}: cannot decode {channel.topic}")
-                out.setdefault(channel.topic, []).append((message.data, decoder(message.data)))
+        try:
+            with open(path, "rb") as stream:
+                for schema, channel, message in make_reader(stream).iter_messages(
+                        topics=list(RAW_TOPICS)):
+                    decoder = decoders.decoder_for(channel.message_encoding, schema)
+                    if decoder is None:
+                        raise ValueError(f"{path}: cannot decode {channel.topic}")
+                    out.setdefault(channel.topic, []).append((message.data, decoder(message.data)))
+        except (OSError, ValueError):
+            raise
+        except Exception as err:  # mcap's own kinds on a truncated or garbled file
+            raise damaged(path, err) from None
     return out
 
 
