@@ -29,6 +29,7 @@ from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, open
 from diseil_ros.nodes.workarounds.discovery import ros_environment
 from diseil_ros.nodes.lifecycle import spinning_node
 from diseil_ros.nodes.workarounds.shm import clean_orphaned_segments
+from diseil_ros.nodes.own_log import stderr_copied_to
 from diseil_ros.nodes.termination import exit_status, interrupt_on_sigterm, signal_name
 from diseil_ros.paths import default_run_dir
 
@@ -89,7 +90,8 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
         from diseil_ros.nodes.graph_backend import GraphBackend
         from diseil_ros.runner.loop import run_loop
 
-        with spinning_node("coordinator", args) as node:
+        with stderr_copied_to(out / "logs" / "coordinator.log"), \
+                spinning_node("coordinator", args) as node:
             # what the run runs, shown read-only (ros2 param get/describe /coordinator ...)
             declare_run_config(node, given=cfg)
             declare_node_parameters(node, COORDINATOR_PARAMETERS, {

@@ -32,6 +32,11 @@ def test_run_writes_summary_manifest_and_one_bag_per_round(graph_run):
     assert [p.name for p in round_bags(out)] == [f"round_{r:03d}" for r in range(BUDGET + 1)]
     assert summary["demonstrations_used"] == BUDGET
     assert not our_node_processes(domain) and not our_shm_files(domain)
+    # the coordinator's own log beside its nodes' (README: DIR/logs/<node>.log), a copy of
+    # what it said on stderr, its node's rcl messages included
+    own = (out / "logs" / "coordinator.log").read_text()
+    assert own.strip() and own.strip().splitlines()[-1] in result.stderr
+    assert "[coordinator]" in own
 
 
 def test_bags_hold_each_round(graph_run):
