@@ -232,7 +232,8 @@ def _expert_eval(args: argparse.Namespace) -> int:
 
     if args.episodes < 1:
         raise ConfigError("--episodes must be >= 1")
-    result = evaluate_expert(make_task(args.task), args.episodes, args.takeover, args.seed)
+    result = evaluate_expert(make_task(args.task), args.episodes, args.takeover, args.seed,
+                             progress=True)
     print(f"{args.task}: {result.successes}/{result.episodes} "
           f"{'takeovers' if result.takeover else 'held-out starts'}, "
           f"{result.mean_steps:.1f} expert steps on average")

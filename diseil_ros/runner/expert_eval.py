@@ -2,9 +2,12 @@
 states (the takeover a SELECT prescription asks of it)."""
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from diseil_ros.tasks.base import Task, drive
 
@@ -50,7 +53,7 @@ def perturbed_anchors(task: Task, configs: np.ndarray, rng: np.random.Generator,
 
 
 def evaluate_expert(task: Task, episodes: int, takeover: bool = False,
-                    seed: int = 0) -> ExpertEvaluation:
+                    seed: int = 0, progress: bool = False) -> ExpertEvaluation:
     """The expert from the first ``episodes`` held-out starts, or (``takeover``) from
     anchored states reached from them by the weak controller of ``perturbed_anchors``
     (drawing more starts until ``episodes`` anchors exist); success within one horizon of
@@ -67,8 +70,19 @@ def evaluate_expert(task: Task, episodes: int, takeover: bool = False,
     else:
         state = task.reset(configs[:episodes])
     start_t = state.t.copy()
+    # the episodes run as one batch: the bar counts its steps, and the episodes still going
+    bar = tqdm(total=task.horizon, desc=f"{task.name} expert", unit="step", disable=not progress,
+               mininterval=1.0, file=sys.stderr)
+
+    def expert(s: Any, live: np.ndarray) -> np.ndarray:
+        bar.update(1)
+        bar.set_postfix_str(f"{len(live)} of {s.batch} episodes going", refresh=False)
+        return np.asarray(task.expert_actions(s))[live]
+
     # a takeover gets a full horizon from its anchor, as a SELECT demonstration does
-    state = drive(task, state, lambda s, live: task.expert_actions(s)[live], expert=True,
-                  max_steps=task.horizon)
+    try:
+        state = drive(task, state, expert, expert=True, max_steps=task.horizon)
+    finally:
+        bar.close()
     return ExpertEvaluation(state.batch, int(state.success.sum()),
                             float(np.mean(state.t - start_t)), takeover)
