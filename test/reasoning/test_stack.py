@@ -14,6 +14,7 @@ from diseil_ros.core.allocate import allocate
 from diseil_ros.core.prescribe import Kind, PrescriptionRequest, Rejected, prescribe
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.types import Failure
+from diseil_ros.nodes.convert import prescription_msg
 from diseil_ros.reasoning.client import ModelClient
 from diseil_ros.reasoning.stack import make_reasoning_prescriber, mode_name
 from diseil_ros.tasks import make_task
@@ -74,6 +75,12 @@ def behaviours(ids: list[int]):
             "SELECT ep" + "9" * 5000 + "\nCONFIDENCE: 50 - long id",
             f"SELECT ep{ids[0]}\nCONFIDENCE: " + "7" * 5000, "SELECT ep\u0663\nCONFIDENCE: \u0665\u0660",
             "\x00\x1b[2J" * 50, "x" * 200_000]).map(reply),
+        # ids at and past uint32 (the prescription message's type): 35 of 10,400 fuzzed
+        # replies once crashed the recording of the rejected attempt
+        st.integers(2**32 - 2, 10**10 - 1).map(
+            lambda i: reply(f"SELECT ep{i}\nCONFIDENCE: 50 - a huge id")),
+        st.integers(2**32 - 2, 10**10 - 1).map(
+            lambda i: reply(f"BRIDGE ep{ids[0]},ep{i} CONFIG=[{good}]\nCONFIDENCE: 50 - huge")),
         st.just(timeout()),
         st.just(http_error(500)),
     )
@@ -104,6 +111,7 @@ def test_the_loop_survives_any_server_behaviour(data):
     ids = [f.episode_id for f in round_request().context]
     script = data.draw(st.lists(behaviours(ids), min_size=0, max_size=12))
     request, result, stack, verified, _ = run_loop(script)
+    prescription_msg(result, request.round_index)  # what the round's bag records, as built live
     assert len(result.rejected) <= 5
     assert all(r.reason and r.check in CHECKS for r in result.rejected)
     context_ids = {f.episode_id for f in request.context}
