@@ -33,15 +33,12 @@ from diseil_ros.recording.decode import rows
 from diseil_ros.srv import AnswerTeacher
 from diseil_ros.station.teleop import (CONTROLS as ROBOT_CONTROLS, GRIPPER_KEY, POINTER_CONTROLS,
                                       PointerTeleop, Teleop)
+from diseil_ros.station.teleop import GRID_CONTROLS, grid_action
 from diseil_ros.tasks import make_task
 from diseil_ros.tasks.robot import RobosuiteTask
 
-# GridWorld's actions (tasks/gridworld.py MOVES): up, down, left, right.
-GRID_KEYS = {"ArrowUp": 0, "w": 0, "ArrowDown": 1, "s": 1, "ArrowLeft": 2, "a": 2,
-             "ArrowRight": 3, "d": 3}
 PHASES = {TeachingRequest.IDLE: "idle", TeachingRequest.DECIDING: "deciding",
           TeachingRequest.DEMONSTRATING: "demonstrating"}
-GRID_CONTROLS = "arrow keys or WASD move the agent one cell"
 CONTROL_RATE_HZ = 20.0  # robosuite's control_freq in tasks/robot.py
 LIVE_FRAME = 192  # pixels a side of the live robot picture (the page shows it at 320)
 
@@ -262,11 +259,14 @@ class Station:
     def _key(self, key: str) -> dict[str, Any]:
         if self.teleop is not None:
             return self._robot_key(key)
-        action = GRID_KEYS.get(key)
+        action = grid_action(key)
+        if action is None:
+            return {"type": "key", "ok": False, "message": f"{key!r} is not a move: "
+                    f"{GRID_CONTROLS}"}
         with self.lock:
             step = self.step
-            if action is None or step is None:
-                return {"type": "key", "ok": False, "message": "no step is waiting for this key"}
+            if step is None:
+                return {"type": "key", "ok": False, "message": "no step is waiting for a key"}
             where = self._claim(step)
             if where is None:
                 return {"type": "key", "ok": False, "message": "this step has its action already"}

@@ -15,6 +15,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+# GridWorld's actions (tasks/gridworld.py MOVES): up, down, left, right.
+GRID_KEYS = {"ArrowUp": 0, "w": 0, "ArrowDown": 1, "s": 1, "ArrowLeft": 2, "a": 2,
+             "ArrowRight": 3, "d": 3}
+GRID_CONTROLS = "arrow keys or WASD move the agent one cell"
+
+
+def grid_action(key: str) -> int | None:
+    """The GridWorld move of a key as the browser names it; a letter counts whatever the
+    case (Shift or Caps Lock held), an arrow only by its own name."""
+    return GRID_KEYS.get(key, GRID_KEYS.get(key.lower()) if len(key) == 1 else None)
+
+
 # key -> (action component, sign); the agentview camera sits on +x looking toward -x, so
 # "away from the camera" is -x and the picture's right is +y
 MOTION_KEYS: dict[str, tuple[int, float]] = {

@@ -49,3 +49,14 @@ def test_the_pointer_is_the_pushers_target_while_the_button_is_held():
     teleop.point(0.5, 0.5, down=True)
     teleop.new_demonstration()
     assert not teleop.moving
+
+
+def test_grid_keys_are_moves_whatever_the_case():
+    from diseil_ros.station.teleop import grid_action
+
+    assert [grid_action(k) for k in ("w", "W", "s", "S", "a", "A", "d", "D")] == \
+        [0, 0, 1, 1, 2, 2, 3, 3]
+    assert [grid_action(k) for k in ("ArrowUp", "ArrowDown", "ArrowLeft", "ArrowRight")] == \
+        [0, 1, 2, 3]
+    assert grid_action("Shift") is None and grid_action("arrowup") is None
+    assert grid_action("x") is None
