@@ -23,7 +23,7 @@ class Clusterer(Node):
     def __init__(self) -> None:
         super().__init__("clusterer")
         self.cfg = declare_run_config(self, ["seed", "partition.", "memory.", "prescribe.kappa",
-                                             "prescribe.context_rule"])
+                                             "prescribe.context_rule", "prescribe.target_rule"])
         self.lock = threading.Lock()
         serve(self, Partition, topics.PARTITION, self._partition)
 
