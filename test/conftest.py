@@ -5,19 +5,6 @@ from diseil_ros.constraints import load_store
 from diseil_ros.paths import config_dir
 
 
-def pytest_collection_modifyitems(config, items):
-    """Under ``pytest -n 2 --dist loadgroup`` (the README's test command) a module's tests run
-    on one worker, so a module-scoped fixture is built once; the modules that read the
-    session's shared graph run (``graph_run``) share a worker, so it runs once too."""
-    def module(item):
-        return item.nodeid.split("::")[0]
-    shared = {module(item) for item in items if "graph_run" in getattr(item, "fixturenames", ())}
-    for item in items:
-        if item.get_closest_marker("xdist_group") is None:
-            item.add_marker(pytest.mark.xdist_group(
-                "graph_run" if module(item) in shared else module(item)))
-
-
 @pytest.fixture(scope="session")
 def grid_store():
     return load_store(config_dir() / "constraints" / "gridworld.json")

@@ -33,6 +33,15 @@ VENV_BIN = Path(sys.executable).parent
 GRAPH_RUN_BUDGET = 20  # the README default
 
 
+def sigint_default() -> None:
+    """A child's ``preexec_fn``: the default SIGINT disposition. A process started with
+    SIGINT ignored (a background job of a non-interactive shell, a pytest-xdist worker)
+    passes that on, Python then keeps ignoring it, and a Ctrl-C under test never arrives."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def ros_env(domain: int) -> dict[str, str]:
     env = os.environ.copy()
     env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",

@@ -14,7 +14,8 @@ from diseil_ros.nodes.workarounds.teardown import TEARDOWN_LIMIT_S
 from diseil_ros.recording.replay import read_bag, round_bags
 from diseil_ros.runner.loop import run_in_process
 
-from .conftest import VENV_BIN, our_node_processes, our_shm_files, ros_env, run_cli, wait_for
+from .conftest import (VENV_BIN, our_node_processes, our_shm_files, ros_env, run_cli,
+                       sigint_default, wait_for)
 
 from .conftest import GRAPH_RUN_BUDGET as BUDGET  # the README default
 
@@ -127,19 +128,12 @@ def test_unknown_coordinator_parameter_is_an_error(tmp_path, domain):
     assert result.returncode == 1 and "budgett" in result.stderr
 
 
-def _sigint_default() -> None:
-    """Give the child the default SIGINT disposition. A test run started in the background
-    by a non-interactive shell inherits SIGINT ignored (POSIX), Python then keeps ignoring
-    it, and the Ctrl-C under test would never arrive."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _start_long_run(out: Path, domain: int) -> subprocess.Popen:
     """A B = 20 run whose output goes to ``<out>.log`` (never a pipe nobody reads)."""
     with open(out.with_suffix(".log"), "w") as log:
         return subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--budget",
                                  "20", "--out", str(out)], env=ros_env(domain), stdout=log,
-                                stderr=subprocess.STDOUT, preexec_fn=_sigint_default)
+                                stderr=subprocess.STDOUT, preexec_fn=sigint_default)
 
 
 def _run_log(out: Path) -> str:
@@ -233,7 +227,7 @@ def nodes_started_by_hand(tmp_path: Path, domain: int, names: list[str]):
     logs = {name: tmp_path / f"{name}.log" for name in names}
     nodes = {name: subprocess.Popen([str(lib / name), "--ros-args", "--params-file", str(params)],
                                     env=ros_env(domain), stdout=logs[name].open("wb"),
-                                    stderr=subprocess.STDOUT, preexec_fn=_sigint_default)
+                                    stderr=subprocess.STDOUT, preexec_fn=sigint_default)
              for name in names}
     try:
         yield nodes

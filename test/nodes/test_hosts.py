@@ -16,14 +16,10 @@ from diseil_ros.core.records import decisions
 from diseil_ros.nodes.children import CHILDREN
 
 from ..netns import TEST_SUBNET, NetworkNamespace, skip_unless_root_with_ip, veth_pair
-from .conftest import VENV_BIN, ros_env
+from .conftest import VENV_BIN, ros_env, sigint_default
 
 LIB = VENV_BIN.parent / "lib" / "diseil_ros"
 HOSTS = {"gpu": f"{TEST_SUBNET}.1", "base": f"{TEST_SUBNET}.2"}
-
-
-def _sigint_default() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _host_env(tmp_path: Path, host: str, domain: int) -> dict[str, str]:
@@ -55,7 +51,7 @@ def test_the_policy_node_on_another_host_decides_as_on_one(graph_run, tmp_path, 
             ns = gpu if host == "gpu" else base
             nodes[name] = ns.popen([str(LIB / name), "--ros-args", "--params-file", str(params)],
                                    env=env[host], stdout=(tmp_path / f"{name}.log").open("w"),
-                                   stderr=subprocess.STDOUT, preexec_fn=_sigint_default)
+                                   stderr=subprocess.STDOUT, preexec_fn=sigint_default)
         received = gpu.rx_bytes("veth0")
         out = tmp_path / "run"
         run = subprocess.run(base.command([sys.executable, "-m", "diseil_ros.cli", "run",

@@ -15,7 +15,7 @@ from diseil_ros.config import load_config
 from diseil_ros.core.records import decisions
 from diseil_ros.runner.loop import run_in_process
 
-from .conftest import GRAPH_RUN_BUDGET, our_node_processes, ros_env, run_cli
+from .conftest import GRAPH_RUN_BUDGET, our_node_processes, ros_env, run_cli, sigint_default
 
 SEED, BUDGET = 3, 7
 KILLED = ["policy", "failure_monitor", "prescriber", "sim_bridge", "expert_relay"]
@@ -34,7 +34,8 @@ def _start(out: Path, domain: int, *extra: str, seed: int = SEED,
     """``diseil run`` of the seed into ``out`` (``--in-process`` among ``extra``: no graph)."""
     args = ["run", "--seed", str(seed), "--budget", str(budget), "--out", str(out), *extra]
     return subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", *args], env=ros_env(domain),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=sigint_default)
 
 
 def _bags(out: Path) -> int:
