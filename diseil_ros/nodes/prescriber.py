@@ -103,7 +103,6 @@ class PrescriberNode(Node):
                     seen: list[Rejection]) -> Consult:
         """Ask the teacher, through the relay's desk, about this round's candidates."""
         by_id = {m.episode_id: m for m in req.failures}
-        asked = itertools.count(1)
 
         def consult(candidate: Candidate, refused: str) -> TeacherAnswer:
             shown = Prescription(candidate.kind, candidate.cited, candidate.start,
@@ -111,7 +110,7 @@ class PrescriberNode(Node):
                                  target_label=request.target_label,
                                  target_reason=request.target_reason)
             ask = ConsultTeacher.Request(
-                round_index=req.round_index, attempt=next(asked), j_max=self.cfg.prescribe.j_max,
+                round_index=req.round_index, attempt=len(seen) + 1, j_max=self.cfg.prescribe.j_max,
                 prescription=prescription_msg(shown, req.round_index),
                 target_mode_size=request.target.size,
                 target_severity=float(request.target.adjusted_severity
