@@ -272,8 +272,8 @@ def prescribe(prescriber: Prescriber, request: PrescriptionRequest, verify: Veri
     failure = nearest_untried(request, tried)
     return Prescription(Kind.FALLBACK, (failure.episode_id,), Start.at(failure),
                         prescriber.name, rejected, rationale=(
-                            f"every proposal was refused ({j_max}): the failure nearest the "
-                            "target mode's centre not yet tried"),
+                            f"no proposal was accepted in J_max = {j_max} attempts: the "
+                            "failure nearest the target mode's centre not yet tried"),
                         target_label=request.target_label, target_reason=request.target_reason)
 
 
