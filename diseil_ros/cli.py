@@ -104,7 +104,7 @@ def _resume(args: argparse.Namespace) -> int:
         started_by, namespace = manifest.get("nodes_started_by"), manifest.get("namespace", "/")
     except (OSError, ValueError, AttributeError):
         manifest, started_by, namespace = {}, None, "/"
-    ended = manifest.get("ended") if isinstance(manifest, dict) else None
+    ended = manifest.get("ended")
     if isinstance(ended, dict) and ended.get("status") == "completed" \
             and (out / "summary.json").is_file():
         summary = json.loads((out / "summary.json").read_text())

@@ -231,7 +231,7 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
             target_mode_size=target.size, target_mean_peak_loss=float(target.mean_peak_loss),
             target_adjusted_severity=target.adjusted_severity,
             target_mode_label=prescription.target_label,
-            target_reason=prescription.target_reason or allocation.target_reason or None,
+            target_reason=allocation.target_reason or None,
             context_episode_ids=[ids[i] for i in allocation.context])
     if query is not None and prescription.kind is Kind.STATES:
         fields.update(n_failures=query.n_failed, queries=query.candidates,

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from diseil_ros.config import PrescribeConfig
 from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.core.prioritize import MemoryEntry
@@ -209,7 +210,7 @@ def start(msg: Any, task: Task[Any]) -> Start:
 # what a teacher types, and what a teacher is asked -------------------------------------
 MAX_TEACHER_NAME = 64
 MAX_TEACHER_REASON = 2000
-MAX_J = 100  # prescribe.j_max's own bound
+MAX_J = next(m.le for m in PrescribeConfig.model_fields["j_max"].metadata if hasattr(m, "le"))
 # control characters (ESC included), zero-width and bidirectional overrides: they can make
 # a terminal, the page or the report show something other than what was recorded
 _HIDDEN = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u200b-\u200f\u202a-\u202e\u2066-\u2069]")
