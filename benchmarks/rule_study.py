@@ -11,7 +11,11 @@ rounds' ground-truth causes (GridWorld's ``Task.failure_cause``):
 - purity of the modes against their permutation chance level (A13 without a model);
 - how often the cited failure's cause is the round's most common cause (the share a
   uniform draw would cite is the most common cause's share of the round's failures);
-- how many distinct causes a run cites over its rounds (variety across rounds).
+- how many distinct causes a run cites over its rounds (variety across rounds);
+- the modes' silhouette, over the rounds that clustered;
+- for a gate or STAGGER, how often the learner, left to finish the queried episode, failed
+  it (the gate's precision), against how often a fresh episode fails (one minus the
+  success of the policy the round started from: a gate that ignores failure scores that).
 """
 from __future__ import annotations
 
@@ -71,15 +75,43 @@ def cause_diagnostics(summaries: list[dict[str, Any]]) -> dict[str, Any] | None:
             distinct.append(float(len(cited_over_run)))
     if not modal:
         return None
-    def mse(values: list[float]) -> list[float]:
-        v = np.asarray(values, float)
-        return [float(v.mean()), float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0]
+    mse = mean_se
     out = {"cites_the_modal_cause": mse(modal), "modal_cause_share": mse(modal_share),
            "distinct_cited_causes_per_run": mse(distinct), "rounds": len(modal)}
     if purity:
         out.update(purity=mse(purity), purity_chance=mse(chance),
                    purity_above_chance=mse([p - c for p, c in zip(purity, chance)]))
     return out
+
+
+def mean_se(values: list[float]) -> list[float]:
+    v = np.asarray(values, float)
+    return [float(v.mean()), float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0]
+
+
+def query_diagnostics(summaries: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """A gate's precision against the base failure rate, and where it queries."""
+    failed: list[float] = []
+    base: list[float] = []
+    step: list[float] = []
+    for summary in summaries:
+        before = [summary["initial_success_rate"]] + [r["success_rate"] for r in summary["rounds"]]
+        for r, sr in zip(summary["rounds"], before):
+            if r.get("queried_episode_failed") is None:
+                continue
+            failed.append(float(r["queried_episode_failed"]))
+            base.append(1.0 - float(sr))
+            step.append(float(r["query_step"]))
+    if not failed:
+        return None
+    return {"queried_episode_failed": mean_se(failed), "fresh_episode_fails": mean_se(base),
+            "query_step": mean_se(step), "rounds": len(failed)}
+
+
+def silhouette(summaries: list[dict[str, Any]]) -> list[float] | None:
+    values = [r["silhouette"] for s in summaries for r in s["rounds"]
+              if r.get("clustered") and r.get("silhouette") is not None]
+    return mean_se(values) if values else None
 
 
 def summaries_of(folder: Path, method: str) -> list[dict[str, Any]]:
@@ -124,10 +156,12 @@ def study(folder: Path) -> dict[str, Any]:
     rows = {}
     for name, m in methods.items():
         mine = final_by_seed(m)
+        runs = summaries_of(folder, name)
         rows[name] = {"mean": m["mean"], "se": m["se"], "n": len(mine),
                       "vs_diseil": None if name == REFERENCE else paired(mine, ref),
                       "vs_a2": None if control is None or name == CONTROL else paired(mine, control),
-                      "causes": cause_diagnostics(summaries_of(folder, name))}
+                      "causes": cause_diagnostics(runs), "silhouette": silhouette(runs),
+                      "queries": query_diagnostics(runs)}
     return {"folder": str(folder), "rows": rows, "decision": decide(rows)}
 
 
@@ -137,14 +171,17 @@ def markdown(result: dict[str, Any]) -> str:
     def frac(v: list[float] | None, scale: float = 100.0, digits: int = 0) -> str:
         return f"{v[0] * scale:.{digits}f} ± {v[1] * scale:.{digits}f}" if v else "--"
     lines = ["| method | final SR | minus DISEIL (won) | minus A2 (won) | purity - chance | "
-             "cites the modal cause (%) | modal cause's share (%) | distinct causes cited |",
-             "|---|---|---|---|---|---|---|---|"]
+             "cites the modal cause (%) | modal cause's share (%) | distinct causes cited | "
+             "silhouette | queried episode failed (%) | a fresh episode fails (%) | query step |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, r in sorted(result["rows"].items(), key=lambda kv: -kv[1]["mean"]):
-        c = r["causes"] or {}
+        c, q = r["causes"] or {}, r.get("queries") or {}
         lines.append(f"| {name} | {r['mean']:.1f} ± {r['se']:.1f} | {pm(r['vs_diseil'])} | "
                      f"{pm(r['vs_a2'])} | {frac(c.get('purity_above_chance'), 1, 3)} | "
                      f"{frac(c.get('cites_the_modal_cause'))} | {frac(c.get('modal_cause_share'))} | "
-                     f"{frac(c.get('distinct_cited_causes_per_run'), 1, 1)} |")
+                     f"{frac(c.get('distinct_cited_causes_per_run'), 1, 1)} | "
+                     f"{frac(r.get('silhouette'), 1, 2)} | {frac(q.get('queried_episode_failed'))} | "
+                     f"{frac(q.get('fresh_episode_fails'))} | {frac(q.get('query_step'), 1, 1)} |")
     d = result["decision"]
     lines += ["", f"Decision (protocol): **{d['chosen_rule']}** "
               f"(candidates that qualified: {', '.join(d['qualified']) or 'none'}).", "",

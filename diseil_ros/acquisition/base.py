@@ -52,6 +52,7 @@ class WatchResult:
     candidates: int = 0
     n_failed: int = 0
     states: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    episode_failed: bool = False  # the learner, left to finish ``episode``, failed it
 
 
 class Stages(Protocol):

@@ -16,14 +16,22 @@ if TYPE_CHECKING:
 
 @dataclass
 class Dataset:
-    """D: demonstrations as (observations, actions) pairs, concatenated on demand."""
+    """D: demonstrations as (observations, actions) pairs, concatenated on demand, with the
+    privileged states (T, P) each demonstration kept ((0, 0) where its source did not)."""
 
     observations: list[np.ndarray] = field(default_factory=list)
     actions: list[np.ndarray] = field(default_factory=list)
+    states: list[np.ndarray] = field(default_factory=list)
 
     def add(self, trajectory: ExpertTrajectory) -> None:
         self.observations.append(trajectory.observations)
         self.actions.append(trajectory.actions)
+        self.states.append(trajectory.states)
+
+    def states_of(self, i: int) -> np.ndarray | None:
+        """Demonstration ``i``'s privileged states, one per action, or None if not kept."""
+        states = self.states[i] if i < len(self.states) else None
+        return states if states is not None and len(states) == len(self.actions[i]) else None
 
     def __len__(self) -> int:
         return len(self.actions)

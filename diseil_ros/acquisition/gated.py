@@ -32,7 +32,8 @@ class GatedQuery(AcquisitionMethod):
                 start = Start(configs[found.episode], found.states[0], found.step)
                 return Acquisition(
                     Prescription(Kind.QUERY, (found.episode,), start, self.name),
-                    query=Query(found.signal, pool + 1, found.candidates, found.n_failed),
+                    query=Query(found.signal, pool + 1, found.candidates, found.n_failed,
+                                      found.step, found.episode_failed),
                     timings={"method_seconds": t_prepare,
                              "rollout_seconds": time.perf_counter() - t0 - t_prepare})
         self.stop_reason = f"no query in {SCREENING_POOLS} pools of {ctx.rollouts_per_pool}"

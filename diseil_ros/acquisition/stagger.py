@@ -65,7 +65,8 @@ class StaggerWatch(RolloutWatch):
             return WatchResult(False, n_failed=n_failed)
         entropy, _, episode, step = ranked[0]
         return WatchResult(True, episode, step, entropy, len(ranked), n_failed,
-                           np.stack([anchor for _, anchor, _, _ in ranked]))
+                           np.stack([anchor for _, anchor, _, _ in ranked]),
+                           not bool(success[episode]))
 
 
 class Stagger(AcquisitionMethod):
@@ -81,7 +82,8 @@ class Stagger(AcquisitionMethod):
             return None
         start = Start(configs[found.episode], found.states[0], found.step)
         return Acquisition(Prescription(Kind.STATES, (), start, self.name),
-                           query=Query(found.signal, 1, found.candidates, found.n_failed),
+                           query=Query(found.signal, 1, found.candidates, found.n_failed,
+                                       found.step, found.episode_failed),
                            labelled_states=found.states,
                            timings={"rollout_seconds": time.perf_counter() - t0,
                                     "method_seconds": 0.0})

@@ -1,15 +1,24 @@
 """ThriftyDAgger (Hoque et al., 2021), after ryanhoque/thriftydagger: the expert takes over
-when the state is novel (ensemble variance above a threshold set by a target switching
-rate) or risky (a learned safety critic, Q(s, a) ~ P(task success), below 0.48).
+when the state is novel (ensemble variance above a threshold) or risky (a learned safety
+critic, Q(s, a) ~ P(task success), below a threshold), both set by a target switching rate.
 
-As in the reference code: the novelty threshold is the (1 - target_rate) quantile of the
-ensemble's variance on demonstrations held out from the ensemble (every tenth one here),
-target_rate = 0.01; the risk threshold is the fixed 0.48 of ``switch2human_thresh2``; the
-critic is trained on all data seen so far (D's expert transitions count as successes, the
-learner's screened rollouts carry their episode's outcome). Where we differ: the critic is
-fitted by classification on episode outcomes rather than by Bellman backups (the same
-fixed point for a 0/1 terminal reward with gamma close to 1), and control does not return
-to the learner within the episode (the expert finishes it, as in every gated baseline here).
+As in the reference code (``thrifty/algos/thriftydagger.py``): five members, each fitted on
+a bootstrap resample of D's transitions; both thresholds are recomputed from the learner's
+own visited states so that a fraction target_rate = 0.01 of them would switch to the
+expert: the novelty threshold is the (1 - target_rate) quantile of the ensemble variance
+over them, the risk threshold the target_rate quantile of the critic's safety over them.
+The reference recomputes after every episode from the episodes run so far with the same
+policy; a pool here runs its episodes in lock-step, so the thresholds come from the whole
+pool's learner states and the gate is read over the pool when it ends. With too few
+states (the reference's 25) the initial values stand: the novelty quantile over a tenth of
+D's transitions held out from the ensemble, and the reference's a-priori 0.48. The critic
+is trained on all data seen so far (D's expert transitions count as successes, the
+learner's screened rollouts carry their episode's outcome).
+
+Where we differ: the critic is fitted by classification on episode outcomes rather than
+by Bellman backups (the same fixed point for a 0/1 terminal reward with gamma close to 1),
+and control does not return to the learner within the episode: one budget unit is one
+demonstration, which the expert finishes, as in every gated baseline here.
 """
 from __future__ import annotations
 
@@ -19,12 +28,13 @@ from torch import nn
 
 from diseil_ros.policies.device import to_numpy
 
+from diseil_ros.acquisition.base import WatchResult
 from diseil_ros.acquisition.watch import GateWatch, PolicySide
 from diseil_ros.acquisition.uncertainty import Ensemble, aux_seed, total_variation_spread
 from diseil_ros.config import RunConfig
 from diseil_ros.policies import make_policy
 
-SIZE, TARGET_RATE, RISK_THRESHOLD, HELD_OUT_EVERY = 5, 0.01, 0.48, 10
+SIZE, TARGET_RATE, INITIAL_RISK_THRESHOLD, HELD_OUT_FRACTION, MIN_STATES = 5, 0.01, 0.48, 0.1, 25
 
 
 class SafetyCritic:
@@ -69,26 +79,59 @@ class ThriftyDAgger(GateWatch):
     def prepare(self, ctx: PolicySide) -> None:
         data, task = ctx.dataset, ctx.task
         shape = task.observation_shape(ctx.obs_kind)
-        held = [i for i in range(len(data)) if i % HELD_OUT_EVERY == HELD_OUT_EVERY - 1]
-        train = [i for i in range(len(data)) if i not in held] or list(range(len(data)))
-        self.ensemble = Ensemble(ctx.obs_kind, shape, task.n_actions, self.cfg.policy, SIZE)
-        self.ensemble.fit([data.observations[i] for i in train], [data.actions[i] for i in train],
-                          ctx.fit_seed, stream=4)
-        reference = np.concatenate([data.observations[i] for i in (held or train)])
-        self.novelty_threshold = float(np.quantile(
-            total_variation_spread(self.ensemble.probs(reference)), 1.0 - TARGET_RATE))
         obs, acts = data.arrays()
+        order = np.random.default_rng(aux_seed(ctx.fit_seed, 4, 98)).permutation(len(acts))
+        n_held = int(HELD_OUT_FRACTION * len(acts))
+        held, train = order[:n_held], order[n_held:]
+        self.ensemble = Ensemble(ctx.obs_kind, shape, task.n_actions, self.cfg.policy, SIZE)
+        self.ensemble.fit([obs[i:i + 1] for i in train], [acts[i:i + 1] for i in train],
+                          ctx.fit_seed, stream=4)
+        reference = obs[held] if n_held else obs
+        self.initial_novelty = float(np.quantile(
+            total_variation_spread(self.ensemble.probs(reference)), 1.0 - TARGET_RATE))
         parts = [(obs, acts, np.ones(len(acts), np.float32)), *self.online]
         self.critic = SafetyCritic(ctx.obs_kind, shape, task.n_actions, self.cfg.policy)
         self.critic.fit(np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]),
                         np.concatenate([p[2] for p in parts]), aux_seed(ctx.fit_seed, 4, 99))
+        self.thresholds = (self.initial_novelty, INITIAL_RISK_THRESHOLD)
+
+    def start_pool(self, batch: int) -> None:
+        self.visited: list[tuple[int, int, np.ndarray, float, float]] = []
+
+    def signals(self, observations: np.ndarray, actions: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """(novelty, safety) of the learner's actions at B states."""
+        return (total_variation_spread(self.ensemble.probs(observations)),
+                self.critic.safety(observations, actions))
 
     def gate(self, ctx, observations, actions, losses, episodes):
-        novelty = total_variation_spread(self.ensemble.probs(observations))
-        safety = self.critic.safety(observations, actions)
-        fires = (novelty > self.novelty_threshold) | (safety < RISK_THRESHOLD)
-        return fires, np.maximum(novelty / max(self.novelty_threshold, 1e-12),
-                                 RISK_THRESHOLD / np.maximum(safety, 1e-6))
+        novelty, safety = self.signals(observations, actions)
+        novel_at, risky_at = self.thresholds
+        return ((novelty > novel_at) | (safety < risky_at),
+                np.maximum(novelty / max(novel_at, 1e-12), risky_at / np.maximum(safety, 1e-6)))
+
+    def step(self, episodes, t, observations, actions, losses, anchors) -> None:
+        """Keep every visited state's novelty and safety; the gate is read when the pool
+        ends, against thresholds set from the pool's own states."""
+        novelty, safety = self.signals(observations, actions)
+        for j, i in enumerate(int(e) for e in episodes):
+            self.seen[i].append(observations[j])
+            self.taken[i].append(actions[j])
+            self.visited.append((i, int(t[j]), np.asarray(anchors[j], float),
+                                 float(novelty[j]), float(safety[j])))
+
+    def end(self, success: np.ndarray) -> WatchResult:
+        if len(self.visited) > MIN_STATES:
+            novelty = np.array([v[3] for v in self.visited])
+            safety = np.array([v[4] for v in self.visited])
+            self.thresholds = (float(np.quantile(novelty, 1.0 - TARGET_RATE)),
+                               float(np.quantile(safety, TARGET_RATE)))
+        novel_at, risky_at = self.thresholds
+        for episode, t, anchor, novelty_v, safety_v in self.visited:  # in step order
+            if (novelty_v > novel_at or safety_v < risky_at) and episode not in self.first:
+                self.first[episode] = (t, anchor, max(novelty_v / max(novel_at, 1e-12),
+                                                      risky_at / max(safety_v, 1e-6)))
+        return super().end(success)
 
     def observe_pool(self, ctx, observations, actions, success) -> None:
         """Keep the learner's visited (state, action, outcome) for the next critic."""

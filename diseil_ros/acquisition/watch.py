@@ -107,5 +107,6 @@ class GateWatch(RolloutWatch):
             return WatchResult(False, n_failed=int((~np.asarray(success, bool)).sum()))
         episode = min(self.first)
         step, anchor, signal = self.first[episode]
-        return WatchResult(True, episode, step, signal, len(self.first),
-                           int((~np.asarray(success, bool)).sum()), anchor[None, :])
+        failed = ~np.asarray(success, bool)
+        return WatchResult(True, episode, step, signal, len(self.first), int(failed.sum()),
+                           anchor[None, :], bool(failed[episode]))

@@ -42,6 +42,22 @@ def bfs_path(rows: int, cols: int, blocked: set[tuple[int, int]], start: tuple[i
     return None
 
 
+def bfs_distances(rows: int, cols: int, blocked: set[tuple[int, int]],
+                  goal: tuple[int, int]) -> dict[tuple[int, int], int]:
+    """Shortest 4-connected path length from every reachable free cell to ``goal``."""
+    distance = {goal: 0}
+    queue = deque([goal])
+    while queue:
+        cell = queue.popleft()
+        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            nxt = (cell[0] + dr, cell[1] + dc)
+            if (0 <= nxt[0] < rows and 0 <= nxt[1] < cols and nxt not in blocked
+                    and nxt not in distance):
+                distance[nxt] = distance[cell] + 1
+                queue.append(nxt)
+    return distance
+
+
 def polygon_distance(point: np.ndarray, polygon: np.ndarray) -> float:
     """Distance from a point to a convex polygon (n, 2), 0 inside it."""
     a, b = polygon, np.roll(polygon, -1, axis=0)

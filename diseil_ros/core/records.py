@@ -51,13 +51,17 @@ class Query:
 
     ``signal`` is the gate's signal at the queried step (STAGGER: the highest entropy);
     ``pools`` how many pools were rolled out; ``candidates`` the episodes whose gate fired
-    in that pool (STAGGER: the states labelled); ``n_failed`` the failed episodes of it.
+    in that pool (STAGGER: the states labelled); ``n_failed`` the failed episodes of it;
+    ``step`` the queried step; ``episode_failed`` whether the queried episode failed when
+    the learner was left to finish it (the gate's precision, read per round).
     """
 
     signal: float
     pools: int
     candidates: int
     n_failed: int
+    step: int = 0
+    episode_failed: bool = False
 
 
 class _Record(BaseModel):
@@ -141,6 +145,9 @@ class RoundRecord(_Record):
     # why: the target mode's choice (prioritize.target_reason) and the prescriber's words
     target_reason: str | None = None
     rationale: str | None = None
+    # a gate's or STAGGER's query: its step, and whether the learner failed that episode
+    query_step: int | None = None
+    queried_episode_failed: bool | None = None
 
 
 class Fairness(_Record):
@@ -239,6 +246,8 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
     elif query is not None:
         fields.update(gate_signal=query.signal, pools=query.pools,
                       queried_episodes=query.candidates)
+    if query is not None:
+        fields.update(query_step=query.step, queried_episode_failed=query.episode_failed)
     fields.update(
         round=round_index, prescription_kind=prescription.kind.value,
         prescriber=prescription.prescriber, cited_episode_ids=[int(c) for c in prescription.cited],

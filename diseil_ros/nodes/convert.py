@@ -152,7 +152,8 @@ def prescription_msg(p: Prescription, round_index: int) -> PrescriptionMsg:
 
 def query_msg(q: Query, round_index: int) -> QueryMsg:
     return QueryMsg(round_index=round_index, signal=float(q.signal), pools=q.pools,
-                    candidates=q.candidates, n_failed=q.n_failed)
+                    candidates=q.candidates, n_failed=q.n_failed, step=q.step,
+                    episode_failed=q.episode_failed)
 
 
 def reasoning_call_msg(c: CallRecord, round_index: int) -> ReasoningCallMsg:

@@ -337,7 +337,7 @@ class GraphBackend:
             rollout_id=rollout_id,
                                                             successes=list(rolled.successes)))
         return Found(res.found, res.episode, res.step, res.signal, res.candidates, res.n_failed,
-                     rows(res.states, res.state_length))
+                     rows(res.states, res.state_length), res.episode_failed)
 
     # recording --------------------------------------------------------------------------
     def _recorded(self) -> None:

@@ -147,6 +147,7 @@ class PolicyNode(Node):
             res.ok, res.found = True, found.found
             res.episode, res.step, res.signal = found.episode, found.step, found.signal
             res.candidates, res.n_failed = found.candidates, found.n_failed
+            res.episode_failed = found.episode_failed
             res.state_length = found.states.shape[1] if found.states.size else 0
             res.states = f64_field(found.states.ravel())
         except ValueError as err:

@@ -130,7 +130,9 @@ def prescription(msg: Any) -> Prescription:
 
 
 def query(msg: Any) -> Query:
-    return Query(float(msg.signal), int(msg.pools), int(msg.candidates), int(msg.n_failed))
+    # bags recorded before the query carried its step and outcome read as step 0, not failed
+    return Query(float(msg.signal), int(msg.pools), int(msg.candidates), int(msg.n_failed),
+                 int(getattr(msg, "step", 0)), bool(getattr(msg, "episode_failed", False)))
 
 
 def memory_entries(msgs: Any) -> list[MemoryEntry]:

@@ -253,6 +253,12 @@ class Task(ABC, Generic[StateT]):
         then the only ones)."""
         return None
 
+    def optimal_actions(self, anchors: np.ndarray) -> np.ndarray | None:
+        """(B, n_actions) bool: the actions at privileged states (B, P) that are as good as
+        the expert's (a discrete task whose expert breaks ties among equally good moves);
+        None where the task cannot say, and an action then matches only the expert's own."""
+        return None
+
     def expert_actions_at(self, anchors: np.ndarray) -> np.ndarray:
         """The expert's actions at privileged states (B, P), read as they are: a
         demonstration may run past the horizon, where ``restore`` would refuse them."""

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from diseil_ros.constraints import ConstraintStore
-from diseil_ros.constraints.checks import bfs_path
+from diseil_ros.constraints.checks import bfs_distances, bfs_path
 from diseil_ros.tasks.base import InvalidConfiguration, Task, TaskState
 from diseil_ros.tasks.gridworld_causes import gridworld_cause
 from diseil_ros.tasks.symmetry import dihedral_copies
@@ -265,6 +265,22 @@ class GridWorld(Task[GridState]):
         cells = ";".join(f"({a[7 + 2 * j]},{a[8 + 2 * j]})" for j in range(self.n_obstacles))
         return (f"agent=({a[0]},{a[1]}) start=({a[3]},{a[4]}) goal=({a[5]},{a[6]}) "
                 f"obstacles={cells} t={a[2]}")
+
+    def optimal_actions(self, anchors: np.ndarray) -> np.ndarray:
+        """Every move onto a shortest path: the expert's BFS takes one of them by its fixed
+        expansion order, and the symmetric copies teach the others as often."""
+        arr = np.asarray(anchors, dtype=np.int64).reshape(-1, 3 + self.config_length)
+        optimal = np.zeros((len(arr), len(MOVES)), bool)
+        for i, row in enumerate(arr):
+            obstacles = row[7:].reshape(self.n_obstacles, 2)
+            blocked = {(int(r), int(c)) for r, c in obstacles}
+            distance = bfs_distances(self.rows, self.cols, blocked, (int(row[5]), int(row[6])))
+            here = distance.get((int(row[0]), int(row[1])))
+            if here is None or here == 0:
+                continue
+            for a, (dr, dc) in enumerate(MOVES):
+                optimal[i, a] = distance.get((int(row[0] + dr), int(row[1] + dc))) == here - 1
+        return optimal
 
     def expert_actions(self, state: GridState) -> np.ndarray:
         """The first move of a BFS shortest path (up, down, left, right expansion order)."""

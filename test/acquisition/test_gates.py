@@ -63,6 +63,8 @@ def test_the_expert_is_called_from_the_state_where_the_gate_first_fires(gridworl
     assert start.from_anchor and start.anchor_step == 2
     assert start.anchor_state[:3].tolist() == [0.0, 2.0, 2.0]
     assert acquisition.prescription.kind.value == "QUERY" and acquisition.query.pools == 1
+    # the record says where it queried, and that the learner would have finished the run
+    assert acquisition.query.step == 2 and not acquisition.query.episode_failed
     demo = gridworld.expert_demonstration(gridworld.begin(start), "state")
     assert demo.success and demo.expert_steps == 2
 
@@ -148,7 +150,17 @@ def test_safedagger_labels_are_cross_fitted_and_the_classifier_fires_on_deviatio
     assert np.array_equal(fires, unsafe > 0.5)
 
 
-def test_thriftydagger_fires_on_risk_below_048(fitted, gridworld):
+def test_safedagger_counts_an_equally_short_move_as_no_deviation():
+    from diseil_ros.acquisition.safedagger import deviates
+
+    expert = np.array([0, 3, 1])
+    predicted = np.array([3, 3, 2])
+    optimal = np.array([[1, 0, 0, 1], [0, 0, 0, 1], [0, 1, 0, 0]], bool)
+    assert deviates(predicted, expert).tolist() == [1, 0, 1]  # the expert's own move only
+    assert deviates(predicted, expert, optimal).tolist() == [0, 0, 1]  # a tie is no deviation
+
+
+def test_thriftydagger_starts_from_the_a_priori_risk_threshold(fitted, gridworld):
     from diseil_ros.acquisition.thriftydagger import ThriftyDAgger
 
     cfg, data, policy = fitted
@@ -160,4 +172,33 @@ def test_thriftydagger_fires_on_risk_below_048(fitted, gridworld):
     assert fires.all()
     method.critic.constant = 0.9
     fires, _ = method.gate(None, obs, acts, None, None)
-    assert fires.mean() <= 0.2  # novelty alone, at the 0.99 quantile of held-out demonstrations
+    assert fires.mean() <= 0.2  # novelty alone, at the 0.99 quantile of held-out transitions
+
+
+def test_thriftydagger_thresholds_switch_at_the_target_rate_of_the_learners_states(fitted, gridworld):
+    from diseil_ros.acquisition.thriftydagger import ThriftyDAgger
+
+    cfg, data, policy = fitted
+    method = _prepared(ThriftyDAgger, cfg, data, policy, gridworld)
+    method.critic.constant = None
+    obs, acts = data.arrays()
+    n = 200  # 20 episodes of 10 steps: every state of D, in turn
+    states = np.resize(np.arange(len(obs)), n)
+    novelty = np.linspace(0.0, 1.0, n)  # one state in a hundred above the 0.99 quantile
+    safety = np.linspace(1.0, 0.5, n)[::-1]  # ... and one in a hundred below the 0.01 one
+    method.signals = lambda o, a: (novelty[o[:, 0].astype(int)], safety[o[:, 0].astype(int)])
+    method.begin(20)
+    for t in range(10):
+        idx = np.arange(20) * 10 + t
+        marks = np.zeros((20, obs.shape[1]), np.float32)
+        marks[:, 0] = idx
+        method.step(np.arange(20), np.full(20, t), marks, acts[states[idx]], np.zeros(20),
+                    np.zeros((20, 13)))
+    found = method.end(np.ones(20, bool))
+    novel_at, risky_at = method.thresholds
+    assert novel_at == pytest.approx(np.quantile(novelty, 0.99))
+    assert risky_at == pytest.approx(np.quantile(safety, 0.01))
+    fired = (novelty > novel_at) | (safety < risky_at)
+    assert fired.sum() == 4  # 2 % of the states: 1 % novel, 1 % risky
+    first = min(int(i) // 10 for i in np.flatnonzero(fired))
+    assert found.found and found.episode == first and not found.episode_failed

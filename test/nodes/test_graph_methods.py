@@ -50,6 +50,10 @@ def test_graph_and_in_process_make_the_same_decisions(bench, method):
     kind = bag["/diseil/prescription"][0].kind
     assert kind == graph["rounds"][0]["prescription_kind"]
     assert ("/diseil/query" in bag) == (kind in ("QUERY", "STATES"))
+    if kind in ("QUERY", "STATES"):  # where it queried, and how the learner's episode ended
+        query, first = bag["/diseil/query"][0], graph["rounds"][0]
+        assert (query.step, query.episode_failed) == (first["query_step"],
+                                                      first["queried_episode_failed"])
     assert ("/diseil/failures" in bag) == (graph["rounds"][0]["n_crossed"] is not None)
     assert not our_node_processes(int(json.loads((run / "manifest.json").read_text())
                                       ["ros_domain_id"]))

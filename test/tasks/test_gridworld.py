@@ -173,3 +173,17 @@ def test_bridge_starts_fill_the_rectangle_between_two_failures(gridworld):
     assert all(gridworld.checker.check(s) is None for s in starts)
     # the start descriptor: cell, offset to the goal, progress 0, Manhattan distance
     assert gridworld.start_descriptor(starts[1]).tolist() == [0, 1, 4, 3, 0, 7]
+
+
+def test_optimal_actions_are_every_move_onto_a_shortest_path(gridworld):
+    # agent (0, 0), goal (2, 2), obstacles (1, 1), (0, 4), (4, 4): down and right tie at 4
+    # steps; agent (2, 1): only right (up is blocked, left and down lengthen the path)
+    layout = [0, 0, 2, 2, 1, 1, 0, 4, 4, 4]
+    anchors = np.array([[0, 0, 0, *layout], [2, 1, 3, *layout], [2, 2, 4, *layout]], float)
+    up, down, left, right = range(4)
+    optimal = gridworld.optimal_actions(anchors)
+    assert np.flatnonzero(optimal[0]).tolist() == [down, right]
+    assert np.flatnonzero(optimal[1]).tolist() == [right]
+    assert not optimal[2].any()  # on the goal nothing is left to do
+    expert = gridworld.expert_actions_at(anchors[:2])
+    assert optimal[np.arange(2), expert].all()  # the expert's tie-break is one of them
