@@ -29,7 +29,7 @@ from diseil_ros.nodes.convert import f64_field
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call
 from diseil_ros.nodes.teacher_desk import LATCHED
-from diseil_ros.recording.decode import rows
+from diseil_ros.recording.decode import image_hwc, rows
 from diseil_ros.srv import AnswerTeacher
 from diseil_ros.station.teleop import (CONTROLS as ROBOT_CONTROLS, GRIPPER_KEY, POINTER_CONTROLS,
                                       PointerTeleop, Teleop)
@@ -60,8 +60,7 @@ def png_uri(hwc: np.ndarray, scale: int = 1, jpeg: bool = False) -> str:
 
 def image_uri(msg: Any, shown: int = 160) -> str:
     """A sensor_msgs/Image as a PNG data URI, a small picture upscaled to about ``shown``."""
-    hwc = np.frombuffer(bytes(msg.data), np.uint8).reshape(msg.height, msg.width, 3)
-    return png_uri(hwc, max(1, round(shown / max(1, msg.width))))
+    return png_uri(image_hwc(msg), max(1, round(shown / max(1, msg.width))))
 
 
 class Station:

@@ -28,16 +28,32 @@ def rows(flat: Any, width: int) -> np.ndarray:
     return arr.reshape(-1, width)
 
 
-def image_array(msg: Any) -> np.ndarray:
+def image_hwc(msg: Any) -> np.ndarray:
+    """A sensor_msgs/Image as (height, width, 3) uint8, or a ValueError naming the field."""
     if msg.encoding != "rgb8":
         raise ValueError(f"expected rgb8 images, got {msg.encoding!r}")
-    hwc = np.frombuffer(bytes(msg.data), dtype=np.uint8).reshape(msg.height, msg.width, 3)
-    return hwc.transpose(2, 0, 1).copy()
+    data = bytes(msg.data)
+    if msg.height * msg.width * 3 != len(data):
+        raise ValueError(f"an rgb8 image of {msg.height} x {msg.width} holds "
+                         f"{msg.height * msg.width * 3} bytes of data, got {len(data)}")
+    return np.frombuffer(data, dtype=np.uint8).reshape(msg.height, msg.width, 3)
+
+
+def image_array(msg: Any) -> np.ndarray:
+    return image_hwc(msg).transpose(2, 0, 1).copy()
 
 
 def unpack_observations(source: Any) -> np.ndarray:
     if source.images:
-        return np.stack([image_array(m) for m in source.images])
+        pictures = [image_array(m) for m in source.images]
+        if len({p.shape for p in pictures}) > 1:
+            raise ValueError(f"images of different sizes: {sorted({p.shape for p in pictures})}")
+        return np.stack(pictures)
+    if source.state_dim == 0 and len(source.state):
+        raise ValueError(f"{len(source.state)} state values with state_dim 0")
+    if source.state_dim and len(source.state) % source.state_dim:
+        raise ValueError(f"{len(source.state)} state values do not make rows of "
+                         f"state_dim {source.state_dim}")
     n = len(source.state) // source.state_dim if source.state_dim else 0
     return np.asarray(source.state, np.float32).reshape(n, source.state_dim)
 
