@@ -17,19 +17,22 @@ from diseil_ros.nodes.params import declare_run_config
 from diseil_ros.nodes.services import serve
 from diseil_ros.nodes.lifecycle import spin
 from diseil_ros.srv import Partition
+from diseil_ros.tasks import make_task
 
 
 class Clusterer(Node):
     def __init__(self) -> None:
         super().__init__("clusterer")
-        self.cfg = declare_run_config(self, ["seed", "partition.", "memory.", "prescribe.kappa",
-                                             "prescribe.context_rule", "prescribe.target_rule"])
+        self.cfg = declare_run_config(self, ["task", "seed", "partition.", "memory.",
+                                             "prescribe.kappa", "prescribe.context_rule",
+                                             "prescribe.target_rule"])
+        self.task = make_task(self.cfg.task)  # checks the failures' starts, as the prescriber
         self.lock = threading.Lock()
         serve(self, Partition, topics.PARTITION, self._partition)
 
     def _partition(self, req: Partition.Request, res: Partition.Response):
         try:
-            failures = validate.failure_records(req.failures)
+            failures = validate.failure_records(req.failures, self.task)
             memory = new_memory(self.cfg, validate.memory_entries(req.memory, req.round_index))
             with self.lock:
                 alloc = allocate_round(self.cfg, failures, memory, req.round_index)

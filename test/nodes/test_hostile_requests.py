@@ -190,6 +190,11 @@ def test_the_clusterer_takes_the_memory_it_is_sent_and_refuses_a_bad_one(graph):
                           "not before round")):
         res = call(partition, Partition.Request(round_index=2, failures=failures, memory=[entry]), 30)
         assert not res.ok and field in res.message, res.message
+    outside = copy.deepcopy(failures)  # W5: the prescriber refused these, the clusterer did not
+    outside[1].start_config = [9.0] * 10
+    res = call(partition, Partition.Request(round_index=1, failures=outside), 30)
+    assert not res.ok and "outside" in res.message, res.message
+    assert call(partition, Partition.Request(round_index=1, failures=failures), 30).ok
     assert children.dead() is None
 
 
