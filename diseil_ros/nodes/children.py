@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from diseil_ros.nodes.workarounds.fork import ForkedNode, NodeProcess, can_fork, node_command
+from diseil_ros.nodes.topics import INCARNATION_ENV
 from diseil_ros.nodes.workarounds.teardown import PARENT_ENV
 
 CHILDREN = ["sim_bridge", "policy", "failure_monitor", "clusterer", "prescriber", "expert_relay"]
@@ -29,6 +30,7 @@ class Children:
         """``fork``: fork the nodes (None: wherever ``can_fork`` allows); ``ros_args``: more
         ROS arguments for every node (the station's namespace remap)."""
         self.procs: dict[str, NodeProcess] = {}
+        self.restarts: dict[str, int] = {}  # per node: how often it was started again
         self.forked = can_fork() if fork is None else fork
         if self.forked and not can_fork():
             raise RuntimeError("this process has loaded rclpy and can no longer fork nodes")
@@ -44,11 +46,12 @@ class Children:
             elif name not in self.later:
                 self._start(name)
 
-    def _start(self, name: str, mode: str = "wb") -> None:
+    def _start(self, name: str, mode: str = "wb", incarnation: int = 0) -> None:
         with open(self.log_dir / f"{name}.log", mode) as log:
             self.procs[name] = subprocess.Popen(
                 node_command(name, self.ros_args), stdout=log, stderr=subprocess.STDOUT,
-                env={**os.environ, PARENT_ENV: str(os.getpid())})
+                env={**os.environ, PARENT_ENV: str(os.getpid()),
+                     INCARNATION_ENV: str(incarnation)})
 
     def start_later(self) -> None:
         for name in self.later:
@@ -76,7 +79,8 @@ class Children:
         with open(self.log_dir / f"{name}.log", "ab") as log:
             log.write(f"\n--- {name} exited with code {code}; restarted by the coordinator ---\n"
                       .encode())
-        self._start(name, "ab")
+        self.restarts[name] = self.restarts.get(name, 0) + 1
+        self._start(name, "ab", self.restarts[name])
         return code
 
     def pids(self) -> dict[str, int]:

@@ -12,7 +12,6 @@ before the first round, always comes from the scripted oracle.
 """
 from __future__ import annotations
 
-import itertools
 import time
 
 from rclpy.node import Node
@@ -55,7 +54,7 @@ class ExpertRelay(Node):
         self.readers = [observations]
         self.rollout = self.io.create_client(Rollout, self.resolve_service_name(topics.ROLLOUT))
         serve(self, Demonstrate, topics.DEMONSTRATE, self._demonstrate)
-        self._ids = itertools.count(topics.EXPERT_ROLLOUTS)
+        self._ids = topics.node_rollout_ids(topics.EXPERT_ROLLOUTS)
 
     def _on_observations(self, msg: ObservationBatch) -> None:
         if msg.controller == topics.TEACHER and self.desk is not None:

@@ -7,7 +7,6 @@ CheckConstraint: V_K of one configuration, for a teacher's tools.
 """
 from __future__ import annotations
 
-import itertools
 
 from rclpy.node import Node
 
@@ -57,7 +56,7 @@ class PrescriberNode(Node):
                         if self.cfg.expert == "teacher" else None)
         serve(self, Prescribe, topics.PRESCRIBE, self._prescribe)
         serve(self, CheckConstraint, topics.CHECK_CONSTRAINT, self._check)
-        self._ids = itertools.count(topics.PRESCRIBER_ROLLOUTS)
+        self._ids = topics.node_rollout_ids(topics.PRESCRIBER_ROLLOUTS)
 
     def _solves(self, candidate: Candidate) -> bool:
         """The solvability screen, a policy rollout from the candidate through sim_bridge;

@@ -1,5 +1,9 @@
 """Names, QoS and numbering shared by the nodes: topics, services, rollout purposes and
 controllers (the constants of ``Rollout.srv``), the stream QoS, and the rollout-id scheme."""
+import itertools
+import os
+from collections.abc import Iterator
+
 from diseil_ros.srv import Rollout as _Rollout  # the generated module loads no rclpy
 
 # Stream QoS (reliable, depth 1000: a burst of episode events is never overwritten before a
@@ -62,10 +66,22 @@ SERVICES = {
 }
 
 # Rollout ids: the coordinator numbers its own; nodes that start rollouts use their own ranges.
+# The simulator bridge refuses an id it has run before, so a node the coordinator restarted
+# (``INCARNATION_ENV``: 1 for the first restart) numbers from further up its range.
 PRESCRIBER_ROLLOUTS = 0x8000_0000
 EXPERT_ROLLOUTS = 0x4000_0000
+INCARNATION_ENV = "DISEIL_NODE_INCARNATION"
+INCARNATION_STRIDE = 0x0800_0000  # 8 incarnations in a node's 2^30 ids; 3 restarts are allowed
 SCREENING_POOL_ROLLOUTS = 0x2000_0000
 WATCHED_POOL_ROLLOUTS = 0x1000_0000
+
+
+def node_rollout_ids(first: int) -> Iterator[int]:
+    """The rollout ids a node numbers from ``first``, past those of its earlier incarnations."""
+    incarnation = int(os.environ.get(INCARNATION_ENV, "0"))
+    if not 0 <= incarnation < 8:
+        raise ValueError(f"{INCARNATION_ENV} must be in [0, 8), got {incarnation}")
+    return itertools.count(first + incarnation * INCARNATION_STRIDE)
 
 
 def screening_rollout_id(round_index: int, pool: int) -> int:

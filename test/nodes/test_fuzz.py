@@ -6,6 +6,7 @@ crash); a broken one must be refused (``ok: false``); and the node must answer a
 request afterwards."""
 import copy
 import importlib
+import itertools
 import json
 import math
 import os
@@ -24,6 +25,7 @@ from .test_services import GOOD, _client, _demo, graph  # noqa: F401  (the modul
 
 EXAMPLES = int(os.environ.get("DISEIL_FUZZ_EXAMPLES", "40"))
 ANSWER_S = 30.0  # a request not answered by then counts as a hang
+FRESH_ROLLOUT_IDS = itertools.count(100_000)  # for the valid rollout asked after each case
 COUNTS: dict[str, int] = {}
 
 SERVICES = {
@@ -135,7 +137,10 @@ def _ask(clients_, name, request):
 def _still_serving(clients_, name):
     _, _, _, valid = clients_
     if name in valid:
-        response = _ask(clients_, name, valid[name])
+        request = copy.deepcopy(valid[name])
+        if name == "rollout":  # the bridge runs each rollout id once
+            request.rollout_id = next(FRESH_ROLLOUT_IDS)
+        response = _ask(clients_, name, request)
         assert getattr(response, "ok", True), (name, response.message)
     else:  # PrepareWatch, WatchResult, GetFailures: no request of theirs succeeds here
         fallback = "fit" if name in ("prepare_watch", "watch_result") else "check"

@@ -92,6 +92,12 @@ def test_sim_bridge_rejects_bad_rollouts_and_keeps_serving(graph):
     good = call(rollout, Rollout.Request(rollout_id=10, purpose="heldout", controller="policy",
                                          config_length=10, configs=GOOD), 30)
     assert good.ok and len(good.successes) == 1
+    # W3: an id that ran before is refused (its streams would mix with the first run's)
+    again = call(rollout, Rollout.Request(rollout_id=10, purpose="heldout", controller="policy",
+                                          config_length=10, configs=GOOD), 30)
+    assert not again.ok and "rollout_id 10 was run before" in again.message
+    assert call(rollout, Rollout.Request(rollout_id=13, purpose="heldout", controller="policy",
+                                         config_length=10, configs=GOOD), 30).ok
     assert children.dead() is None
 
 
