@@ -1,8 +1,26 @@
+import os
+
 import numpy as np
 import pytest
 
 from diseil_ros.constraints import load_store
 from diseil_ros.paths import config_dir
+
+
+@pytest.fixture(scope="session", autouse=True)
+def teacher_key_file(tmp_path_factory):
+    """The station's credential in this session's own file (never the user's), which every
+    process the tests start inherits."""
+    from diseil_ros.nodes.teacher_key import KEY_ENV
+
+    path = tmp_path_factory.mktemp("teacher_key") / "teacher.key"
+    before = os.environ.get(KEY_ENV)
+    os.environ[KEY_ENV] = str(path)
+    yield path
+    if before is None:
+        os.environ.pop(KEY_ENV, None)
+    else:
+        os.environ[KEY_ENV] = before
 
 
 @pytest.fixture(scope="session")

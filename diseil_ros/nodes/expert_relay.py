@@ -26,6 +26,7 @@ from diseil_ros.nodes.params import CLIENT_PARAMETERS, declare_node_parameters, 
 from diseil_ros.nodes.lifecycle import companion, spin
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S, Answer, TeacherDesk
+from diseil_ros.nodes.teacher_key import teacher_key
 from diseil_ros.srv import ConsultTeacher, Demonstrate, Rollout
 from diseil_ros.tasks import InvalidConfiguration, make_task
 
@@ -42,7 +43,7 @@ class ExpertRelay(Node):
         self.desk: TeacherDesk | None = None
         self.idle_timeout = cfg.teacher.idle_timeout_s
         if self.teaching:
-            self.desk = TeacherDesk(self, self.task, self.idle_timeout)
+            self.desk = TeacherDesk(self, self.task, self.idle_timeout, teacher_key())
             self.companions.append(self.desk.node)
             serve(self, ConsultTeacher, topics.TEACHER_CONSULT, self._consult)
         self.accepted: Answer | None = None  # the teacher's answer to the proposal to demonstrate

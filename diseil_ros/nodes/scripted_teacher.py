@@ -22,6 +22,7 @@ from diseil_ros.nodes.params import (SCRIPTED_TEACHER_PARAMETERS, declare_node_p
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call
 from diseil_ros.nodes.teacher_desk import LATCHED
+from diseil_ros.nodes.teacher_key import teacher_key
 from diseil_ros.recording.decode import rows
 from diseil_ros.srv import AnswerTeacher
 from diseil_ros.tasks import make_task
@@ -39,6 +40,7 @@ class ScriptedTeacher(Node):
         self.edits = [e.strip() for e in own["edits"].split(";") if e.strip()]
         self.refusals: list[str] = []  # edit_refused of the requests seen, for the log
         self.name = own["teacher_name"]
+        self.key = teacher_key()  # the station's credential: this user's teacher.key
         self.io = companion(self, "io")
         self.companions = [self.io]
         self.answer = self.io.create_client(AnswerTeacher,
@@ -80,6 +82,7 @@ class ScriptedTeacher(Node):
         threading.Thread(target=self._send, args=(req, msg), daemon=True).start()
 
     def _send(self, req: AnswerTeacher.Request, msg: TeachingRequest) -> None:
+        req.credential = self.key
         try:
             res = call(self.answer, req, 60.0)
         except (ServiceTimeout, PeerDied) as err:

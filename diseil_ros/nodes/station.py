@@ -29,6 +29,7 @@ from diseil_ros.nodes.convert import f64_field
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call
 from diseil_ros.nodes.teacher_desk import LATCHED
+from diseil_ros.nodes.teacher_key import teacher_key
 from diseil_ros.recording.decode import image_hwc, rows
 from diseil_ros.srv import AnswerTeacher
 from diseil_ros.station.teleop import (CONTROLS as ROBOT_CONTROLS, GRIPPER_KEY, POINTER_CONTROLS,
@@ -84,6 +85,7 @@ class Station:
         self.history: list[dict[str, Any]] = []
         self.status: dict[str, Any] = {}
         self.curve: dict[int, float] = {}
+        self.key = teacher_key()  # every answer carries it: the relay takes no other
         self.answer = node.create_client(AnswerTeacher,
                                          node.resolve_service_name(topics.TEACHER_ANSWER))
         self.actions = node.create_publisher(ActionBatch, topics.ACTIONS, STREAM_QOS)
@@ -242,6 +244,7 @@ class Station:
             return {"type": "answered", "ok": False, "message": "answer accept, decline or edit"}
         req = AnswerTeacher.Request(request_id=int(message.get("request_id", 0)),
                                     answer=answers[message["answer"]], teacher=self.teacher,
+                                    credential=self.key,
                                     reason=str(message.get("reason", ""))[:500])
         if message["answer"] == "edit":
             try:

@@ -21,6 +21,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from diseil_ros.msg import TeachingRequest
 from diseil_ros.nodes import topics, validate
 from diseil_ros.nodes.lifecycle import companion
+from diseil_ros.nodes.teacher_key import holds_key, key_path
 from diseil_ros.reasoning.frames import key_states
 from diseil_ros.recording.decode import failure
 from diseil_ros.srv import AnswerTeacher
@@ -52,8 +53,8 @@ def frame_msg(hwc: np.ndarray) -> Image:
 
 
 class TeacherDesk:
-    def __init__(self, node: Node, task: Task[Any], idle_timeout_s: float) -> None:
-        self.task, self.idle_timeout = task, idle_timeout_s
+    def __init__(self, node: Node, task: Task[Any], idle_timeout_s: float, key: str) -> None:
+        self.task, self.idle_timeout, self.key = task, idle_timeout_s, key
         self.node = companion(node, "teacher")  # its own executor
         self.publisher = self.node.create_publisher(
             TeachingRequest, node.resolve_topic_name(topics.TEACHER_REQUEST), LATCHED)
@@ -131,6 +132,11 @@ class TeacherDesk:
 
     # the answer service ---------------------------------------------------------------
     def _answer(self, req: AnswerTeacher.Request, res: AnswerTeacher.Response):
+        if not holds_key(req.credential, self.key):
+            res.ok, res.message = False, (
+                f"this answer does not carry the station's credential (the key in {key_path()}); "
+                "only the teacher's station or a client of theirs holding it may answer")
+            return res
         with self.lock:
             if self.request.phase != TeachingRequest.DECIDING or req.request_id != self.request.request_id:
                 res.ok, res.message = False, (f"request {req.request_id} is not open (the open one "

@@ -83,3 +83,53 @@ def test_an_edited_start_is_checked_and_demonstrated_from(tmp_path, domain):
     assert first["anchor_step"] is None  # the proposal's configuration, from a reset
     assert first["prescription_kind"] == "SELECT" and len(first["start_config"]) == 10
     assert first["taught_by"] == "bfs-oracle" and taught["demonstrations_used"] == 1
+
+
+def test_an_answer_without_the_stations_credential_is_refused_and_the_request_stays_open(
+        tmp_path, domain, monkeypatch):
+    """Any rclpy node on the domain could decline a live request for the teacher; now only a
+    client holding the station's key can answer, and the request waits for the teacher."""
+    import time
+
+    from diseil_ros.msg import TeachingRequest
+    from diseil_ros.nodes import topics
+    from diseil_ros.nodes.lifecycle import spinning_node
+    from diseil_ros.nodes.services import call
+    from diseil_ros.nodes.teacher_desk import LATCHED
+    from diseil_ros.srv import AnswerTeacher
+
+    from .conftest import taught_run
+    from .test_services import _client
+
+    run = taught_run("gridworld", tmp_path / "run", domain, [])
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    teacher = None
+    try:
+        with spinning_node("intruder", domain_id=domain) as node:
+            seen: list[TeachingRequest] = []
+            node.create_subscription(TeachingRequest, topics.TEACHER_REQUEST, seen.append, LATCHED)
+            deadline = time.monotonic() + 300
+            while not (seen and seen[-1].phase == TeachingRequest.DECIDING):
+                assert run.poll() is None and time.monotonic() < deadline, "no request shown"
+                time.sleep(0.05)
+            open_id = seen[-1].request_id
+            client = _client(node, AnswerTeacher, topics.TEACHER_ANSWER)
+            for credential in ("", "0" * 64):
+                res = call(client, AnswerTeacher.Request(request_id=open_id, teacher="mallory",
+                                                         answer=AnswerTeacher.Request.DECLINE,
+                                                         credential=credential), 60)
+                assert not res.ok and "credential" in res.message, res.message
+            time.sleep(1.0)
+            assert seen[-1].phase == TeachingRequest.DECIDING and seen[-1].request_id == open_id
+            teacher = _teacher(domain)  # the teacher's own client, with the key: the run goes on
+            out, _ = run.communicate(timeout=600)
+            assert run.returncode == 0, out[-3000:]
+    finally:
+        if teacher is not None:
+            teacher.kill()
+            teacher.wait()
+        if run.poll() is None:
+            run.kill()
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    first = summary["rounds"][0]
+    assert first["rejected"] == [] and first["taught_by"] == "bfs-oracle"  # mallory left no mark

@@ -18,6 +18,7 @@ from diseil_ros.tasks import make_task
 from .test_fuzz import FUZZ, message
 
 GOOD = [0.0, 0.0, 4.0, 4.0, 1.0, 1.0, 2.0, 2.0, 3.0, 3.0]
+KEY = "k" * 64
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +28,7 @@ def desk():
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=230)
     node = rclpy.create_node("desk_test", context=ctx)
-    desk = TeacherDesk(node, make_task("gridworld"), idle_timeout_s=0.0)
+    desk = TeacherDesk(node, make_task("gridworld"), idle_timeout_s=0.0, key=KEY)
     yield desk
     desk.node.destroy_node()
     node.destroy_node()
@@ -55,15 +56,18 @@ def _open(desk: TeacherDesk) -> int:
         return desk.request.request_id
 
 
-@given(message(AnswerTeacher.Request), st.booleans())
+@given(message(AnswerTeacher.Request), st.booleans(), st.booleans())
 @FUZZ
-def test_any_answer_gets_a_response_and_only_a_valid_one_is_taken(desk, request, to_open):
+def test_any_answer_gets_a_response_and_only_a_valid_one_is_taken(desk, request, to_open,
+                                                                   with_key):
     open_id = _open(desk)
     if to_open:  # half the answers name the open request
         request.request_id = open_id
+    if with_key:  # and half carry the station's credential
+        request.credential = KEY
     response = desk._answer(request, AnswerTeacher.Response())
     valid = request.request_id == open_id and request.answer in (
-        request.ACCEPT, request.DECLINE) and _words_pass(request)
+        request.ACCEPT, request.DECLINE) and _words_pass(request) and request.credential == KEY
     if response.ok:
         assert desk.answer is not None and request.request_id == open_id
         assert request.answer in (request.ACCEPT, request.DECLINE, request.EDIT)
@@ -81,11 +85,11 @@ def test_a_consult_waits_for_the_first_valid_answer_and_refuses_the_rest(desk):
     while desk.request.phase != TeachingRequest.DECIDING:
         threading.Event().wait(0.01)
     open_id = desk.request.request_id
-    edit = AnswerTeacher.Request(request_id=open_id, answer=AnswerTeacher.Request.EDIT,
+    edit = AnswerTeacher.Request(request_id=open_id, credential=KEY, answer=AnswerTeacher.Request.EDIT,
                                  start=StartMsg(config=[float("nan")] * 10))
     refused = desk._answer(edit, AnswerTeacher.Response())
     assert not refused.ok and "refused" in refused.message
-    good = AnswerTeacher.Request(request_id=open_id, answer=AnswerTeacher.Request.EDIT,
+    good = AnswerTeacher.Request(request_id=open_id, credential=KEY, answer=AnswerTeacher.Request.EDIT,
                                  start=StartMsg(config=GOOD), teacher="ana")
     assert desk._answer(good, AnswerTeacher.Response()).ok
     consult.join(10)
@@ -104,14 +108,26 @@ def test_a_consult_waits_for_the_first_valid_answer_and_refuses_the_rest(desk):
 ])
 def test_an_answer_with_hidden_or_oversized_words_is_refused(desk, field, value, says):
     open_id = _open(desk)
-    request = AnswerTeacher.Request(request_id=open_id, answer=AnswerTeacher.Request.DECLINE,
+    request = AnswerTeacher.Request(request_id=open_id, credential=KEY, answer=AnswerTeacher.Request.DECLINE,
                                     teacher="ana", reason="too close to the wall")
     setattr(request, field, value)
     response = desk._answer(request, AnswerTeacher.Response())
     assert not response.ok and says in response.message and desk.answer is None
-    good = AnswerTeacher.Request(request_id=open_id, answer=AnswerTeacher.Request.DECLINE,
+    good = AnswerTeacher.Request(request_id=open_id, credential=KEY, answer=AnswerTeacher.Request.DECLINE,
                                  teacher="Ana María", reason="too close to the wall\n(again)")
     assert desk._answer(good, AnswerTeacher.Response()).ok
+
+
+def test_an_answer_without_the_stations_credential_is_refused_and_the_request_stays_open(desk):
+    open_id = _open(desk)
+    for credential in ("", "k" * 63, KEY + "x", "K" * 64):
+        intruder = AnswerTeacher.Request(request_id=open_id, answer=AnswerTeacher.Request.DECLINE,
+                                         teacher="mallory", credential=credential)
+        response = desk._answer(intruder, AnswerTeacher.Response())
+        assert not response.ok and "credential" in response.message and desk.answer is None
+    good = AnswerTeacher.Request(request_id=open_id, credential=KEY,
+                                 answer=AnswerTeacher.Request.DECLINE, teacher="ana")
+    assert desk._answer(good, AnswerTeacher.Response()).ok and desk.answer.teacher == "ana"
 
 
 def test_the_station_refuses_a_name_that_would_be_refused_later():
