@@ -126,9 +126,9 @@ def _resume(args: argparse.Namespace) -> int:
 
 
 def _print_result(summary: dict[str, Any], out: Path) -> None:
-    print(f"initial SR {summary['initial_success_rate']:.3f} -> final SR "
-          f"{summary['final_success_rate']:.3f} after {summary['demonstrations_used']} "
-          f"demonstrations in {summary['wall_seconds']:.1f} s")
+    from diseil_ros.runner.summary import outcome_lines
+
+    print("\n".join(outcome_lines(summary)))
     print(out)
 
 

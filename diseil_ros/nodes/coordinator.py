@@ -32,6 +32,7 @@ from diseil_ros.nodes.workarounds.shm import clean_orphaned_segments
 from diseil_ros.nodes.own_log import stderr_copied_to
 from diseil_ros.nodes.termination import exit_status, interrupt_on_sigterm, signal_name
 from diseil_ros.paths import default_run_dir
+from diseil_ros.runner.summary import outcome_lines
 
 # The nodes only the rounds need start once D0 is collected: by then sim_bridge and
 # expert_relay are idle and the policy is still loading torch, so they load on the core the
@@ -207,8 +208,7 @@ def main(args: list[str] | None = None) -> int:
     except (RunFailed, PeerDied, ServiceTimeout, ValueError) as err:
         print(f"coordinator: run stopped: {err}", file=sys.stderr)
         return 1
-    print(f"initial SR {summary['initial_success_rate']:.3f} -> final SR "
-          f"{summary['final_success_rate']:.3f} after {summary['demonstrations_used']} demonstrations")
+    print("\n".join(outcome_lines(summary)))
     print(out)
     return 0
 

@@ -8,6 +8,8 @@ messages they sent, so a round's bag holds exactly what crossed the graph.
 """
 from __future__ import annotations
 
+import os
+import sys
 import time
 from pathlib import Path
 from typing import Any, NoReturn
@@ -241,6 +243,8 @@ class GraphBackend:
         self.need("d0", D0_NEEDS)
         req = Demonstrate.Request(round_index=round_index, start=start_msg(start),
                                   max_steps=max_steps or 0)
+        if round_index:
+            self.tell_teacher(round_index, "the teacher demonstrates from the accepted start")
         demo = self.call("demonstrate", req).demonstration
         return self.recorder.live("/diseil/demonstration" if round_index else
                                   "/diseil/d0_demonstrations", demo)
@@ -317,6 +321,7 @@ class GraphBackend:
     def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure],
                   coverage: CoverageRecord) -> tuple[Prescription, Sequence[CallCost]]:
         covered = np.asarray(coverage.descriptors, float)
+        self.tell_teacher(round_index, "waiting for the teacher to answer the proposal")
         res = self.call("prescribe", Prescribe.Request(
             round_index=round_index, mode_set=self.round_msgs["mode_set"],
             failures=self.light_failures(),
@@ -326,6 +331,18 @@ class GraphBackend:
             self.recorder.live("/diseil/reasoning_calls", call_msg)
         self.round_msgs["prescription"] = self.recorder.live("/diseil/prescription", res.prescription)
         return prescription(res.prescription), list(res.calls)
+
+    def tell_teacher(self, round_index: int, what: str) -> None:
+        """On the terminal: what the run waits for, and where the teacher answers it."""
+        if self.cfg.expert != "teacher":
+            return
+        namespace = self.node.get_namespace()
+        where = (f"diseil teach with ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}"
+                 + (f" --namespace {namespace}" if namespace != "/" else ""))
+        limit = self.cfg.teacher.idle_timeout_s
+        wait = f"up to {limit:g} s" if limit else "for as long as it takes"
+        print(f"coordinator: round {round_index}: {what} at the station ({where}); it waits "
+              f"{wait}", file=sys.stderr, flush=True)
 
     def prepare_watch(self, round_index: int, fit_seed: int) -> None:
         self.call("prepare_watch", PrepareWatch.Request(round_index=round_index, fit_seed=fit_seed))

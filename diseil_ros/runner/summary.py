@@ -25,3 +25,14 @@ def _jsonable(value: Any) -> Any:
     if isinstance(value, np.ndarray):
         return value.tolist()
     raise TypeError(f"not JSON-serialisable: {type(value).__name__}")
+
+
+def outcome_lines(summary: dict[str, Any]) -> list[str]:
+    """What a finished run prints: the success it reached and, for a run that stopped before
+    its budget was spent, why (the reason is otherwise only in summary.json)."""
+    lines = [f"initial SR {summary['initial_success_rate']:.3f} -> final SR "
+             f"{summary['final_success_rate']:.3f} after {summary['demonstrations_used']} "
+             f"demonstrations in {summary['wall_seconds']:.1f} s"]
+    if summary.get("stopped_early"):
+        lines.append(f"stopped early, in {summary['stopped_early']}")
+    return lines

@@ -73,6 +73,10 @@ def test_a_teacher_who_never_answers_times_out_and_the_run_stops_early(tmp_path,
     assert summary["demonstrations_used"] == 0
     assert summary["ended"]["status"] == "stopped_early"
     assert "the teacher did not demonstrate" in summary["stopped_early"]
+    # the terminal says what the run waits for, where to answer it, and why it stopped
+    assert (f"waiting for the teacher to answer the proposal at the station (diseil teach with "
+            f"ROS_DOMAIN_ID={domain}); it waits up to 0.5 s") in res.stderr, res.stderr[-2000:]
+    assert f"stopped early, in {summary['stopped_early']}" in res.stdout, res.stdout[-2000:]
 
 
 def test_an_edited_start_is_checked_and_demonstrated_from(tmp_path, domain):
