@@ -5,3 +5,5 @@ uint32[] cited_episode_ids
 float64[] config           # the decoded configuration xi^(j), when there was one
 string check               # parse, citation, shape, workspace, reachability, valid_path, solved
 string reason              # the reason fed back to the next attempt
+string teacher             # check teacher: who declined
+float64 seconds            # check teacher: seconds from the proposal shown to the decline

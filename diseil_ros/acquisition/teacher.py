@@ -23,6 +23,8 @@ class TeacherAnswer:
     verdict: str  # ACCEPT, DECLINE or EDIT
     reason: str = ""
     start: Start | None = None  # the edited start (EDIT)
+    teacher: str = ""  # who answered
+    seconds: float = 0.0  # from the proposal shown to the answer
 
 
 Consult = Callable[[Candidate, str], TeacherAnswer]
@@ -43,7 +45,8 @@ def verify_with_teacher(verify: Verifier, consult: Consult) -> Verifier:
             if answer.verdict == ACCEPT:
                 return None
             if answer.verdict == DECLINE:
-                return Rejected("teacher", answer.reason.strip() or "declined by the teacher")
+                return Rejected("teacher", answer.reason.strip() or "declined by the teacher",
+                                answer.teacher, answer.seconds)
             if answer.verdict != EDIT or answer.start is None:
                 raise ValueError(f"a teacher answers accept, decline or edit with a start, "
                                  f"not {answer.verdict!r}")

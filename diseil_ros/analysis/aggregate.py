@@ -57,13 +57,18 @@ def setting_key(summary: dict[str, Any]) -> str:
     return f"{summary['task']}/{summary['obs']}/B{summary['budget']}{suffix}"
 
 
+def teacher_spent(round_: dict[str, Any]) -> float:
+    """A round's teacher seconds as the budget spends them (RoundTimings.teacher_spent)."""
+    return float(round_["timings"]["teacher_seconds"] + round_["timings"].get("declined_seconds", 0.0))
+
+
 def spent(summary: dict[str, Any]) -> float:
     """What a run spent of its budget, in the budget's unit (core.budget)."""
     unit = summary.get("budget_unit", "demonstrations")
     if unit == "expert_steps":
         return float(summary["total_expert_steps"])
     if unit == "teacher_seconds":
-        return float(sum(r["timings"]["teacher_seconds"] for r in summary["rounds"]))
+        return float(sum(teacher_spent(r) for r in summary["rounds"]))
     return float(summary["demonstrations_used"])
 
 
@@ -72,7 +77,7 @@ def check_budget_spent(s: dict[str, Any]) -> None:
     steps; in teacher seconds, at least B, and by no more than its last demonstration."""
     unit, used = s.get("budget_unit", "demonstrations"), spent(s)
     if unit == "teacher_seconds":
-        last = s["rounds"][-1]["timings"]["teacher_seconds"] if s["rounds"] else 0.0
+        last = teacher_spent(s["rounds"][-1]) if s["rounds"] else 0.0
         fair = s["budget"] <= used < s["budget"] + last + 1e-9 or (s["budget"] == 0 == used)
     else:
         fair = used == s["budget"]

@@ -193,7 +193,7 @@ class RunReport:
         rows, steps, seconds = [], 0, 0.0
         for r in self.rounds:
             steps += r.expert_steps
-            seconds += r.timings.teacher_seconds
+            seconds += r.timings.teacher_spent
             rows.append((r.round, r.taught_by, r.expert_steps, steps,
                          f"{r.timings.teacher_seconds:.2f}", f"{seconds:.2f}",
                          f"{r.timings.decision_seconds:.2f}", "yes" if r.expert_success else "no"))

@@ -31,11 +31,12 @@ class Rejected(Exception):
     """A proposal or a start that a check refused: ``check`` names the check (parse,
     citation, shape, workspace, reachability, valid_path, solved, simulator, teacher),
     ``reason`` says why in words. Raised by decoding and by a screen that cannot build the
-    start; any other exception inside a check is a bug and is not recorded as a rejection."""
+    start; any other exception inside a check is a bug and is not recorded as a rejection.
+    A teacher's decline also names the teacher and the seconds the decision took."""
 
-    def __init__(self, check: str, reason: str) -> None:
+    def __init__(self, check: str, reason: str, teacher: str = "", seconds: float = 0.0) -> None:
         super().__init__(check, reason)
-        self.check, self.reason = check, reason
+        self.check, self.reason, self.teacher, self.seconds = check, reason, teacher, seconds
 
     def __str__(self) -> str:
         return f"{self.check}: {self.reason}"
@@ -94,6 +95,13 @@ class Rejection:
     kind: Kind | None = None
     cited: tuple[int, ...] = ()
     config: tuple[float, ...] | None = None
+    teacher: str = ""  # check teacher: who declined
+    seconds: float = 0.0  # check teacher: the seconds from the proposal shown to the decline
+
+
+def declined_seconds(prescription: Prescription) -> float:
+    """The teacher's seconds on the proposals of this prescription they declined."""
+    return float(sum(r.seconds for r in prescription.rejected if r.check == "teacher"))
 
 
 @dataclass
@@ -262,7 +270,8 @@ def prescribe(prescriber: Prescriber, request: PrescriptionRequest, verify: Veri
             tried.update(candidate.cited)
         verdict = verify(candidate)
         if isinstance(verdict, Rejected):
-            rejected.append(Rejection(attempt, verdict.check, verdict.reason, kind, cited, config))
+            rejected.append(Rejection(attempt, verdict.check, verdict.reason, kind, cited, config,
+                                      verdict.teacher, verdict.seconds))
             continue
         if verdict is not None:
             candidate = verdict

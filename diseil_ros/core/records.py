@@ -74,6 +74,8 @@ class RejectedRecord(_Record):
     reason: str
     kind: str | None
     cited: list[int]
+    teacher: str | None = None  # check teacher: who declined
+    seconds: float | None = None  # check teacher: the decision's seconds
 
 
 class ReasoningCost(_Record):
@@ -95,6 +97,14 @@ class RoundTimings(_Record):
     method_seconds: float
     teacher_seconds: float = 0.0  # the teacher's: request shown -> demonstration ended
     decision_seconds: float = 0.0  # the teacher's: request shown -> answer
+    declined_seconds: float = 0.0  # the teacher's, on the proposals they declined this round
+
+    @property
+    def teacher_spent(self) -> float:
+        """The teacher's seconds a ``teacher_seconds`` budget spends on the round: the
+        demonstration's and the declined proposals' (a decline takes the teacher's time as a
+        demonstration does; were it free, declining would stretch the budget)."""
+        return self.teacher_seconds + self.declined_seconds
 
 
 class RoundRecord(_Record):
@@ -255,7 +265,9 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
         anchor_step=int(prescription.anchor_step) if prescription.from_anchor else None,
         confidence=prescription.confidence, rationale=prescription.rationale or None,
         rejected=[RejectedRecord(attempt=r.attempt, check=r.check, reason=r.reason,
-                                 kind=r.kind.value if r.kind else None, cited=list(r.cited))
+                                 kind=r.kind.value if r.kind else None, cited=list(r.cited),
+                                 **({"teacher": r.teacher or None, "seconds": r.seconds}
+                                    if r.check == "teacher" else {}))
                   for r in prescription.rejected],
         reasoning=reasoning_cost(calls), eta=float(eta), goodness=float(goodness),
         expert_steps=int(expert_steps), expert_success=bool(expert_success),
@@ -304,7 +316,7 @@ def run_summary(start: RunStart, rounds: Sequence[RoundRecord], initial_success_
 def budget_spent_by(start: RunStart, rounds: Sequence[RoundRecord]) -> Budget:
     """The run's budget with its finished rounds spent."""
     return Budget(start.budget, cast(BudgetUnit, start.budget_unit),
-                  [r.expert_steps for r in rounds], [r.timings.teacher_seconds for r in rounds])
+                  [r.expert_steps for r in rounds], [r.timings.teacher_spent for r in rounds])
 
 
 def decisions(summary: dict[str, Any]) -> dict[str, Any]:

@@ -144,7 +144,8 @@ def prescription_msg(p: Prescription, round_index: int) -> PrescriptionMsg:
         cited_episode_ids=list(p.cited), start=start_msg(p.start),
         rejected=[RejectedAttempt(
             attempt=r.attempt, kind=r.kind.value if r.kind else "", cited_episode_ids=list(r.cited),
-            config=list(r.config) if r.config is not None else [], check=r.check, reason=r.reason)
+            config=list(r.config) if r.config is not None else [], check=r.check, reason=r.reason,
+            teacher=r.teacher, seconds=float(r.seconds))
             for r in p.rejected],
         confidence=p.confidence if p.confidence is not None else -1, rationale=p.rationale,
         target_label=p.target_label or "", target_reason=p.target_reason)

@@ -33,7 +33,8 @@ def noting_refusals(verify: Verifier, seen: list[Rejection]) -> Verifier:
         verdict = verify(candidate)
         if isinstance(verdict, Rejected):
             seen.append(Rejection(len(seen) + 1, verdict.check, verdict.reason, candidate.kind,
-                                  tuple(candidate.cited)))
+                                  tuple(candidate.cited), teacher=verdict.teacher,
+                                  seconds=verdict.seconds))
         return verdict
 
     return check
@@ -125,7 +126,8 @@ class PrescriberNode(Node):
             if verdict is None:
                 raise ValueError(f"the teacher's desk answered verdict {res.verdict}")
             return TeacherAnswer(verdict, res.reason,
-                                 validate.start(res.start, self.task) if verdict == EDIT else None)
+                                 validate.start(res.start, self.task) if verdict == EDIT else None,
+                                 res.teacher, float(res.decision_seconds))
 
         return consult
 

@@ -140,7 +140,9 @@ def prescription(msg: Any) -> Prescription:
         start=start(msg.start), prescriber=msg.prescriber,
         rejected=[Rejection(r.attempt, r.check, r.reason, Kind(r.kind) if r.kind else None,
                             tuple(int(c) for c in r.cited_episode_ids),
-                            tuple(r.config) if len(r.config) else None) for r in msg.rejected],
+                            tuple(r.config) if len(r.config) else None,
+                            getattr(r, "teacher", ""), float(getattr(r, "seconds", 0.0)))
+                  for r in msg.rejected],
         confidence=None if msg.confidence < 0 else msg.confidence, rationale=msg.rationale,
         target_label=msg.target_label or None, target_reason=msg.target_reason)
 

@@ -18,6 +18,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from diseil_ros.config import RunConfig, unwrap_ros_parameters, validate_config
+from diseil_ros.core.prescribe import declined_seconds
 from diseil_ros.core.records import (Fairness, RoundRecord, RoundTimings, RunEnd, RunStart,
                                      budget_spent_by, round_record, run_summary)
 from diseil_ros.recording import decode
@@ -82,8 +83,9 @@ def _round(bag: dict[str, list[Any]], where: Path) -> RoundRecord:
         if "/diseil/failures" in bag else None
     modes = bag.get("/diseil/mode_set")
     queries = bag.get("/diseil/query")
+    prescription = decode.prescription(_one(bag, "/diseil/prescription", where))
     return round_record(
-        report.round_index, decode.prescription(_one(bag, "/diseil/prescription", where)),
+        report.round_index, prescription,
         eta=report.eta, goodness=report.goodness, expert_steps=demo.expert_steps,
         expert_success=bool(demo.success), taught_by=getattr(demo, "taught_by", "") or "scripted",
         success_rate=_one(bag, "/diseil/evaluation", where).success_rate,
@@ -92,7 +94,8 @@ def _round(bag: dict[str, list[Any]], where: Path) -> RoundRecord:
                              rollout_seconds=report.rollout_seconds,
                              method_seconds=report.method_seconds,
                              teacher_seconds=float(getattr(demo, "teacher_seconds", 0.0)),
-                             decision_seconds=float(getattr(demo, "decision_seconds", 0.0))),
+                             decision_seconds=float(getattr(demo, "decision_seconds", 0.0)),
+                             declined_seconds=declined_seconds(prescription)),
         failures=failures, allocation=decode.allocation(modes[0]) if modes else None,
         calls=bag.get("/diseil/reasoning_calls", []),
         query=decode.query(queries[0]) if queries else None)

@@ -23,6 +23,7 @@ from diseil_ros.acquisition.registry import effective_config, make_method
 from diseil_ros.config import RunConfig
 from diseil_ros.core.budget import Budget
 from diseil_ros.core.coverage import CoverageRecord
+from diseil_ros.core.prescribe import declined_seconds
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import (Checkpoint, Fairness, RoundRecord, RoundTimings, RunStart,
                                      RunSummary, round_record, run_summary)
@@ -91,7 +92,7 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
         elapsed0 = resume.elapsed_seconds
 
     budget = Budget(cfg.budget, cfg.budget_unit, [r.expert_steps for r in rounds],
-                    [r.timings.teacher_seconds for r in rounds])
+                    [r.timings.teacher_spent for r in rounds])
     stopped_early: str | None = None
     if bar is not None:
         bar.n = budget.used
@@ -112,7 +113,7 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
             break
         record, acquisition, demo, eta_after = done
         spent = budget.spent
-        budget.spend(demo.expert_steps, record.timings.teacher_seconds)
+        budget.spend(demo.expert_steps, record.timings.teacher_spent)
         rounds.append(record)
         run.cover(backend, [demo])
         backend.record_round(record, acquisition, demo,
@@ -258,7 +259,8 @@ class _Run:
                                method_seconds=acquisition.timings.get("method_seconds", 0.0),
                                teacher_seconds=float(getattr(demo, "teacher_seconds",
                                                              expert_seconds)),
-                               decision_seconds=float(getattr(demo, "decision_seconds", 0.0)))
+                               decision_seconds=float(getattr(demo, "decision_seconds", 0.0)),
+                               declined_seconds=declined_seconds(acquisition.prescription))
         record = round_record(ctx.round_index, acquisition.prescription, eta=ctx.eta,
                               goodness=goodness, expert_steps=demo.expert_steps,
                               expert_success=demo.success, success_rate=success,

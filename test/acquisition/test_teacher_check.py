@@ -31,6 +31,27 @@ def test_accept_passes_the_candidate_and_decline_is_a_teacher_rejection():
     assert (verdict.check, verdict.reason) == ("teacher", "too close to the wall")
 
 
+def test_a_decline_says_who_declined_and_its_seconds_count_toward_a_seconds_budget():
+    from diseil_ros.core.budget import Budget
+    from diseil_ros.core.prescribe import Prescription, Rejection, declined_seconds
+    from diseil_ros.core.records import RoundTimings
+
+    consult, _ = teacher(TeacherAnswer(DECLINE, "no", teacher="ana", seconds=24.0))
+    verdict = verify_with_teacher(store, consult)(PROPOSED)
+    assert (verdict.teacher, verdict.seconds) == ("ana", 24.0)
+    prescription = Prescription(Kind.SELECT, (3,), GOOD, "coverage", [
+        Rejection(1, "teacher", "no", teacher="ana", seconds=24.0),
+        Rejection(2, "workspace", "outside"),  # a store refusal takes no teacher's time
+        Rejection(3, "teacher", "again no", teacher="ana", seconds=115.0)])
+    assert declined_seconds(prescription) == 139.0
+    timings = RoundTimings(shared_seconds=0, fit_seconds=0, expert_seconds=0, rollout_seconds=0,
+                           method_seconds=0, teacher_seconds=30.0,
+                           declined_seconds=declined_seconds(prescription))
+    budget = Budget(200.0, "teacher_seconds")
+    budget.spend(5, timings.teacher_spent)  # 30 s demonstrating + 139 s declining
+    assert budget.spent == 169.0 and budget.remaining == 31.0
+
+
 def test_a_store_refusal_never_reaches_the_teacher():
     consult, asked = teacher()
     bad = Candidate(Kind.BRIDGE, (3, 7), BAD)

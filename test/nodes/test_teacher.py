@@ -58,6 +58,9 @@ def test_a_declined_proposal_is_a_teacher_rejection_and_costs_no_demonstration(t
     first = taught["rounds"][0]
     assert [r["check"] for r in first["rejected"]] == ["teacher"]
     assert "scripted decline" in first["rejected"][0]["reason"]
+    # who declined, and the seconds it took, in the summary and the round's timings
+    assert first["rejected"][0]["teacher"] == "bfs-oracle" and first["rejected"][0]["seconds"] > 0
+    assert first["timings"]["declined_seconds"] == first["rejected"][0]["seconds"]
     assert taught["demonstrations_used"] == 3 and len(taught["expert_steps"]) == 3
     assert all(r["taught_by"] == "bfs-oracle" for r in taught["rounds"])
     assert all(r["timings"]["decision_seconds"] > 0 for r in taught["rounds"])
