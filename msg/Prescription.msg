@@ -15,3 +15,6 @@ int32 confidence           # 0-100 when the prescriber reports one, -1 otherwise
 string rationale           # the prescriber's: why this start for the target mode
 string target_label       # the target mode's majority root-cause label; empty when unlabelled
 string target_reason       # why the target mode (ModeSet.target_reason)
+string edited_by           # the teacher who edited the proposal's start; empty when not edited
+float64[] proposed_config  # an edited start's proposal, as the prescriber made it
+string[] refused_edits     # "check: reason" of each edit of the teacher's a check refused

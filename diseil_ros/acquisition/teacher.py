@@ -10,9 +10,9 @@ teacher accepts, declines, or edits again.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-from diseil_ros.core.prescribe import Candidate, Rejected, Verdict, Verifier
+from diseil_ros.core.prescribe import Candidate, Rejected, TeacherEdit, Verdict, Verifier
 from diseil_ros.core.types import Start
 
 ACCEPT, DECLINE, EDIT = "accept", "decline", "edit"
@@ -25,6 +25,7 @@ class TeacherAnswer:
     start: Start | None = None  # the edited start (EDIT)
     teacher: str = ""  # who answered
     seconds: float = 0.0  # from the proposal shown to the answer
+    refused_edits: tuple[str, ...] = ()  # edits refused where the teacher answers (the desk)
 
 
 Consult = Callable[[Candidate, str], TeacherAnswer]
@@ -40,21 +41,27 @@ def verify_with_teacher(verify: Verifier, consult: Consult) -> Verifier:
         if verdict is not None:
             return verdict
         refused = ""
+        refusals: list[str] = []
         while True:
             answer = consult(candidate, refused)
-            if answer.verdict == ACCEPT:
-                return None
+            refusals += answer.refused_edits
+            if answer.verdict == ACCEPT:  # the refused edits before it are recorded still
+                return replace(candidate, teacher_edit=TeacherEdit(refused=tuple(refusals))) \
+                    if refusals else None
             if answer.verdict == DECLINE:
                 return Rejected("teacher", answer.reason.strip() or "declined by the teacher",
                                 answer.teacher, answer.seconds)
             if answer.verdict != EDIT or answer.start is None:
                 raise ValueError(f"a teacher answers accept, decline or edit with a start, "
                                  f"not {answer.verdict!r}")
-            edited = Candidate(candidate.kind, candidate.cited, answer.start)
+            edited = Candidate(candidate.kind, candidate.cited, answer.start, candidate.rationale)
             outcome = verify(edited)
             if isinstance(outcome, Rejected):
                 refused = f"{outcome.check}: {outcome.reason}"
+                refusals.append(refused)
                 continue
-            return edited
+            return replace(edited, teacher_edit=TeacherEdit(
+                answer.teacher or "teacher", tuple(float(v) for v in candidate.config),
+                tuple(refusals)))
 
     return check

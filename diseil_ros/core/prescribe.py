@@ -85,6 +85,17 @@ class Candidate(_StartFields):
     cited: tuple[int, ...]
     start: Start
     rationale: str = ""  # the proposal's, shown to a teacher consulted on the candidate
+    teacher_edit: TeacherEdit | None = None  # what a consulted teacher did to the start
+
+
+@dataclass(frozen=True)
+class TeacherEdit:
+    """A consulted teacher's work on a proposal's start: who edited it and from which start
+    (empty when they accepted the proposal as it was), and each edit a check refused."""
+
+    edited_by: str = ""
+    proposed: tuple[float, ...] | None = None  # the proposal's configuration, before the edit
+    refused: tuple[str, ...] = ()  # "check: reason" of each refused edit, in order
 
 
 @dataclass(frozen=True)
@@ -134,6 +145,7 @@ class Prescription(_StartFields):
     rationale: str = ""  # the prescriber's: why this start for the target mode
     target_label: str | None = None  # the target mode's majority root-cause label
     target_reason: str = ""  # why the target mode (Allocation.target_reason)
+    teacher_edit: TeacherEdit | None = None  # a consulted teacher's edits (acquisition.teacher)
 
 
 class Prescriber(Protocol):
@@ -277,7 +289,7 @@ def prescribe(prescriber: Prescriber, request: PrescriptionRequest, verify: Veri
             candidate = verdict
         return Prescription(candidate.kind, candidate.cited, candidate.start, prescriber.name,
                             rejected, proposal.confidence, proposal.rationale,
-                            request.target_label, request.target_reason)
+                            request.target_label, request.target_reason, candidate.teacher_edit)
     failure = nearest_untried(request, tried)
     return Prescription(Kind.FALLBACK, (failure.episode_id,), Start.at(failure),
                         prescriber.name, rejected, rationale=(

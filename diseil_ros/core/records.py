@@ -155,6 +155,11 @@ class RoundRecord(_Record):
     # why: the target mode's choice (prioritize.target_reason) and the prescriber's words
     target_reason: str | None = None
     rationale: str | None = None
+    # a consulted teacher's edits: who edited the start, the proposal's configuration before
+    # it, and each edit a check refused ("check: reason"); null where none was made
+    edited_by: str | None = None
+    proposed_config: list[float] | None = None
+    refused_edits: list[str] | None = None
     # a gate's or STAGGER's query: its step, and whether the learner failed that episode
     query_step: int | None = None
     queried_episode_failed: bool | None = None
@@ -258,6 +263,9 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
                       queried_episodes=query.candidates)
     if query is not None:
         fields.update(query_step=query.step, queried_episode_failed=query.episode_failed)
+    if (edit := prescription.teacher_edit) is not None:
+        fields.update(edited_by=edit.edited_by or None, refused_edits=list(edit.refused) or None,
+                      proposed_config=list(edit.proposed) if edit.proposed is not None else None)
     fields.update(
         round=round_index, prescription_kind=prescription.kind.value,
         prescriber=prescription.prescriber, cited_episode_ids=[int(c) for c in prescription.cited],

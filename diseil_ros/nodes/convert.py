@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from diseil_ros.core.prescribe import Prescription
+from diseil_ros.core.prescribe import Prescription, TeacherEdit
 from diseil_ros.core.prioritize import MemoryEntry
 from diseil_ros.core.records import Checkpoint, Query
 from diseil_ros.core.types import Allocation, Failure, Start
@@ -148,7 +148,15 @@ def prescription_msg(p: Prescription, round_index: int) -> PrescriptionMsg:
             teacher=r.teacher, seconds=float(r.seconds))
             for r in p.rejected],
         confidence=p.confidence if p.confidence is not None else -1, rationale=p.rationale,
-        target_label=p.target_label or "", target_reason=p.target_reason)
+        target_label=p.target_label or "", target_reason=p.target_reason,
+        **teacher_edit_fields(p.teacher_edit))
+
+
+def teacher_edit_fields(edit: TeacherEdit | None) -> dict[str, Any]:
+    if edit is None:
+        return {}
+    return {"edited_by": edit.edited_by, "refused_edits": list(edit.refused),
+            "proposed_config": list(edit.proposed) if edit.proposed is not None else []}
 
 
 def query_msg(q: Query, round_index: int) -> QueryMsg:

@@ -140,6 +140,7 @@ class ExpertRelay(Node):
         answer = self.desk.consult(req)
         res.ok, res.verdict, res.reason = True, answer.verdict, answer.reason
         res.teacher, res.decision_seconds = answer.teacher, answer.decision_seconds
+        res.refused_edits = list(answer.refused_edits)
         if answer.start is not None:
             res.start = answer.start
         self.accepted = answer if answer.verdict != ConsultTeacher.Response.DECLINE else None

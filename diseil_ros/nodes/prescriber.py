@@ -127,7 +127,8 @@ class PrescriberNode(Node):
                 raise ValueError(f"the teacher's desk answered verdict {res.verdict}")
             return TeacherAnswer(verdict, res.reason,
                                  validate.start(res.start, self.task) if verdict == EDIT else None,
-                                 res.teacher, float(res.decision_seconds))
+                                 res.teacher, float(res.decision_seconds),
+                                 tuple(str(r) for r in res.refused_edits))
 
         return consult
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -44,6 +44,7 @@ class Answer:
     start: Any  # Start message (EDIT)
     teacher: str
     decision_seconds: float
+    refused_edits: tuple[str, ...] = ()  # edits the desk refused before this answer
 
 
 def frame_msg(hwc: np.ndarray) -> Image:
@@ -61,6 +62,7 @@ class TeacherDesk:
         self.lock = threading.Lock()
         self.answered = threading.Condition(self.lock)
         self.request = TeachingRequest(task=task.name, phase=TeachingRequest.IDLE)
+        self.refused_edits: list[str] = []  # of the open request, "check: reason"
         self.shown_at = time.monotonic()
         self.answer: Answer | None = None
         self.last_teacher = ""
@@ -88,6 +90,7 @@ class TeacherDesk:
                 msg.frames += [frame_msg(p) for p in pictures]
                 msg.frame_captions += [f"ep{record.episode_id} at {name}" for name in FRAME_NAMES]
             self.request, self.answer, self.shown_at = msg, None, time.monotonic()
+            self.refused_edits = []
             self._publish()
             deadline = None if self.idle_timeout <= 0 else time.monotonic() + self.idle_timeout
             while self.answer is None:
@@ -97,7 +100,7 @@ class TeacherDesk:
                                          self.idle_timeout)
                     break
                 self.answered.wait(timeout=0.5 if left is None else min(0.5, left))
-            answer = self.answer
+            answer = replace(self.answer, refused_edits=tuple(self.refused_edits))
             self.request.phase = TeachingRequest.IDLE
             self._publish()
             return answer
@@ -158,6 +161,7 @@ class TeacherDesk:
                     validate.start(req.start, self.task)
                 except ValueError as err:
                     res.ok, res.message = False, f"the edited start is refused: {err}"
+                    self.refused_edits.append(f"start: {err}")
                     return res
             self.last_teacher = req.teacher or "person"
             self.answer = Answer(req.answer, req.reason, req.start, self.last_teacher,

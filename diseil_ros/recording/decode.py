@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from diseil_ros.core.prescribe import Kind, Prescription, Rejection
+from diseil_ros.core.prescribe import Kind, Prescription, Rejection, TeacherEdit
 from diseil_ros.core.prioritize import MemoryEntry
 from diseil_ros.core.records import Checkpoint, Query
 from diseil_ros.core.types import Allocation, Failure, FailureMode, Partition, Start
@@ -144,7 +144,18 @@ def prescription(msg: Any) -> Prescription:
                             getattr(r, "teacher", ""), float(getattr(r, "seconds", 0.0)))
                   for r in msg.rejected],
         confidence=None if msg.confidence < 0 else msg.confidence, rationale=msg.rationale,
-        target_label=msg.target_label or None, target_reason=msg.target_reason)
+        target_label=msg.target_label or None, target_reason=msg.target_reason,
+        teacher_edit=teacher_edit(msg))
+
+
+def teacher_edit(msg: Any) -> TeacherEdit | None:
+    """A Prescription message's teacher edit; None in bags recorded before it was kept."""
+    edited_by, refused = getattr(msg, "edited_by", ""), list(getattr(msg, "refused_edits", []))
+    if not edited_by and not refused:
+        return None
+    proposed = list(getattr(msg, "proposed_config", []))
+    return TeacherEdit(edited_by, tuple(float(v) for v in proposed) if proposed else None,
+                       tuple(str(r) for r in refused))
 
 
 def query(msg: Any) -> Query:

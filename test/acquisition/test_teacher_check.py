@@ -64,3 +64,20 @@ def test_a_refused_edit_goes_back_with_its_reason_and_a_good_one_replaces_the_ca
     assert isinstance(edited, Candidate) and list(edited.config) == [5.0, 5.0]
     assert edited.cited == (3, 7) and edited.kind is Kind.BRIDGE
     assert asked == [((1.0, 2.0), ""), ((1.0, 2.0), "workspace: outside")]
+
+
+def test_an_edited_start_records_who_edited_it_the_proposal_and_every_refused_edit():
+    consult, _ = teacher(TeacherAnswer(EDIT, start=BAD, teacher="ana"),
+                         TeacherAnswer(EDIT, start=GOOD, teacher="ana",
+                                       refused_edits=("start: outside the grid",)))
+    edited = verify_with_teacher(store, consult)(PROPOSED)
+    assert edited.config.tolist() == [5.0, 5.0]
+    edit = edited.teacher_edit
+    assert edit.edited_by == "ana" and edit.proposed == (1.0, 2.0)
+    # the store's refusal here, and the one the desk made before the second answer
+    assert edit.refused == ("workspace: outside", "start: outside the grid")
+    consult, _ = teacher(TeacherAnswer(EDIT, start=BAD), TeacherAnswer(ACCEPT))
+    accepted = verify_with_teacher(store, consult)(PROPOSED)  # accepted as proposed at last
+    assert accepted.config.tolist() == [1.0, 2.0]
+    assert accepted.teacher_edit.edited_by == "" and accepted.teacher_edit.refused == (
+        "workspace: outside",)

@@ -87,6 +87,9 @@ def test_an_edited_start_is_checked_and_demonstrated_from(tmp_path, domain):
     taught = _taught(tmp_path, domain, 1, f"edits:={boxed_in};proposal")
     first = taught["rounds"][0]
     assert first["rejected"] == []  # a refused edit goes back to the teacher, not an attempt
+    # the summary says who edited the start, from which proposal, and what was refused
+    assert first["edited_by"] == "bfs-oracle" and first["proposed_config"] == first["start_config"]
+    assert len(first["refused_edits"]) == 1 and "start:" in first["refused_edits"][0]
     assert first["anchor_step"] is None  # the proposal's configuration, from a reset
     assert first["prescription_kind"] == "SELECT" and len(first["start_config"]) == 10
     assert first["taught_by"] == "bfs-oracle" and taught["demonstrations_used"] == 1
