@@ -33,7 +33,9 @@ class Clusterer(Node):
     def _partition(self, req: Partition.Request, res: Partition.Response):
         try:
             failures = validate.failure_records(req.failures, self.task)
-            memory = new_memory(self.cfg, validate.memory_entries(req.memory, req.round_index))
+            width = len(failures[0].descriptor) if failures else None
+            memory = new_memory(self.cfg, validate.memory_entries(req.memory, req.round_index,
+                                                                  width))
             with self.lock:
                 alloc = allocate_round(self.cfg, failures, memory, req.round_index)
             res.mode_set = mode_set_msg(alloc, failures, req.round_index)

@@ -168,13 +168,18 @@ def mode_set(msg: Any, failures: Sequence[Failure]) -> Allocation:
     return alloc
 
 
-def memory_entries(msgs: Sequence[Any], round_index: int) -> list[MemoryEntry]:
+def memory_entries(msgs: Sequence[Any], round_index: int,
+                   width: int | None = None) -> list[MemoryEntry]:
     """The cluster memory sent with a Partition request: finite entries of earlier rounds,
-    all of one descriptor width."""
+    all of one descriptor width (``width``, the failures' descriptors', when given)."""
     entries = memory_entries_of(msgs)
     widths = {e.centroid.shape for e in entries}
     if len(widths) > 1:
         raise ValueError(f"memory centroids have different shapes: {sorted(widths)}")
+    if width is not None and widths and widths != {(width,)}:
+        (shape,) = widths
+        raise ValueError(f"memory centroids have {int(np.prod(shape))} values, the failures' "
+                         f"descriptors {width}")
     for i, e in enumerate(entries):
         if not (np.all(np.isfinite(e.centroid)) and math.isfinite(e.mean_peak_loss)):
             raise ValueError(f"memory[{i}] is not finite")

@@ -187,7 +187,9 @@ def test_the_clusterer_takes_the_memory_it_is_sent_and_refuses_a_bad_one(graph):
     for entry, field in ((MemoryEntry(centroid=[NAN] * 6, mean_peak_loss=1.0, round_index=0),
                           "not finite"),
                          (MemoryEntry(centroid=[0.0] * 6, mean_peak_loss=1.0, round_index=5),
-                          "not before round")):
+                          "not before round"),
+                         (MemoryEntry(centroid=[0.0] * 3, mean_peak_loss=1.0, round_index=0),
+                          "memory centroids have 3 values, the failures' descriptors 6")):
         res = call(partition, Partition.Request(round_index=2, failures=failures, memory=[entry]), 30)
         assert not res.ok and field in res.message, res.message
     outside = copy.deepcopy(failures)  # W5: the prescriber refused these, the clusterer did not
