@@ -142,6 +142,17 @@ def mode_set(msg: Any, failures: Sequence[Failure]) -> Allocation:
     if part.standardized.shape[0] != n:
         raise ValueError(f"the mode set covers {part.standardized.shape[0]} failures but {n} "
                          "were sent")
+    width = len(failures[0].descriptor) if failures else part.standardized.shape[-1]
+    arrays = [("standardized", part.standardized, (n, width)), ("mean", part.mean, (width,)),
+              ("scale", part.scale, (width,))]
+    for mode in part.modes:
+        arrays += [(f"modes[{mode.index}].centroid", mode.centroid, (width,)),
+                   (f"modes[{mode.index}].standardized_centroid", mode.standardized_centroid,
+                    (width,))]
+    for field, values, shape in arrays:
+        if np.shape(values) != shape:
+            raise ValueError(f"mode_set.{field} has shape {np.shape(values)}; the failures' "
+                             f"descriptors make it {shape}")
     for field in ("standardized", "mean", "scale"):
         if not np.all(np.isfinite(getattr(part, field))):
             raise ValueError(f"mode_set.{field} is not finite")

@@ -133,7 +133,13 @@ def _bad_mode_sets(modes):
     overlapping = copy.deepcopy(modes)
     overlapping.modes[0].member_indices = list(overlapping.modes[0].member_indices) + \
         [overlapping.modes[-1].member_indices[0]]
-    return {"representative_index": out_of_range, "context_indices": no_context,
+    narrow_mean = copy.deepcopy(modes)  # widths that do not match the failures' descriptors
+    narrow_mean.mean = list(narrow_mean.mean)[:3]
+    narrow_centroid = copy.deepcopy(modes)
+    narrow_centroid.modes[0].centroid = list(narrow_centroid.modes[0].centroid)[:2]
+    return {"mode_set.mean has shape (3,)": narrow_mean,
+            "centroid has shape (2,)": narrow_centroid,
+            "representative_index": out_of_range, "context_indices": no_context,
             "scale": nan_scale, "centroid": nan_centroid, "but holds": contradicts,
             "partition": overlapping}
 
