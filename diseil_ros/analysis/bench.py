@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from diseil_ros.core.records import read_summary
 from diseil_ros.analysis.aggregate import aggregate
 from diseil_ros.analysis.report import (budget_figure, goodness_markdown, learning_curves,
                                         paired_markdown, table_markdown)
@@ -142,7 +143,8 @@ def run_bench(jobs: list[Job], out: Path, workers: int = 2,
                            "not done")
     print(f"bench: {len(todo)} runs in {time.perf_counter() - t0:.1f} s", file=sys.stderr,
           flush=True)
-    summaries = [json.loads((runs_dir / j.name / "summary.json").read_text()) for j in jobs]
+    summaries = [read_summary((runs_dir / j.name / "summary.json").read_text(),
+                              str(runs_dir / j.name / "summary.json")) for j in jobs]
     results = aggregate(summaries)
     (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "table.md").write_text(table_markdown(results))

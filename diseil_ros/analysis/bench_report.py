@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from diseil_ros.core.records import read_summary
 from diseil_ros.analysis.bench_analyses import (bridged_share, cost_rows, k_distribution,
                                                  label_purity, confidence_correlations,
                                                  true_cause_purity,
@@ -67,7 +68,7 @@ class Bench:
                 bench.run_dirs.setdefault(setting_key(summary), []).append(run)
                 bench.sources["bags"] += 1
             elif (run / "summary.json").is_file():
-                summary = json.loads((run / "summary.json").read_text())
+                summary = read_summary((run / "summary.json").read_text(), str(run / "summary.json"))
                 bench.sources["summary.json"] += 1
             else:
                 continue

@@ -7,6 +7,7 @@ apart from timings and run ids. This module is the schema of summary.json.
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol, cast
 from collections.abc import Sequence
@@ -201,9 +202,26 @@ class RunEnd(_Record):
     reason: str | None = None
 
 
+SUMMARY_SCHEMA = 2
+"""summary.json's layout version: 1 is every summary written before the field was (read as
+1), 2 the first to write it. Raise it when a field changes meaning or goes away (a new
+optional field, read as null from older summaries, needs no new version)."""
+
+
+def read_summary(text: str, where: str = "summary.json") -> dict[str, Any]:
+    """A summary.json's data, refused when a newer diseil_ros wrote it."""
+    summary: dict[str, Any] = json.loads(text)
+    version = summary.get("schema_version", 1)
+    if not isinstance(version, int) or not 1 <= version <= SUMMARY_SCHEMA:
+        raise ValueError(f"{where} has schema_version {version!r}; this diseil_ros reads 1 to "
+                         f"{SUMMARY_SCHEMA} (a newer version wrote it: update diseil_ros)")
+    return summary
+
+
 class RunSummary(RunStart):
     """summary.json: what the run is, then what it did."""
 
+    schema_version: int = 1  # SUMMARY_SCHEMA when written; 1 where a summary has none
     initial_success_rate: float
     final_success_rate: float
     success_curve: list[float]  # held-out success after 0..n demonstrations
@@ -314,7 +332,8 @@ def run_summary(start: RunStart, rounds: Sequence[RoundRecord], initial_success_
         ended = (RunEnd(status="stopped_early", round=len(rounds) + 1, reason=stopped_early)
                  if stopped_early else RunEnd(status="completed", round=len(rounds)))
     return RunSummary(
-        **dict(start), initial_success_rate=curve[0], final_success_rate=curve[-1],
+        **dict(start), schema_version=SUMMARY_SCHEMA,
+        initial_success_rate=curve[0], final_success_rate=curve[-1],
         success_curve=curve, demonstrations_used=len(rounds), expert_steps=steps,
         total_expert_steps=sum(steps), stopped_early=stopped_early, ended=ended,
         rounds=list(rounds),
