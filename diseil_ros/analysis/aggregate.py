@@ -151,6 +151,8 @@ def aggregate(summaries: list[dict[str, Any]]) -> dict[str, Any]:
         out[key] = {"task": first["task"], "obs": first["obs"], "budget": first["budget"],
                     "budget_unit": first.get("budget_unit", "demonstrations"),
                     "d0_size": first["d0_size"],
+                    "commits": sorted({s.get("versions", {}).get("diseil_ros", "not recorded")
+                                       for s in runs}),
                     "initial_sr": mean_se([100 * s["initial_success_rate"] for s in runs])[0],
                     "methods": methods}
     return out

@@ -43,6 +43,11 @@ def table_markdown(results: dict[str, Any]) -> str:
             text = f"{v['mean']:.1f}±{v['se']:.1f}" + ("†" if v["stopped_early"] else "")
             cells.append(f"**{text}**" if m in best else text)
         lines.append("| " + " | ".join(cells) + " |")
+    commits = sorted({c for setting in results.values() for c in setting.get("commits", [])})
+    if commits and commits != ["not recorded"]:  # summaries before the commit was recorded
+        lines += ["", (f"Every run at diseil_ros {commits[0]}." if len(commits) == 1 else
+                       "**The runs are of several commits**, so this is not one table: "
+                       + ", ".join(commits) + ".")]
     return "\n".join(lines) + "\n"
 
 

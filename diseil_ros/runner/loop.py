@@ -11,7 +11,9 @@ from __future__ import annotations
 import copy
 import hashlib
 import platform
+import subprocess
 import time
+from pathlib import Path
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
@@ -38,9 +40,27 @@ def fingerprint(configs: np.ndarray) -> str:
     return hashlib.sha256(np.ascontiguousarray(configs, dtype=np.float64).tobytes()).hexdigest()[:16]
 
 
+def source_commit() -> str:
+    """The git commit the package's sources are at, "-dirty" when tracked files differ from
+    it; "not a git checkout" for an installed copy."""
+    checkout = Path(__file__).resolve().parents[2]
+    try:
+        head = subprocess.run(["git", "-C", str(checkout), "rev-parse", "HEAD"], text=True,
+                              capture_output=True, timeout=10, check=True).stdout.strip()
+        changed = subprocess.run(["git", "-C", str(checkout), "status", "--porcelain",
+                                  "--untracked-files=no", "--", "diseil_ros", "config", "msg",
+                                  "srv"], text=True, capture_output=True, timeout=10,
+                                 check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "not a git checkout"
+    return head + ("-dirty" if changed else "")
+
+
 def package_versions() -> dict[str, str]:
-    """Versions as installed (from package metadata: a coordinator never imports torch)."""
-    out = {"python": platform.python_version(), "numpy": np.__version__}
+    """Versions as installed (from package metadata: a coordinator never imports torch), and
+    the sources' commit (a table is of one commit, or says which)."""
+    out = {"python": platform.python_version(), "numpy": np.__version__,
+           "diseil_ros": source_commit()}
     for name in ("torch", "scikit-learn", "rosbags", "ros-jazzy-rclpy"):
         try:
             out[name] = version(name)

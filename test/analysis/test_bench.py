@@ -26,6 +26,16 @@ def test_mean_se_and_bold_best_with_ties():
     assert "**" not in table  # a tie: neither is ahead, so neither is called best
 
 
+def test_the_table_names_its_commit_and_says_when_runs_mix_commits():
+    runs = [_summary("diseil", seed, 0.8) for seed in range(2)]
+    for run in runs:
+        run["versions"] = {"diseil_ros": "abc123"}
+    assert "Every run at diseil_ros abc123." in table_markdown(aggregate(runs))
+    runs[1]["versions"] = {"diseil_ros": "def456-dirty"}
+    assert aggregate(runs)["gridworld/state/B2"]["commits"] == ["abc123", "def456-dirty"]
+    assert "several commits" in table_markdown(aggregate(runs))
+
+
 def test_paired_differences_against_diseil_and_what_counts_as_best():
     """Per-seed finals: DISEIL 80, 90, 70; A2 76, 84, 66 (behind on every seed: -4, -6, -4
     -> -4.67 ± 0.67); Safe 90, 70, 80 (+10, -20, +10 -> 0.0 ± 10.0, won 2 of 3)."""
