@@ -16,5 +16,7 @@ string rationale           # the prescriber's: why this start for the target mod
 string target_label       # the target mode's majority root-cause label; empty when unlabelled
 string target_reason       # why the target mode (ModeSet.target_reason)
 string edited_by           # the teacher who edited the proposal's start; empty when not edited
-float64[] proposed_config  # an edited start's proposal, as the prescriber made it
 string[] refused_edits     # "check: reason" of each edit of the teacher's a check refused
+float64[] proposed_config  # the proposal's configuration as the prescriber made it: the
+                           # start's, unless a teacher edited it (never empty: an empty
+                           # float64[] is framed differently by Fast CDR and rosbags)

@@ -149,14 +149,18 @@ def prescription_msg(p: Prescription, round_index: int) -> PrescriptionMsg:
             for r in p.rejected],
         confidence=p.confidence if p.confidence is not None else -1, rationale=p.rationale,
         target_label=p.target_label or "", target_reason=p.target_reason,
-        **teacher_edit_fields(p.teacher_edit))
+        **teacher_edit_fields(p.teacher_edit, p.config))
 
 
-def teacher_edit_fields(edit: TeacherEdit | None) -> dict[str, Any]:
-    if edit is None:
-        return {}
-    return {"edited_by": edit.edited_by, "refused_edits": list(edit.refused),
-            "proposed_config": list(edit.proposed) if edit.proposed is not None else []}
+def teacher_edit_fields(edit: TeacherEdit | None, config: Any) -> dict[str, Any]:
+    """The Prescription message's edit fields; ``proposed_config`` is the start's own
+    configuration unless a teacher edited it, so it is never an empty float64[] (which
+    rosbags and Fast CDR frame differently)."""
+    proposed = edit.proposed if edit is not None and edit.proposed is not None else config
+    out: dict[str, Any] = {"proposed_config": [float(v) for v in proposed]}
+    if edit is not None:
+        out.update(edited_by=edit.edited_by, refused_edits=list(edit.refused))
+    return out
 
 
 def query_msg(q: Query, round_index: int) -> QueryMsg:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+import uuid
 from pathlib import Path
 from typing import Any, NoReturn
 from collections.abc import Callable, Sequence
@@ -92,6 +93,7 @@ class GraphBackend:
                  timeout: float, startup_timeout: float,
                  on_nodes_started: Callable[[], None] = lambda: None) -> None:
         self.node, self.cfg, self.out = node, cfg, out
+        self.run_token = uuid.uuid4().hex  # this run's rollouts, to the bridge (ids run once)
         self.children, self.timeout = children, timeout
         self.on_nodes_started = on_nodes_started
         self.task = make_task(cfg.task)
@@ -232,7 +234,8 @@ class GraphBackend:
 
     def rollout(self, rollout_id: int, purpose: str, configs: np.ndarray) -> Any:
         """A rollout of the policy; ``rollout_id`` already numbered for this attempt."""
-        req = Rollout.Request(rollout_id=rollout_id, purpose=purpose, controller=topics.POLICY,
+        req = Rollout.Request(rollout_id=rollout_id, run=self.run_token, purpose=purpose,
+                              controller=topics.POLICY,
                               config_length=configs.shape[1],
                               configs=np.asarray(configs, float).ravel().tolist())
         return self.call("rollout", req)

@@ -35,7 +35,8 @@ class SimBridge(Node):
         super().__init__("sim_bridge")
         cfg = declare_run_config(self, ["task", "obs", "expert"])
         self.teaching = cfg.expert == "teacher"
-        self.rollout_ids: set[int] = set()  # every rollout run, refused again
+        # the ids run, per coordinator run (a node's own rollouts: run ""), refused again
+        self.rollout_ids: dict[str, set[int]] = {}
         self.task = make_task(cfg.task, cameras=cfg.obs == "image")
         self.obs_kind = cfg.obs
         own = declare_node_parameters(self, SIM_BRIDGE_PARAMETERS)
@@ -165,11 +166,12 @@ class SimBridge(Node):
         wait_s = validate.wait_seconds(req.step_timeout_s, "step_timeout_s", math.inf
                                        if req.controller == topics.TEACHER else self.step_timeout,
                                        limit=math.inf)
-        if req.rollout_id in self.rollout_ids:
-            raise ValueError(f"rollout_id {req.rollout_id} was run before; every rollout needs "
-                             "its own id (its streams and failures are read by it)")
+        ran = self.rollout_ids.setdefault(req.run, set())
+        if req.rollout_id in ran:
+            raise ValueError(f"rollout_id {req.rollout_id} was run before in this run; every "
+                             "rollout needs its own id (its streams and failures are read by it)")
         self._wait_for_listeners(req.controller, req.purpose)
-        self.rollout_ids.add(req.rollout_id)
+        ran.add(req.rollout_id)
         events = EpisodeEvents(rollout_id=req.rollout_id, event=EpisodeEvents.START,
                                purpose=req.purpose, from_anchor=starts[0].from_anchor,
                                episode_ids=ids, config_length=configs.shape[1],

@@ -153,7 +153,7 @@ def teacher_edit(msg: Any) -> TeacherEdit | None:
     edited_by, refused = getattr(msg, "edited_by", ""), list(getattr(msg, "refused_edits", []))
     if not edited_by and not refused:
         return None
-    proposed = list(getattr(msg, "proposed_config", []))
+    proposed = list(getattr(msg, "proposed_config", [])) if edited_by else []  # else the start's
     return TeacherEdit(edited_by, tuple(float(v) for v in proposed) if proposed else None,
                        tuple(str(r) for r in refused))
 

@@ -96,6 +96,9 @@ def test_sim_bridge_rejects_bad_rollouts_and_keeps_serving(graph):
     again = call(rollout, Rollout.Request(rollout_id=10, purpose="heldout", controller="policy",
                                           config_length=10, configs=GOOD), 30)
     assert not again.ok and "rollout_id 10 was run before" in again.message
+    assert call(rollout, Rollout.Request(rollout_id=10, run="another run", purpose="heldout",
+                                         controller="policy", config_length=10, configs=GOOD),
+                30).ok  # a new run on the same nodes numbers its rollouts afresh
     assert call(rollout, Rollout.Request(rollout_id=13, purpose="heldout", controller="policy",
                                          config_length=10, configs=GOOD), 30).ok
     assert children.dead() is None
