@@ -349,7 +349,8 @@ def budget_spent_by(start: RunStart, rounds: Sequence[RoundRecord]) -> Budget:
 def decisions(summary: dict[str, Any]) -> dict[str, Any]:
     """A summary (as JSON data) without its timings and run id: what two runs of the same
     seed must agree on."""
-    out = {k: v for k, v in summary.items() if k not in TIMING_FIELDS}
+    # the versions say where a run was made (the sources' commit), not what it decided
+    out = {k: v for k, v in summary.items() if k not in (*TIMING_FIELDS, "versions")}
     rounds = []
     for r in summary["rounds"]:
         r = {k: v for k, v in r.items() if k != "timings"}
