@@ -13,6 +13,7 @@ import hashlib
 import platform
 import subprocess
 import time
+from functools import cache
 from pathlib import Path
 from importlib.metadata import PackageNotFoundError, version
 from typing import Any
@@ -40,9 +41,11 @@ def fingerprint(configs: np.ndarray) -> str:
     return hashlib.sha256(np.ascontiguousarray(configs, dtype=np.float64).tobytes()).hexdigest()[:16]
 
 
+@cache
 def source_commit() -> str:
-    """The git commit the package's sources are at, "-dirty" when tracked files differ from
-    it; "not a git checkout" for an installed copy."""
+    """The git commit the package's sources were at when this process first asked, "-dirty"
+    when tracked files differed from it; "not a git checkout" for an installed copy. Asked
+    once per process: a bench worker runs the code it loaded, whatever lands meanwhile."""
     checkout = Path(__file__).resolve().parents[2]
     try:
         head = subprocess.run(["git", "-C", str(checkout), "rev-parse", "HEAD"], text=True,
