@@ -104,11 +104,14 @@ class ThriftyDAgger(GateWatch):
         return (total_variation_spread(self.ensemble.probs(observations)),
                 self.critic.safety(observations, actions))
 
-    def gate(self, ctx, observations, actions, losses, episodes):
-        novelty, safety = self.signals(observations, actions)
+    def crossing(self, novelty: np.ndarray, safety: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(fires, signal) against the thresholds in force: novel or risky, and how far."""
         novel_at, risky_at = self.thresholds
         return ((novelty > novel_at) | (safety < risky_at),
                 np.maximum(novelty / max(novel_at, 1e-12), risky_at / np.maximum(safety, 1e-6)))
+
+    def gate(self, ctx, observations, actions, losses, episodes):
+        return self.crossing(*self.signals(observations, actions))
 
     def step(self, episodes, t, observations, actions, losses, anchors) -> None:
         """Keep every visited state's novelty and safety; the gate is read when the pool
@@ -121,16 +124,15 @@ class ThriftyDAgger(GateWatch):
                                  float(novelty[j]), float(safety[j])))
 
     def end(self, success: np.ndarray) -> WatchResult:
+        novelty = np.array([v[3] for v in self.visited], float)
+        safety = np.array([v[4] for v in self.visited], float)
         if len(self.visited) > MIN_STATES:
-            novelty = np.array([v[3] for v in self.visited])
-            safety = np.array([v[4] for v in self.visited])
             self.thresholds = (float(np.quantile(novelty, 1.0 - TARGET_RATE)),
                                float(np.quantile(safety, TARGET_RATE)))
-        novel_at, risky_at = self.thresholds
-        for episode, t, anchor, novelty_v, safety_v in self.visited:  # in step order
-            if (novelty_v > novel_at or safety_v < risky_at) and episode not in self.first:
-                self.first[episode] = (t, anchor, max(novelty_v / max(novel_at, 1e-12),
-                                                      risky_at / max(safety_v, 1e-6)))
+        fires, signal = self.crossing(novelty, safety)
+        for (episode, t, anchor, _, _), fired, value in zip(self.visited, fires, signal):
+            if fired and episode not in self.first:  # visited is in step order
+                self.first[episode] = (t, anchor, float(value))
         return super().end(success)
 
     def observe_pool(self, ctx, observations, actions, success) -> None:
