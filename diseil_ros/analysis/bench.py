@@ -132,13 +132,14 @@ def run_bench(jobs: list[Job], out: Path, workers: int = 2,
                 try:
                     name, seconds = future.result()
                 except Exception as err:
-                    failed.append(futures[future].name)
-                    report_failed(done, len(todo), futures[future].name,
-                                  f"{type(err).__name__}: {err}")
+                    why = f"{type(err).__name__}: {err}"
+                    failed.append(f"{futures[future].name}: {why}")
+                    report_failed(done, len(todo), futures[future].name, why)
                     continue
                 report_done(done, len(todo), name, seconds, t0)
     if failed:
-        raise RuntimeError(f"{len(failed)} of {len(todo)} runs failed ({', '.join(failed)}); "
+        # each failure's reason again here: the progress lines above may be long gone
+        raise RuntimeError(f"{len(failed)} of {len(todo)} runs failed ({'; '.join(failed)}); "
                            "the others are saved, and the same command runs only what is "
                            "not done")
     print(f"bench: {len(todo)} runs in {time.perf_counter() - t0:.1f} s", file=sys.stderr,

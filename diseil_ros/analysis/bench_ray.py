@@ -86,7 +86,7 @@ def unpack(runs_dir: Path, name: str, packed: bytes) -> None:
 def run_on_ray(todo: list[Any], runs_dir: Path, overrides: dict[str, Any] | None, graph: bool,
                address: str, cpus: float, gpus: float) -> list[str]:
     """Run ``todo`` as Ray tasks on the cluster at ``address`` ('auto': the one this machine
-    belongs to); returns the names of the jobs that failed, each reported as it failed."""
+    belongs to); returns each failed job's name and reason, each reported as it failed."""
     from diseil_ros.analysis.bench import report_done, report_failed
 
     ray = import_ray()
@@ -118,8 +118,9 @@ def run_on_ray(todo: list[Any], runs_dir: Path, overrides: dict[str, Any] | None
             try:
                 name, seconds, host, packed = ray.get(ready[0])
             except Exception as err:  # a job's own error, as Ray re-raises it
-                failed.append(job.name)
-                report_failed(done, len(todo), job.name, str(err).strip().splitlines()[-1])
+                why = str(err).strip().splitlines()[-1]
+                failed.append(f"{job.name}: {why}")
+                report_failed(done, len(todo), job.name, why)
                 continue
             unpack(runs_dir, name, packed)
             report_done(done, len(todo), name, seconds, t0, where=host)

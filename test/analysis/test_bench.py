@@ -102,7 +102,8 @@ def test_bench_runs_the_grid_and_resumes(tmp_path, monkeypatch):
 def test_a_failing_job_is_named_and_the_others_are_kept(tmp_path, monkeypatch):
     monkeypatch.setenv("DISEIL_BENCH_TINY", "1")
     good, bad = Job("gridworld", "state", "a2-random", 0, 1), Job("gridworld", "state", "a2-random", 0, -1)
-    with pytest.raises(RuntimeError, match=r"1 of 2 runs failed \(gridworld-state-a2-random-B-1-s0\)"):
+    named = r"1 of 2 runs failed \(gridworld-state-a2-random-B-1-s0: \w+Error: .*budget"
+    with pytest.raises(RuntimeError, match=named):
         run_bench([good, bad], tmp_path, workers=2)
     assert (tmp_path / "runs" / good.name / "summary.json").is_file()
     assert not (tmp_path / "results.json").exists()  # nothing aggregated from a partial grid
