@@ -48,10 +48,8 @@ def bound_udp_ports() -> set[int]:
     return ports
 
 
-def claim(domain: int) -> bool:
-    """Take ``domain`` for this process (and the nodes it forks) if it is free."""
-    if domain in _held:
-        return True
+def _lock(domain: int) -> int | None:
+    """The descriptor holding ``domain``'s lock, or None where another process holds it."""
     folder = lock_dir()
     folder.mkdir(parents=True, exist_ok=True)
     fd = os.open(folder / f"{domain}.lock", os.O_CREAT | os.O_RDWR, 0o666)
@@ -59,13 +57,27 @@ def claim(domain: int) -> bool:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
         os.close(fd)
+        return None
+    return fd
+
+
+def _hold(domain: int, fd: int) -> None:
+    os.ftruncate(fd, 0)
+    os.write(fd, f"{os.getpid()}\n".encode())
+    _held[domain] = fd
+
+
+def claim(domain: int) -> bool:
+    """Take ``domain`` for this process (and the nodes it forks) if it is free."""
+    if domain in _held:
+        return True
+    fd = _lock(domain)
+    if fd is None:
         return False
     if discovery_ports(domain) & bound_udp_ports():  # a participant we do not know of
         os.close(fd)
         return False
-    os.ftruncate(fd, 0)
-    os.write(fd, f"{os.getpid()}\n".encode())
-    _held[domain] = fd
+    _hold(domain, fd)
     return True
 
 
@@ -78,9 +90,16 @@ def release(domain: int) -> None:
 
 def pick_domain_id() -> int:
     """This run's ROS domain: ``ROS_DOMAIN_ID`` when it is set (the user's choice, not
-    checked), else a free one, which is then set for this process and its children."""
+    checked, but locked where no one holds it, so that no run picking its own takes it
+    while this one starts), else a free one, which is then set for this process and its
+    children."""
     if "ROS_DOMAIN_ID" in os.environ:
-        return int(os.environ["ROS_DOMAIN_ID"])
+        chosen = int(os.environ["ROS_DOMAIN_ID"])
+        if FIRST_DOMAIN <= chosen <= LAST_DOMAIN and chosen not in _held:
+            fd = _lock(chosen)
+            if fd is not None:
+                _hold(chosen, fd)
+        return chosen
     span = LAST_DOMAIN - FIRST_DOMAIN + 1
     first = os.getpid() % span
     for i in range(span):

@@ -1,5 +1,4 @@
 """Real processes on real DDS, each test on its own ROS domain, traffic kept on loopback."""
-import itertools
 import os
 import re
 import shutil
@@ -9,6 +8,7 @@ import sys
 import time
 import urllib.error
 import urllib.request
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -27,8 +27,20 @@ def _domain_block() -> range:
     return range(first, 233)
 
 
+def _claimed_domains(block: range) -> Iterator[int]:
+    """The domains of ``block`` this process can claim (``nodes.domains``: the lock a
+    coordinator that picks its own domain respects), each held until the process exits. A
+    bench under test picks free domains while another worker's test graph runs: on an
+    unclaimed domain both graphs answered each other's calls."""
+    from diseil_ros.nodes.domains import claim
+
+    for domain in block:
+        if claim(domain):
+            yield domain
+
+
 DOMAIN_BLOCK = _domain_block()
-_DOMAINS = itertools.count(DOMAIN_BLOCK.start)
+_DOMAINS = _claimed_domains(DOMAIN_BLOCK)
 VENV_BIN = Path(sys.executable).parent
 GRAPH_RUN_BUDGET = 20  # the README default
 
@@ -51,8 +63,8 @@ def ros_env(domain: int) -> dict[str, str]:
 
 @pytest.fixture
 def domain() -> int:
-    value = next(_DOMAINS)
-    assert value in DOMAIN_BLOCK, f"domain {value} is outside this worker's {DOMAIN_BLOCK}"
+    value = next(_DOMAINS, None)
+    assert value is not None, f"every domain of this worker's {DOMAIN_BLOCK} is taken"
     return value
 
 

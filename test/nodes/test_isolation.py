@@ -29,7 +29,8 @@ def _run(out: Path, budget: int) -> subprocess.Popen:
 
 
 def test_a_domain_held_by_a_run_or_bound_by_a_participant_is_not_taken():
-    free = next(d for d in range(200, 233) if not domains.discovery_ports(d) & domains.bound_udp_ports())
+    free = next(d for d in range(200, 233) if domains.claim(d))
+    domains.release(free)
     held = subprocess.Popen(  # another run holding the domain's lock
         [sys.executable, "-c", "import sys, time; from diseil_ros.nodes import domains; "
          f"assert domains.claim({free}); print('held', flush=True); time.sleep(60)"],
@@ -47,6 +48,25 @@ def test_a_domain_held_by_a_run_or_bound_by_a_participant_is_not_taken():
     finally:
         sock.close()
     assert domains.claim(free)  # free again once both are gone
+    domains.release(free)
+
+
+def test_a_domain_given_by_ros_domain_id_is_held_against_runs_that_pick_their_own():
+    """The graph bench under test picked the domain of another worker's test graph, whose
+    ROS_DOMAIN_ID was set but not locked, and the two graphs answered each other's calls."""
+    free = next(d for d in range(200, 233) if domains.claim(d))
+    domains.release(free)
+    given = subprocess.Popen(
+        [sys.executable, "-c", "import time; from diseil_ros.nodes import domains; "
+         "print(domains.pick_domain_id(), flush=True); time.sleep(60)"],
+        env={**os.environ, "ROS_DOMAIN_ID": str(free)}, stdout=subprocess.PIPE, text=True)
+    try:
+        assert given.stdout.readline().strip() == str(free)
+        assert not domains.claim(free)
+    finally:
+        given.kill()
+        given.wait()
+    assert domains.claim(free)
     domains.release(free)
 
 
