@@ -50,3 +50,33 @@ def test_recorded_definitions_are_the_typestores(tmp_path):
     for name in set(TOPICS.values()):
         assert definition(name) == (typestore().generate_msgdef(msgtype(name), ros_version=2)[0],
                                     typestore().hash_rihs01(msgtype(name)))
+
+
+def test_an_unparsed_rejected_attempt_reads_back_though_rosbags_refuses_its_bytes(tmp_path):
+    """rclpy's serializer leaves bytes past the end of some Prescriptions whose rejected
+    attempt cites no episode (a reply that did not parse), depending on the offsets before
+    it; rosbags' reader refuses their size, ours (mcap_ros2) reads every field."""
+    from rosbags.serde import SerdeError
+
+    from diseil_ros.msg import Prescription, RejectedAttempt
+    from diseil_ros.recording.bags import typestore
+
+    store, refused = typestore(), 0
+    for round_index, reason in enumerate(["no JSON" + "!" * n for n in range(8)]):
+        unparsed = RejectedAttempt(attempt=1, kind="", cited_episode_ids=[], teacher="",
+                                   seconds=0.5, config=[], check="parse", reason=reason)
+        data = serialize_message(Prescription(round_index=round_index, rejected=[unparsed],
+                                              proposed_config=[1.0, 2.0]))
+        try:
+            store.deserialize_cdr(data, "diseil_ros/msg/Prescription")
+        except SerdeError as err:
+            assert "size mismatch" in str(err)
+            refused += 1
+        with RoundBag(tmp_path, round_index) as bag:
+            bag.write("/diseil/prescription", data)
+        (back,) = read_bag(tmp_path / f"round_{round_index:03d}")["/diseil/prescription"]
+        (attempt,) = back.rejected
+        assert (back.round_index, list(back.proposed_config)) == (round_index, [1.0, 2.0])
+        assert (attempt.check, attempt.reason, attempt.seconds, list(attempt.cited_episode_ids),
+                list(attempt.config)) == ("parse", reason, 0.5, [], [])
+    assert refused > 0  # the case is still there (else rosbags reads it, and this can go)
