@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from rclpy.node import Node
 
-from diseil_ros.msg import (ActionBatch, Demonstration, Evaluation, ObservationBatch, RoundReport,
-                            Start as StartMsg, TeachingRequest)
+from diseil_ros.msg import (ActionBatch, Demonstration, EpisodeEvents, Evaluation,
+                            ObservationBatch, RoundReport, Start as StartMsg, TeachingRequest)
 from diseil_ros.nodes import topics
 from diseil_ros.nodes.convert import f64_field
 from diseil_ros.nodes.qos import STREAM_QOS
@@ -32,6 +32,7 @@ from diseil_ros.nodes.teacher_desk import LATCHED
 from diseil_ros.nodes.teacher_key import teacher_key
 from diseil_ros.recording.decode import image_hwc, rows
 from diseil_ros.srv import AnswerTeacher
+from diseil_ros.station.run_state import DeskWatch, run_state
 from diseil_ros.station.teleop import (CONTROLS as ROBOT_CONTROLS, GRIPPER_KEY, POINTER_CONTROLS,
                                       PointerTeleop, Teleop)
 from diseil_ros.station.teleop import GRID_CONTROLS, grid_action
@@ -85,6 +86,8 @@ class Station:
         self.history: list[dict[str, Any]] = []
         self.status: dict[str, Any] = {}
         self.curve: dict[int, float] = {}
+        self.desk = DeskWatch()  # the run's relay desk, by its request publisher
+        self.run = run_state(self.desk, time.monotonic(), {})
         self.key = teacher_key()  # every answer carries it: the relay takes no other
         self.answer = node.create_client(AnswerTeacher,
                                          node.resolve_service_name(topics.TEACHER_ANSWER))
@@ -92,10 +95,12 @@ class Station:
         node.create_subscription(TeachingRequest, topics.TEACHER_REQUEST, self._on_request, LATCHED)
         node.create_subscription(ObservationBatch, topics.EXPERT_OBSERVATIONS, self._on_step,
                                  STREAM_QOS)
+        node.create_subscription(EpisodeEvents, topics.EPISODE_EVENTS, self._on_events, STREAM_QOS)
         node.create_subscription(Demonstration, "diseil/demonstration", self._on_demo, 10)
         node.create_subscription(Evaluation, "diseil/evaluation", self._on_evaluation, 10)
         node.create_subscription(RoundReport, "diseil/round_report", self._on_report, LATCHED)
-        for target, name in ((self._drive, "teleop"), (self._render, "render")):
+        for target, name in ((self._drive, "teleop"), (self._render, "render"),
+                             (self._watch_run, "run")):
             threading.Thread(target=target, name=name, daemon=True).start()
 
     def close(self) -> None:
@@ -107,7 +112,7 @@ class Station:
     def snapshot(self) -> dict[str, Any]:
         with self.lock:
             return {"request": self.request, "step": self.step, "frame": self.frame,
-                    "history": self.history, "status": self.status,
+                    "history": self.history, "status": self.status, "run": self.run,
                     "curve": [self.curve[k] for k in sorted(self.curve)],
                     "driven": {str(k): v for k, v in self.driven.items()}, **self._controls()}
 
@@ -186,6 +191,24 @@ class Station:
             self.step, self.frame = step, uri
         self._update(step=step, frame=uri)
 
+    def _on_events(self, msg: EpisodeEvents) -> None:
+        """The end of a demonstration this station drove: its last picture is the state
+        after the last step (the steps show each state before its action)."""
+        with self.lock:
+            task, robot, ours = self.task, self.teleop is not None, msg.rollout_id in self.driven
+        if msg.event != EpisodeEvents.END or not ours or task is None or not msg.state_length:
+            return
+        final = rows(msg.final_states, msg.state_length)[:1]
+        if robot:
+            with self.lock:
+                self.to_render = final[0].tolist()
+                self.stepped.notify_all()
+            return
+        uri = png_uri(task.render_frames(final)[0], 2)
+        with self.lock:
+            self.frame = uri
+        self._update(frame=uri)
+
     def _render(self) -> None:
         """A robot's live picture: the latest step's state, rendered as fast as the CPU
         allows (a step that arrives meanwhile replaces the one waiting)."""
@@ -223,6 +246,23 @@ class Station:
         with self.lock:
             self.status = status
         self._update(status=status)
+
+    def _watch_run(self) -> None:
+        """Once a second: is the run's desk still there (``station.run_state``)?"""
+        topic = self.node.resolve_topic_name(topics.TEACHER_REQUEST)
+        while not self.closed:
+            try:
+                present = self.node.count_publishers(topic) > 0
+            except Exception:  # the node is being destroyed as the station closes
+                return
+            with self.lock:
+                now = time.monotonic()
+                self.desk.observe(present, now)
+                run = run_state(self.desk, now, self.status)
+                changed, self.run = run != self.run, run
+            if changed:
+                self._update(run=run)
+            time.sleep(1.0)
 
     # what the person does -----------------------------------------------------------------
     def handle(self, message: dict[str, Any]) -> dict[str, Any] | None:

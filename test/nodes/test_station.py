@@ -3,6 +3,8 @@ presses sent to Debian's chromium through selenium, declines the first request w
 reason, accepts the next ones and drives every demonstration with the arrow keys; the page
 reloads in the middle of one. The bags then hold one ``teacher`` rejection and three
 demonstrations taught by the person, each as long as the keys pressed for it."""
+import base64
+import io
 import json
 import os
 import subprocess
@@ -14,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from diseil_ros.tasks import make_task
 
@@ -86,6 +89,21 @@ def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
                     driver.refresh()  # mid-demonstration: the graph holds the state
                     reloaded = True
             time.sleep(0.03)
+        # the run's graph is gone: the page says it finished, not that a round is training
+        deadline = time.monotonic() + 60
+        while driver.find_element(By.ID, "phase").text != "ended":
+            assert time.monotonic() < deadline, driver.find_element(By.ID, "ask").text
+            time.sleep(0.2)
+        assert driver.find_element(By.ID, "ask").text == \
+            "The run has finished: 3 of 3 demonstrations used, the whole budget."
+        assert driver.find_element(By.ID, "status").text.startswith("run ended · ")
+        assert not driver.find_element(By.ID, "accept").is_enabled()
+        # the last picture is the state after the last step: the agent on the goal, which
+        # hides the goal's green (it froze one cell before the goal)
+        frame = driver.execute_script("return window.station.frame")
+        picture = np.asarray(Image.open(io.BytesIO(base64.b64decode(frame.split(",", 1)[1]))))
+        assert not np.all(picture[..., :3] == (0, 200, 0), axis=-1).any()
+        assert not driver.find_elements(By.CSS_SELECTOR, "#frames figure")  # nothing stale
         shots.append(driver.get_screenshot_as_png())
     finally:
         driver.quit()
@@ -103,3 +121,46 @@ def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
     assert all(r["timings"]["teacher_seconds"] > 0 for r in summary["rounds"])
     assert summary["expert_steps"] == list(keys.values())  # no step lost or repeated
     assert not our_node_processes(domain)
+
+
+def test_a_killed_run_is_shown_as_stopped_not_as_waiting_for_keys(station, domain, tmp_path):
+    """A run killed mid-demonstration left the page saying "you drive"; the station now sees
+    the run's desk gone, and the round report says the budget was not spent."""
+    import signal
+
+    from selenium.webdriver.common.by import By
+
+    url, _ = station
+    run = subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "run", "--seed", "0",
+                            "--budget", "3", "--out", str(tmp_path / "killed"), "--set",
+                            "expert=teacher"], env=ros_env(domain), stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True)
+    driver = headless_chromium()
+    try:
+        driver.get(url)
+        deadline = time.monotonic() + 240
+        while driver.execute_script("return window.station.request.phase") != "deciding":
+            assert run.poll() is None and time.monotonic() < deadline, "no request came"
+            time.sleep(0.1)
+        driver.find_element(By.ID, "accept").click()
+        while driver.execute_script("return window.station.request.phase") != "demonstrating":
+            assert time.monotonic() < deadline, "the demonstration did not start"
+            time.sleep(0.1)
+        assert driver.find_element(By.ID, "stepinfo").text.startswith("you drive")
+        run.send_signal(signal.SIGKILL)
+        run.wait(30)
+        deadline = time.monotonic() + 60
+        while driver.find_element(By.ID, "phase").text != "ended":
+            assert time.monotonic() < deadline, driver.find_element(By.ID, "ask").text
+            time.sleep(0.2)
+        ask = driver.find_element(By.ID, "ask").text
+        assert ask.startswith("The run stopped before its end (0 of 3 demonstrations used)"), ask
+        assert driver.find_element(By.ID, "stepinfo").text == ""
+    finally:
+        driver.quit()
+        if run.poll() is None:
+            run.kill()
+    deadline = time.monotonic() + 30
+    while our_node_processes(domain):  # the graph's nodes follow their coordinator out
+        assert time.monotonic() < deadline, our_node_processes(domain)
+        time.sleep(0.2)
