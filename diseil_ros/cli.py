@@ -207,6 +207,38 @@ def _dds_profile(args: argparse.Namespace) -> int:
     return 0
 
 
+def _serve_model(args: argparse.Namespace) -> int:
+    import socket
+    import time
+
+    from diseil_ros.reasoning.local_server import LocalModelServer
+
+    if not 1 <= args.port <= 65535:
+        raise ConfigError(f"--port must be in 1..65535, got {args.port}")
+    if args.threads < 1 or args.context < 512:
+        raise ConfigError("--threads must be >= 1 and --context >= 512")
+    if args.gguf is not None and not args.gguf.is_file():
+        raise ConfigError(f"{args.gguf}: no such GGUF file")
+    with socket.socket() as probe:  # say so now, not after the model has loaded
+        try:
+            probe.bind(("127.0.0.1", args.port))
+        except OSError as err:
+            raise ConfigError(f"--port {args.port}: 127.0.0.1:{args.port} cannot be served "
+                              f"({err.strerror}); choose another port with --port") from None
+    server = LocalModelServer(args.port, args.threads, args.context, model=args.gguf)
+    print(f"serve-model: loading {args.gguf or 'SmolLM2-135M-Instruct'} ...", file=sys.stderr,
+          flush=True)
+    with server as base_url:
+        print(f"serve-model: {base_url} serves {server.alias}; for a run with the reasoning "
+              "stack (e.g. --method diseil-llm), add:", file=sys.stderr, flush=True)
+        print(" ".join(f"--set {s}" for s in server.settings()), flush=True)
+        while server.process is not None and server.process.poll() is None:
+            time.sleep(0.5)
+        raise RuntimeError(f"the model server exited with code {server.process.returncode}"
+                           if server.process is not None else "the model server stopped")
+    return 0
+
+
 def _report(args: argparse.Namespace) -> int:
     folder = args.folder
     if args.out is not None and not args.out.parent.is_dir():
@@ -269,7 +301,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay, "bench": _bench,
                 "expert-eval": _expert_eval, "teach": _teach, "render": _render,
-                "report": _report, "dds-profile": _dds_profile}
+                "report": _report, "dds-profile": _dds_profile, "serve-model": _serve_model}
     from diseil_ros.nodes.termination import exit_status, interrupt_on_sigterm, signal_name
 
     interrupt_on_sigterm()

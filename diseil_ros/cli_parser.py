@@ -187,6 +187,14 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--jobs", type=int, default=1, help="seeds swept at once, one process each")
     sweep.add_argument("--out", type=given_path, default=None, help="also write the sweep as JSON")
 
+    serve = sub.add_parser("serve-model", help="serve the bundled SmolLM2-135M (or a GGUF) on "
+                                               "127.0.0.1 for the reasoning stack, until Ctrl-C")
+    serve.add_argument("gguf", nargs="?", type=given_path, default=None,
+                       help="a GGUF model file (default: the SmolLM2-135M the setup installs)")
+    serve.add_argument("--port", type=int, default=8000, help="port on 127.0.0.1 (default 8000)")
+    serve.add_argument("--threads", type=int, default=2, help="CPU threads (default 2)")
+    serve.add_argument("--context", type=int, default=8192, help="context tokens (default 8192)")
+
     profile = sub.add_parser("dds-profile", help="the Fast DDS profile for this host of a node "
                                                  "graph split across hosts (README, Across hosts)")
     profile.add_argument("--host", required=True, help="this host's IPv4 address")

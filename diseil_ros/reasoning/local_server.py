@@ -61,9 +61,12 @@ class LocalModelServer:
     that will also stop it)."""
 
     def __init__(self, port: int | None = None, threads: int = 2, context: int = 8192,
-                 startup_timeout: float = 120.0, log: Path | None = None) -> None:
+                 startup_timeout: float = 120.0, log: Path | None = None,
+                 model: Path | None = None, alias: str | None = None) -> None:
         self.port = port or free_port()
         self.threads, self.context = threads, context
+        self.model = model  # a GGUF file; None: the bundled SmolLM2
+        self.alias = alias or (model.stem if model else MODEL_ALIAS)
         self.startup_timeout = startup_timeout
         self.log = log
         self.process: subprocess.Popen | None = None
@@ -74,8 +77,8 @@ class LocalModelServer:
 
     def start(self) -> str:
         command = [sys.executable, "-c", _END_WITH_PARENT, str(os.getpid()),
-                   "-m", "llama_cpp.server", "--model", str(smollm2_path()),
-                   "--model_alias", MODEL_ALIAS, "--host", "127.0.0.1", "--port", str(self.port),
+                   "-m", "llama_cpp.server", "--model", str(self.model or smollm2_path()),
+                   "--model_alias", self.alias, "--host", "127.0.0.1", "--port", str(self.port),
                    "--n_ctx", str(self.context), "--n_threads", str(self.threads)]
         sink = open(self.log, "wb") if self.log else subprocess.DEVNULL
         self.process = subprocess.Popen(command, stdout=sink, stderr=subprocess.STDOUT,
@@ -107,3 +110,10 @@ class LocalModelServer:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+    def settings(self) -> list[str]:
+        """The ``--set`` overrides that point a run's reasoning stack at this server (a text
+        model: the VLM calls go to the same model without images)."""
+        return [f"reasoning.base_url={self.base_url}", "reasoning.server=llama_cpp",
+                f"reasoning.pm_model={self.alias}", f"reasoning.vlm_model={self.alias}",
+                "reasoning.use_vlm=false"]
