@@ -1,9 +1,8 @@
-"""The paper's analysis statistics, in plain numpy: the mean silhouette of a partition
-(A13, and the k choice of eq:kstar), cluster purity against labels (A13), and Pearson's r
-with a Fisher-z confidence interval (confidence against improvement)."""
+"""The paper's analysis statistics: the mean silhouette of a partition (A13, and the k choice
+of eq:kstar; scikit-learn's), cluster purity against labels (A13), and Pearson's r with a
+Fisher-z confidence interval (confidence against improvement; scipy's)."""
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -15,25 +14,17 @@ __all__ = ["Correlation", "Purity", "pca_2d", "pearson", "purity", "silhouette"]
 
 
 def silhouette(points: np.ndarray, labels: Sequence[int]) -> float:
-    """Mean silhouette (Rousseeuw 1987) over every point, Euclidean distance: for point i,
-    a = its mean distance to the other members of its cluster, b = the smallest mean
-    distance to another cluster's members, s = (b - a) / max(a, b); s = 0 for a point
-    alone in its cluster (scikit-learn's convention). Needs 2 <= k <= n - 1 clusters."""
+    """Mean silhouette (Rousseeuw 1987) over every point, Euclidean distance, by
+    scikit-learn: s = (b - a) / max(a, b), and 0 for a point alone in its cluster. Needs
+    2 <= k <= n - 1 clusters."""
+    from sklearn.metrics import silhouette_score
+
     x = np.asarray(points, float)
     lab = np.asarray(labels)
     clusters = np.unique(lab)
     if not 2 <= len(clusters) <= len(x) - 1:
         raise ValueError(f"a silhouette needs 2 to n-1 clusters; got {len(clusters)} for n={len(x)}")
-    dist = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=-1)
-    scores = np.zeros(len(x))
-    for i in range(len(x)):
-        own = lab == lab[i]
-        if own.sum() == 1:
-            continue
-        a = dist[i, own].sum() / (own.sum() - 1)
-        b = min(dist[i, lab == c].mean() for c in clusters if c != lab[i])
-        scores[i] = (b - a) / max(a, b) if max(a, b) > 0 else 0.0
-    return float(scores.mean())
+    return float(silhouette_score(x, lab, metric="euclidean"))
 
 
 @dataclass(frozen=True)
@@ -46,30 +37,19 @@ class Correlation:
 
 def pearson(x: Sequence[float], y: Sequence[float], level: float = 0.95) -> Correlation | None:
     """Pearson's r with its ``level`` confidence interval from Fisher's z = atanh(r), whose
-    standard error is 1 / sqrt(n - 3). None for fewer than 4 pairs or a constant series."""
+    standard error is 1 / sqrt(n - 3) (scipy's ``pearsonr``). None for fewer than 4 pairs or
+    a constant series."""
+    from scipy.stats import pearsonr
+
     a, b = np.asarray(x, float), np.asarray(y, float)
     if len(a) != len(b):
         raise ValueError(f"{len(a)} x values against {len(b)} y values")
     n = len(a)
     if n < 4 or np.ptp(a) == 0 or np.ptp(b) == 0:
         return None
-    da, db = a - a.mean(), b - b.mean()
-    r = float(np.clip((da @ db) / math.sqrt((da @ da) * (db @ db)), -1.0, 1.0))
-    z, se = math.atanh(min(max(r, -0.999999), 0.999999)), 1 / math.sqrt(n - 3)
-    quantile = _normal_quantile(0.5 + level / 2)
-    return Correlation(r, math.tanh(z - quantile * se), math.tanh(z + quantile * se), n)
-
-
-def _normal_quantile(p: float) -> float:
-    """The standard normal's quantile, by bisection on erf (exact to 1e-12)."""
-    lo, hi = -10.0, 10.0
-    for _ in range(100):
-        mid = (lo + hi) / 2
-        if 0.5 * (1 + math.erf(mid / math.sqrt(2))) < p:
-            lo = mid
-        else:
-            hi = mid
-    return (lo + hi) / 2
+    result = pearsonr(a, b)
+    interval = result.confidence_interval(confidence_level=level)
+    return Correlation(float(result.statistic), float(interval.low), float(interval.high), n)
 
 
 def pca_2d(points: np.ndarray) -> np.ndarray:

@@ -1,8 +1,7 @@
 """The three frames of a cited failure (start, t*, end) as PNG bytes for the VLM."""
 from __future__ import annotations
 
-import struct
-import zlib
+import io
 
 import numpy as np
 
@@ -12,20 +11,15 @@ from diseil_ros.tasks.base import Task
 
 
 def encode_png(rgb: np.ndarray) -> bytes:
-    """(H, W, 3) uint8 -> an 8-bit RGB PNG (no filter, zlib level 6)."""
+    """(H, W, 3) uint8 -> an 8-bit RGB PNG (Pillow, zlib level 6)."""
+    from PIL import Image
+
     arr = np.ascontiguousarray(rgb, dtype=np.uint8)
     if arr.ndim != 3 or arr.shape[2] != 3:
         raise ValueError(f"a frame is (H, W, 3) uint8, got shape {arr.shape}")
-    height, width, _ = arr.shape
-    raw = b"".join(b"\x00" + arr[row].tobytes() for row in range(height))
-
-    def chunk(tag: bytes, data: bytes) -> bytes:
-        return (struct.pack(">I", len(data)) + tag + data
-                + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF))
-
-    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header)
-            + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
+    buffer = io.BytesIO()
+    Image.fromarray(arr, "RGB").save(buffer, format="PNG", compress_level=6)
+    return buffer.getvalue()
 
 
 def key_states(task: Task, failure: Failure) -> list[np.ndarray]:

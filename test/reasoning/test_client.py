@@ -71,13 +71,44 @@ def test_images_go_as_base64_png_parts_after_the_text():
     assert rec.ok and rec.prompt_tokens == 100 and rec.completion_tokens == 20
 
 
+def _unfilter(raw: bytes, height: int, width: int) -> np.ndarray:
+    """PNG's five row filters undone by hand (RGB, 8 bits: 3 bytes a pixel), so the check
+    does not read the PNG with the library that wrote it."""
+    stride, bpp, out = width * 3, 3, []
+    prior = [0] * (width * 3)
+    for r in range(height):
+        kind, line = raw[r * (stride + 1)], list(raw[r * (stride + 1) + 1:(r + 1) * (stride + 1)])
+        for i in range(stride):
+            left = line[i - bpp] if i >= bpp else 0
+            up, corner = prior[i], prior[i - bpp] if i >= bpp else 0
+            if kind == 1:
+                line[i] = (line[i] + left) % 256
+            elif kind == 2:
+                line[i] = (line[i] + up) % 256
+            elif kind == 3:
+                line[i] = (line[i] + (left + up) // 2) % 256
+            elif kind == 4:
+                p = left + up - corner
+                pa, pb, pc = abs(p - left), abs(p - up), abs(p - corner)
+                line[i] = (line[i] + (left if pa <= pb and pa <= pc else up if pb <= pc
+                                      else corner)) % 256
+            else:
+                assert kind == 0, kind
+        out.append(line)
+        prior = line
+    return np.array(out, np.uint8).reshape(height, width, 3)
+
+
 def test_png_encoder_round_trips():
     rgb = np.random.default_rng(0).integers(0, 256, (5, 7, 3), dtype=np.uint8)
     png = encode_png(rgb)
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
-    idat = png.index(b"IDAT")
-    length = int.from_bytes(png[idat - 4:idat], "big")
-    raw = zlib.decompress(png[idat + 4: idat + 4 + length])
-    rows = np.frombuffer(raw, np.uint8).reshape(5, 1 + 7 * 3)
-    assert (rows[:, 0] == 0).all()
-    assert np.array_equal(rows[:, 1:].reshape(5, 7, 3), rgb)
+    assert png[12:16] == b"IHDR" and int.from_bytes(png[16:20], "big") == 7 \
+        and int.from_bytes(png[20:24], "big") == 5 and png[24:26] == bytes([8, 2])  # 8-bit RGB
+    data, at = b"", 8
+    while at < len(png):  # every IDAT chunk, in order
+        length, tag = int.from_bytes(png[at:at + 4], "big"), png[at + 4:at + 8]
+        if tag == b"IDAT":
+            data += png[at + 8:at + 8 + length]
+        at += 12 + length
+    assert np.array_equal(_unfilter(zlib.decompress(data), 5, 7), rgb)
