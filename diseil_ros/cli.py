@@ -133,9 +133,8 @@ def _print_result(summary: dict[str, Any], out: Path) -> None:
 
 
 def _teach(args: argparse.Namespace) -> int:
-    import secrets
-
     from diseil_ros.nodes import validate
+    from diseil_ros.nodes.teacher_key import page_token, teacher_key
     from diseil_ros.nodes.station import run_station
 
     try:
@@ -146,7 +145,11 @@ def _teach(args: argparse.Namespace) -> int:
         raise ConfigError(f"--port must be in 1..65535, got {args.port}")
     if not 1.0 <= args.rate <= 100.0:
         raise ConfigError(f"--rate must be in 1..100 steps per second, got {args.rate}")
-    run_station(args.port, secrets.token_urlsafe(16), teacher=args.teacher, rate_hz=args.rate,
+    try:
+        token = page_token(teacher_key())  # the same after a restart: open tabs reconnect
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
+    run_station(args.port, token, teacher=args.teacher, rate_hz=args.rate,
                 namespace=args.namespace)
     return 0
 

@@ -7,12 +7,17 @@ owner can read (``DISEIL_TEACHER_KEY``, else ``$XDG_CONFIG_HOME/diseil/teacher.k
 a node on the domain that cannot read the user's files cannot answer for the teacher. The
 station, a scripted teacher or a teleop rig started by the same user read the same file.
 
+The page's token is derived from the key (an HMAC of it), so it stays the same when the
+station restarts, and an open tab reconnects instead of knocking with a token no one
+accepts; deleting the key file makes a new key and a new token.
+
 Why a file and not SROS2: the PyPI ROS wheels ship no security plugins to check access
 control against, and the teacher is one user on one machine, whose files are the natural
 boundary; a station on another host gets the file the way it gets the run's settings.
 """
 from __future__ import annotations
 
+import hashlib
 import hmac
 import os
 import secrets
@@ -57,3 +62,8 @@ def teacher_key(path: Path | None = None) -> str:
 
 def holds_key(credential: str, key: str) -> bool:
     return hmac.compare_digest(credential.encode("utf-8", "replace"), key.encode())
+
+
+def page_token(key: str) -> str:
+    """The station page's token: stable for a key, and telling nothing about it."""
+    return hmac.new(key.encode(), b"diseil teacher station page", hashlib.sha256).hexdigest()[:32]

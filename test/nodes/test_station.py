@@ -164,3 +164,47 @@ def test_a_killed_run_is_shown_as_stopped_not_as_waiting_for_keys(station, domai
     while our_node_processes(domain):  # the graph's nodes follow their coordinator out
         assert time.monotonic() < deadline, our_node_processes(domain)
         time.sleep(0.2)
+
+
+def test_an_open_tab_reconnects_to_a_restarted_station(domain):
+    """A restarted station had a new token, and the old tab said "reconnecting..." for ever;
+    the token now comes from the station's key, so the tab picks up the new station."""
+    from selenium.webdriver.common.by import By
+
+    from .conftest import _free_port
+
+    port = _free_port()
+
+    def teach():
+        proc = subprocess.Popen([sys.executable, "-m", "diseil_ros.cli", "teach", "--port",
+                                 str(port)], env=ros_env(domain),
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        line = proc.stdout.readline()
+        assert "station: http://127.0.0.1:" in line, line
+        return proc, line.split("station: ", 1)[1].strip()
+
+    def status_becomes(driver, wanted):
+        deadline = time.monotonic() + 60
+        while not driver.find_element(By.ID, "status").text.startswith(wanted):
+            assert time.monotonic() < deadline, driver.find_element(By.ID, "status").text
+            time.sleep(0.2)
+
+    first, url = teach()
+    driver = headless_chromium()
+    try:
+        driver.get(url)
+        status_becomes(driver, "connected")
+        first.terminate()
+        first.wait(20)
+        status_becomes(driver, "reconnecting")
+        second, again = teach()
+        try:
+            assert again == url  # the same token
+            status_becomes(driver, "connected")
+        finally:
+            second.terminate()
+            second.wait(20)
+    finally:
+        driver.quit()
+        if first.poll() is None:
+            first.kill()
