@@ -21,7 +21,7 @@ from diseil_ros.nodes import topics, validate
 from diseil_ros.nodes.convert import f64_field
 from diseil_ros.recording.decode import f64, rows
 from diseil_ros.nodes.workarounds.direct import DirectReader
-from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
+from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, rollout_wait_s, serve
 from diseil_ros.nodes.params import CLIENT_PARAMETERS, declare_node_parameters, declare_run_config
 from diseil_ros.nodes.lifecycle import companion, spin
 from diseil_ros.nodes.qos import STREAM_QOS
@@ -102,7 +102,9 @@ class ExpertRelay(Node):
             if teacher:
                 assert self.desk is not None
                 started = self.desk.demonstrating(req.start, rollout.rollout_id)
-            out = call(self.rollout, rollout, TEACHER_WAIT_S if teacher else self.timeout)
+            wait = TEACHER_WAIT_S if teacher else rollout_wait_s(
+                self.timeout, 1, rollout.max_steps or self.task.expert_step_limit)
+            out = call(self.rollout, rollout, wait)
         except (ValueError, ServiceTimeout, PeerDied) as err:
             res.ok, res.message = False, str(err)
             return res

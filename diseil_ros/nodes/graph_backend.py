@@ -31,7 +31,7 @@ from diseil_ros.nodes.children import Children
 from diseil_ros.nodes.convert import f32_field, memory_msgs, start_msg, without_trajectory
 from diseil_ros.nodes.restarts import Restarts
 from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S
-from diseil_ros.nodes.services import PeerDied, RunFailed, call
+from diseil_ros.nodes.services import PeerDied, RunFailed, call, rollout_wait_s
 from diseil_ros.nodes.round_recorder import RoundRecorder, evaluation_msg
 from diseil_ros.recording.bags import prepare_recording
 from diseil_ros.recording.decode import allocation, failure, memory_entries, prescription, rows
@@ -55,13 +55,12 @@ ROUND_NEEDS = (["loss", "failures", "partition", "prescribe", "prepare_watch", "
                 (topics.EPISODE_EVENTS, "subscribers", 1)])
 
 
-# A fit or a rollout waits for as long as its work needs, whatever the service timeout: up to
-# this much per optimizer step of each learner a fit trains (an image fit takes about 35 ms
-# a step on this CPU) and per episode-step a rollout runs (a camera frame about 30 ms). A
-# node that dies is noticed at once either way (``alive``).
+# A fit waits for as long as its work needs, whatever the service timeout: up to this much
+# per optimizer step of each learner it trains (an image fit takes about 35 ms a step on this
+# CPU); a rollout, per episode-step (``services.rollout_wait_s``). A node that dies is
+# noticed at once either way (``alive``).
 SECONDS_PER_TRAIN_STEP = 0.5
 LEARNERS_PER_FIT = 3  # the policy and SafeDAgger's two cross-fitted safety learners
-SECONDS_PER_EPISODE_STEP = 0.1
 
 
 def live_publishers(node: Any) -> dict[str, Any]:
@@ -167,7 +166,11 @@ class GraphBackend:
             steps = request.max_steps or (self.task.expert_step_limit
                                           if request.controller == Rollout.Request.EXPERT
                                           else self.task.horizon)
-            return max(self.timeout, SECONDS_PER_EPISODE_STEP * episodes * steps)
+            return rollout_wait_s(self.timeout, episodes, steps)
+        if name == "demonstrate" and request is not None and not len(request.label_states):
+            # the relay waits for the expert's rollout as long as its steps need; then answers
+            steps = request.max_steps or self.task.expert_step_limit
+            return self.timeout + rollout_wait_s(self.timeout, 1, steps)
         if name != "prescribe" or not self.cfg.prescribe.uses_models:
             return self.timeout
         r = self.cfg.reasoning

@@ -52,6 +52,17 @@ def serve(node: Any, srv_type: Any, name: str, handler: Callable[[Any, Any], Any
     return node.create_service(srv_type, name, callback)
 
 
+# A rollout waits for as long as its work needs, whatever the service timeout: up to this
+# much per episode-step it runs (a camera frame about 30 ms; the Push-T expert's planning
+# about 40 ms a step on this CPU, alone).
+SECONDS_PER_EPISODE_STEP = 0.1
+
+
+def rollout_wait_s(timeout: float, episodes: int, steps: int) -> float:
+    """Seconds to wait for a rollout of ``episodes`` episodes of up to ``steps`` steps."""
+    return max(timeout, SECONDS_PER_EPISODE_STEP * episodes * steps)
+
+
 def call(client: Any, request: Any, timeout: float,
          alive: Callable[[], str | None] | None = None,
          meanwhile: Callable[[], None] | None = None) -> Any:

@@ -5,9 +5,9 @@ from types import SimpleNamespace
 import numpy as np
 
 from diseil_ros.config import load_config
-from diseil_ros.nodes.graph_backend import (LEARNERS_PER_FIT, SECONDS_PER_EPISODE_STEP,
-                                            SECONDS_PER_TRAIN_STEP, GraphBackend)
-from diseil_ros.srv import Rollout
+from diseil_ros.nodes.graph_backend import LEARNERS_PER_FIT, SECONDS_PER_TRAIN_STEP, GraphBackend
+from diseil_ros.nodes.services import SECONDS_PER_EPISODE_STEP
+from diseil_ros.srv import Demonstrate, Rollout
 from diseil_ros.tasks import make_task
 
 
@@ -36,3 +36,13 @@ def test_a_rollout_waits_for_its_episodes_and_steps():
     one_step = Rollout.Request(anchor_length=16, anchors=np.zeros(16).tolist(), max_steps=1)
     assert GraphBackend.deadline(pusht, "rollout", one_step) == 120.0  # the timeout, at least
     assert GraphBackend.deadline(pusht, "loss") == 120.0
+
+
+def test_an_expert_demonstration_waits_for_the_relays_rollout_and_more():
+    """The relay waits for its expert rollout by its steps (a Push-T D0 demonstration beside a
+    busy machine outlasted the relay's plain 60 s), and the coordinator a timeout past that."""
+    pusht = backend("pusht")
+    demo = Demonstrate.Request()
+    assert GraphBackend.deadline(pusht, "demonstrate", demo) == 120.0 + SECONDS_PER_EPISODE_STEP * 1200
+    labels = Demonstrate.Request(state_length=16, label_states=np.zeros(32).tolist())
+    assert GraphBackend.deadline(pusht, "demonstrate", labels) == 120.0  # one step: the timeout
