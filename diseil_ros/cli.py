@@ -223,6 +223,7 @@ def _serve_model(args: argparse.Namespace) -> int:
     if args.gguf is not None and not args.gguf.is_file():
         raise ConfigError(f"{args.gguf}: no such GGUF file")
     with socket.socket() as probe:  # say so now, not after the model has loaded
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # a closed one's TIME_WAIT
         try:
             probe.bind(("127.0.0.1", args.port))
         except OSError as err:

@@ -44,12 +44,16 @@ def test_a_reasoning_round_runs_against_the_served_model(tmp_path):
         assert run.returncode == 0, run.stderr[-3000:]
         (row,) = json.loads((out / "summary.json").read_text())["rounds"]
         assert row["reasoning"]["calls"] >= 1 and row["prescriber"] == "representative"
-        server.send_signal(signal.SIGINT)
-        assert server.wait(60) == 130, server.stderr.read()
+        # SIGTERM, as a script stops it (an xdist worker's children ignore SIGINT, as a
+        # background job's do)
+        server.send_signal(signal.SIGTERM)
+        assert server.wait(60) == 143, server.stderr.read()
     finally:
         guard.cancel()
         if server.poll() is None:
             server.kill()
             server.wait()
-    with socket.socket() as again:  # the server it started is gone with it
+    with socket.socket() as again:  # the server it started is gone with it (no listener;
+        again.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # its TIME_WAITs stay)
         again.bind(("127.0.0.1", port))
+        again.listen()
