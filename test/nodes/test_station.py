@@ -4,6 +4,7 @@ reason, accepts the next ones and drives every demonstration with the arrow keys
 reloads in the middle of one. The bags then hold one ``teacher`` rejection and three
 demonstrations taught by the person, each as long as the keys pressed for it."""
 import base64
+import contextlib
 import io
 import json
 import os
@@ -208,3 +209,44 @@ def test_an_open_tab_reconnects_to_a_restarted_station(domain):
         driver.quit()
         if first.poll() is None:
             first.kill()
+
+
+def test_a_second_window_only_views_until_it_takes_control(station):
+    """Two windows were two controllers: one key in each moved the agent two cells. The
+    second window now views (its answers and keys are refused) until it takes control."""
+    from selenium.webdriver.common.by import By
+    from websockets.sync.client import connect
+
+    url, port = station
+    first, second = headless_chromium(), headless_chromium()
+
+    def role_is(driver, text):
+        deadline = time.monotonic() + 30
+        while driver.find_element(By.ID, "role").text != text:
+            assert time.monotonic() < deadline, driver.find_element(By.ID, "role").text
+            time.sleep(0.1)
+    try:
+        first.get(url)
+        role_is(first, "· this window controls")
+        second.get(url)
+        role_is(second, "· this window only views")
+        assert second.find_element(By.ID, "takecontrol").is_displayed()
+        assert not first.find_element(By.ID, "takecontrol").is_displayed()
+        # a third client, a socket of its own, views too: what it sends to act is refused
+        token = url.split("token=")[1]
+        with connect(f"ws://127.0.0.1:{port}/ws?token={token}", origin=f"http://127.0.0.1:{port}",
+                     open_timeout=5) as ws:
+            messages = [json.loads(ws.recv(timeout=5)) for _ in range(2)]
+            assert {"type": "role", "role": "viewer"} in messages
+            ws.send(json.dumps({"type": "key", "key": "ArrowUp"}))
+            refused = json.loads(ws.recv(timeout=5))
+            assert refused["type"] == "error" and "only views" in refused["message"]
+        second.find_element(By.ID, "takecontrol").click()
+        role_is(second, "· this window controls")
+        role_is(first, "· this window only views")
+        second.quit()  # the controlling window goes: the one left takes over
+        role_is(first, "· this window controls")
+    finally:
+        for driver in (first, second):
+            with contextlib.suppress(Exception):
+                driver.quit()
