@@ -135,7 +135,7 @@ def _print_result(summary: dict[str, Any], out: Path) -> None:
 def _teach(args: argparse.Namespace) -> int:
     from diseil_ros.nodes import validate
     from diseil_ros.nodes.teacher_key import page_token, teacher_key
-    from diseil_ros.nodes.station import run_station
+    from diseil_ros.nodes.station_server import run_station
 
     try:
         validate.teacher_name(args.teacher)

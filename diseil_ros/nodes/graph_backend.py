@@ -55,10 +55,9 @@ ROUND_NEEDS = (["loss", "failures", "partition", "prescribe", "prepare_watch", "
                 (topics.EPISODE_EVENTS, "subscribers", 1)])
 
 
-# A fit waits for as long as its work needs, whatever the service timeout: up to this much
-# per optimizer step of each learner it trains (an image fit takes about 35 ms a step on this
-# CPU); a rollout, per episode-step (``services.rollout_wait_s``). A node that dies is
-# noticed at once either way (``alive``).
+# A fit waits as long as its work needs, whatever the service timeout: this much per step of
+# each learner it trains (an image fit takes about 35 ms a step on this CPU); a rollout, per
+# episode-step (``services.rollout_wait_s``). A dead node is noticed at once (``alive``).
 SECONDS_PER_TRAIN_STEP = 0.5
 LEARNERS_PER_FIT = 3  # the policy and SafeDAgger's two cross-fitted safety learners
 
@@ -153,7 +152,8 @@ class GraphBackend:
     def deadline(self, name: str, request: Any = None) -> float:
         """Seconds to wait for a service; a prescription with models may make 2 kappa + J_max
         calls, each allowed the client's timeout and retries; a teacher answers and
-        demonstrates in their own time; a fit or a rollout gets what its size needs."""
+        demonstrates in their own time; a fit, a rollout or an expert's demonstration gets
+        what its size needs."""
         if self.cfg.expert == "teacher" and name in ("prescribe", "demonstrate"):
             return TEACHER_WAIT_S
         if name == "fit":
@@ -168,9 +168,8 @@ class GraphBackend:
                                           else self.task.horizon)
             return rollout_wait_s(self.timeout, episodes, steps)
         if name == "demonstrate" and request is not None and not len(request.label_states):
-            # the relay waits for the expert's rollout as long as its steps need; then answers
-            steps = request.max_steps or self.task.expert_step_limit
-            return self.timeout + rollout_wait_s(self.timeout, 1, steps)
+            return self.timeout + rollout_wait_s(  # the relay's rollout, then its answer
+                self.timeout, 1, request.max_steps or self.task.expert_step_limit)
         if name != "prescribe" or not self.cfg.prescribe.uses_models:
             return self.timeout
         r = self.cfg.reasoning

@@ -12,9 +12,6 @@ the action the keys make, so the picture moves as the robot does.
 """
 from __future__ import annotations
 
-import base64
-import io
-import os
 import threading
 import time
 from typing import Any
@@ -32,6 +29,7 @@ from diseil_ros.nodes.teacher_desk import LATCHED
 from diseil_ros.nodes.teacher_key import teacher_key
 from diseil_ros.recording.decode import image_hwc, rows
 from diseil_ros.srv import AnswerTeacher
+from diseil_ros.station.pictures import png_uri
 from diseil_ros.station.run_state import DeskWatch, run_state
 from diseil_ros.station.teleop import (CONTROLS as ROBOT_CONTROLS, GRIPPER_KEY, POINTER_CONTROLS,
                                       PointerTeleop, Teleop)
@@ -43,21 +41,6 @@ PHASES = {TeachingRequest.IDLE: "idle", TeachingRequest.DECIDING: "deciding",
           TeachingRequest.DEMONSTRATING: "demonstrating"}
 CONTROL_RATE_HZ = 20.0  # robosuite's control_freq in tasks/robot.py
 LIVE_FRAME = 192  # pixels a side of the live robot picture (the page shows it at 320)
-
-
-def png_uri(hwc: np.ndarray, scale: int = 1, jpeg: bool = False) -> str:
-    """A picture as a data URI: PNG (exact pixels, GridWorld), or JPEG (a camera picture,
-    encoded in a fraction of PNG's time)."""
-    from PIL import Image as PILImage
-
-    picture = PILImage.fromarray(np.ascontiguousarray(hwc, np.uint8))
-    if scale > 1:
-        picture = picture.resize((picture.width * scale, picture.height * scale),
-                                 PILImage.Resampling.NEAREST)
-    buffer = io.BytesIO()
-    picture.save(buffer, format="JPEG" if jpeg else "PNG", **({"quality": 85} if jpeg else {}))
-    kind = "jpeg" if jpeg else "png"
-    return f"data:image/{kind};base64," + base64.b64encode(buffer.getvalue()).decode()
 
 
 def image_uri(msg: Any, shown: int = 160) -> str:
@@ -392,43 +375,3 @@ class Station:
                              action_dim=len(action), actions=f64_field(action))
         answer.header.stamp = self.node.get_clock().now().to_msg()  # when the person acted
         self.actions.publish(answer)
-
-
-def run_station(port: int, token: str, host: str = "127.0.0.1", teacher: str = "person",
-                rate_hz: float = CONTROL_RATE_HZ, namespace: str = "/") -> None:
-    """Serve the station until Ctrl-C (``diseil teach``); ``namespace``: the station's."""
-    import socket
-
-    import uvicorn
-
-    from diseil_ros.config import ConfigError
-    from diseil_ros.nodes.lifecycle import spinning_node
-    from diseil_ros.nodes.workarounds.discovery import ros_environment
-    from diseil_ros.station.app import Hub, make_app
-
-    # the port is taken before anything is printed or started: a URL that cannot be
-    # served would send the teacher to whoever holds the port
-    listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    try:
-        listener.bind((host, port))
-    except OSError as err:
-        listener.close()
-        raise ConfigError(f"--port {port}: {host}:{port} cannot be served ({err.strerror}); "
-                          "choose another port with --port") from None
-    ros_environment()
-    # Mesa's software renderer (no GPU): one thread renders a frame faster on a busy
-    # machine than several contending with the simulator
-    os.environ.setdefault("LP_NUM_THREADS", "1")
-    args = None if namespace == "/" else ["station", "--ros-args", "-r", f"__ns:={namespace}"]
-    with spinning_node("station", args) as node:
-        station = Station(node, teacher, rate_hz)
-        hub = Hub(station.snapshot, station.handle)
-        station.push = hub.push
-        print(f"station: http://{host}:{port}/?token={token}", flush=True)
-        try:
-            uvicorn.Server(uvicorn.Config(make_app(hub, token, port), host=host, port=port,
-                                          log_level="warning", ws="websockets-sansio")
-                           ).run(sockets=[listener])
-        finally:
-            station.close()
