@@ -54,18 +54,20 @@ class Hub:
             self.controller = ws
         await self._roles()
 
+    async def _hand_over(self, to: WebSocket | None) -> None:
+        """Control to ``to``; the keys the last controller held are let go."""
+        self.controller = to
+        await asyncio.to_thread(self.handle, {"type": "held", "keys": []})
+        await self._roles()
+
     async def leave(self, ws: WebSocket) -> None:
         self.sockets.pop(ws, None)
         if ws is self.controller:
-            self.controller = next(iter(self.sockets), None)
-            await asyncio.to_thread(self.handle, {"type": "held", "keys": []})  # nothing held
-            await self._roles()
+            await self._hand_over(next(iter(self.sockets), None))
 
     async def take_control(self, ws: WebSocket) -> None:
         if ws is not self.controller:
-            self.controller = ws
-            await asyncio.to_thread(self.handle, {"type": "held", "keys": []})
-            await self._roles()
+            await self._hand_over(ws)
 
     async def receive(self, ws: WebSocket, message: dict[str, Any]) -> dict[str, Any] | None:
         """A page's message: handled, refused (a viewer acting), or a change of control."""
