@@ -279,7 +279,8 @@ class Station:
             res = call(self.answer, req, 30.0)
         except (ServiceTimeout, PeerDied) as err:
             return {"type": "answered", "ok": False, "message": str(err)}
-        return {"type": "answered", "ok": bool(res.ok), "message": res.message}
+        return {"type": "answered", "ok": bool(res.ok), "message": res.message,
+                "answer": message["answer"]}
 
     def _key(self, key: str) -> dict[str, Any]:
         if self.teleop is not None:

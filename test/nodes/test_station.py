@@ -78,6 +78,11 @@ def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
                 if len(answered) == 1:
                     driver.find_element(By.ID, "reason").send_keys(REASON)
                     driver.find_element(By.ID, "decline").click()
+                    confirm = time.monotonic() + 30  # the decline is confirmed, its box emptied
+                    while not driver.find_element(By.ID, "message").text.startswith("Declined"):
+                        assert time.monotonic() < confirm, driver.find_element(By.ID, "message").text
+                        time.sleep(0.05)
+                    assert driver.find_element(By.ID, "reason").get_attribute("value") == ""
                 else:
                     driver.find_element(By.ID, "accept").click()
             elif request["phase"] == "demonstrating" and step \
