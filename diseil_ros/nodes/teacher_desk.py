@@ -89,6 +89,9 @@ class TeacherDesk:
                 pictures = self.task.render_frames(np.stack(key_states(self.task, failure(record))))
                 msg.frames += [frame_msg(p) for p in pictures]
                 msg.frame_captions += [f"ep{record.episode_id} at {name}" for name in FRAME_NAMES]
+            if (proposed := self._proposed_start(req.prescription.start)) is not None:
+                msg.frames.append(frame_msg(proposed))
+                msg.frame_captions.append("the proposed start")
             self.request, self.answer, self.shown_at = msg, None, time.monotonic()
             self.refused_edits = []
             self._publish()
@@ -104,6 +107,21 @@ class TeacherDesk:
             self.request.phase = TeachingRequest.IDLE
             self._publish()
             return answer
+
+    def _proposed_start(self, start: Any) -> np.ndarray | None:
+        """The proposal's start as a picture, whatever its kind: the anchored state of a
+        SELECT, the reset of a BRIDGE's (or an edited) configuration; None if it cannot be
+        drawn (the teacher still sees its numbers)."""
+        try:
+            if start.from_anchor:
+                state = np.asarray(start.anchor_state, float)
+            else:
+                config = np.asarray(start.config, float)[None, :]
+                state = self.task.anchor(self.task.reset(config))[0]
+            picture: np.ndarray = self.task.render_frames(state[None, :])[0]
+            return picture
+        except Exception:  # noqa: BLE001 - a picture that fails must not lose the request
+            return None
 
     def demonstrating(self, start: Any, rollout_id: int) -> float:
         """The accepted request becomes a demonstration; when it was first shown."""

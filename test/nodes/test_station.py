@@ -75,6 +75,8 @@ def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
                 shots.append(driver.get_screenshot_as_png())
                 ask = driver.find_element(By.ID, "ask").text  # the teacher reads why
                 assert "Why this start: " in ask and "Why this mode: mode " in ask, ask
+                captions = [c.text for c in driver.find_elements(By.CSS_SELECTOR, "#frames figcaption")]
+                assert captions[-1] == "the proposed start", captions  # drawn, whatever its kind
                 if len(answered) == 1:
                     driver.find_element(By.ID, "reason").send_keys(REASON)
                     driver.find_element(By.ID, "decline").click()
