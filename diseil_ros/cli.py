@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import yaml
 
 from diseil_ros.cli_parser import build_parser
-from diseil_ros.config import ConfigError, load_config
+from diseil_ros.config import ConfigError, claimed_port, load_config
 from diseil_ros.paths import default_run_dir
 
 
@@ -211,7 +211,6 @@ def _dds_profile(args: argparse.Namespace) -> int:
 
 
 def _serve_model(args: argparse.Namespace) -> int:
-    import socket
     import time
 
     from diseil_ros.reasoning.local_server import LocalModelServer
@@ -222,13 +221,7 @@ def _serve_model(args: argparse.Namespace) -> int:
         raise ConfigError("--threads must be >= 1 and --context >= 512")
     if args.gguf is not None and not args.gguf.is_file():
         raise ConfigError(f"{args.gguf}: no such GGUF file")
-    with socket.socket() as probe:  # say so now, not after the model has loaded
-        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # a closed one's TIME_WAIT
-        try:
-            probe.bind(("127.0.0.1", args.port))
-        except OSError as err:
-            raise ConfigError(f"--port {args.port}: 127.0.0.1:{args.port} cannot be served "
-                              f"({err.strerror}); choose another port with --port") from None
+    claimed_port(args.port).close()  # said now, not after the model has loaded
     server = LocalModelServer(args.port, args.threads, args.context, model=args.gguf)
     print(f"serve-model: loading {args.gguf or 'SmolLM2-135M-Instruct'} ...", file=sys.stderr,
           flush=True)

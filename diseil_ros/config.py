@@ -6,6 +6,7 @@ name the offending field.
 from __future__ import annotations
 
 import math
+import socket
 from pathlib import Path
 from typing import Any, Literal
 
@@ -268,6 +269,21 @@ class RunConfig(_Strict):
 
 class ConfigError(ValueError):
     pass
+
+
+def claimed_port(port: int, host: str = "127.0.0.1") -> socket.socket:
+    """A socket bound to ``host:port`` (SO_REUSEADDR: a closed server's TIME_WAIT is no port
+    in use), or a ConfigError naming --port: a command that serves checks its port before it
+    prints an address or loads anything."""
+    listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        listener.bind((host, port))
+    except OSError as err:
+        listener.close()
+        raise ConfigError(f"--port {port}: {host}:{port} cannot be served ({err.strerror}); "
+                          "choose another port with --port") from None
+    return listener
 
 
 def _merge(base: dict[str, Any], extra: dict[str, Any]) -> dict[str, Any]:

@@ -9,25 +9,16 @@ from diseil_ros.nodes.station import CONTROL_RATE_HZ, Station
 def run_station(port: int, token: str, host: str = "127.0.0.1", teacher: str = "person",
                 rate_hz: float = CONTROL_RATE_HZ, namespace: str = "/") -> None:
     """Serve the station until Ctrl-C (``diseil teach``); ``namespace``: the station's."""
-    import socket
-
     import uvicorn
 
-    from diseil_ros.config import ConfigError
+    from diseil_ros.config import claimed_port
     from diseil_ros.nodes.lifecycle import spinning_node
     from diseil_ros.nodes.workarounds.discovery import ros_environment
     from diseil_ros.station.app import Hub, make_app
 
     # the port is taken before anything is printed or started: a URL that cannot be
     # served would send the teacher to whoever holds the port
-    listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    try:
-        listener.bind((host, port))
-    except OSError as err:
-        listener.close()
-        raise ConfigError(f"--port {port}: {host}:{port} cannot be served ({err.strerror}); "
-                          "choose another port with --port") from None
+    listener = claimed_port(port, host)
     ros_environment()
     # Mesa's software renderer (no GPU): one thread renders a frame faster on a busy
     # machine than several contending with the simulator
