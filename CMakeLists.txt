@@ -38,7 +38,13 @@ endif()
 install(DIRECTORY config DESTINATION share/${PROJECT_NAME})
 
 # One executable per node where `ros2 run diseil_ros <node>` looks: <prefix>/lib/diseil_ros/.
+# The coordinator drives the graph, so its module is graph/coordinator.py; the rest are nodes/.
 foreach(NODE sim_bridge policy failure_monitor clusterer prescriber expert_relay coordinator)
+  if(NODE STREQUAL "coordinator")
+    set(MODULE "graph.${NODE}")
+  else()
+    set(MODULE "nodes.${NODE}")
+  endif()
   configure_file(cmake/node_entry.py.in "${CMAKE_CURRENT_BINARY_DIR}/nodes/${NODE}" @ONLY)
   install(PROGRAMS "${CMAKE_CURRENT_BINARY_DIR}/nodes/${NODE}" DESTINATION lib/${PROJECT_NAME})
 endforeach()

@@ -19,7 +19,8 @@ from typing import Any
 from unittest import mock
 
 from diseil_ros.config import load_config
-from diseil_ros.nodes import convert, in_process_run
+from diseil_ros.recording import encode
+from diseil_ros.run import in_process as in_process_run
 
 SETTINGS: dict[str, dict[str, Any]] = {
     # shipped settings, a short budget
@@ -40,8 +41,8 @@ def measure(task: str, trajectories: bool) -> dict[str, Any]:
 
     with tempfile.TemporaryDirectory() as tmp, \
             mock.patch.object(in_process_run, "RoundRecorder", keep), \
-            mock.patch.object(convert, "trajectory_fields",
-                              convert.trajectory_fields if trajectories else lambda f: {}):
+            mock.patch.object(encode, "trajectory_fields",
+                              encode.trajectory_fields if trajectories else lambda f: {}):
         t0 = time.perf_counter()
         summary = in_process_run.run_in_process_recorded(cfg, Path(tmp) / "run", progress=False)
         wall = time.perf_counter() - t0

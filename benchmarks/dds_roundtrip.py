@@ -122,7 +122,7 @@ def events_executor_probe(env: dict[str, str], seconds: float = 10.0) -> str:
 
 def observation(kind: str, batch: int, step: int):
     from diseil_ros.msg import ObservationBatch
-    from diseil_ros.nodes.convert import pack_observations
+    from diseil_ros.recording.encode import pack_observations
 
     rng = np.random.default_rng(step)
     obs = (rng.random((batch, 162), dtype=np.float32) if kind == "state"
@@ -174,7 +174,7 @@ def lockstep_count(seed: int, budget: int) -> tuple[int, float]:
     """How many batched simulator steps a GridWorld state run takes in process, and its wall
     time: each is one observation-to-action exchange when the run goes through the graph."""
     from diseil_ros.config import load_config
-    from diseil_ros.runner.loop import run_in_process
+    from diseil_ros.runner.in_process import run_in_process
     from diseil_ros.tasks.gridworld import GridWorld
 
     count = 0

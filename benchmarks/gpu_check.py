@@ -20,7 +20,7 @@ from pathlib import Path
 import torch
 
 from diseil_ros.config import load_config
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from diseil_ros.config import load_config
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 from diseil_ros.runner.summary import write_summary
 
 PAPER = {"state": (48.9, 92.4), "image": (47.0, 91.3)}

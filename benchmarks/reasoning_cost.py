@@ -22,7 +22,7 @@ import numpy as np
 
 from diseil_ros.config import load_config
 from diseil_ros.reasoning.local_server import MODEL_ALIAS, LocalModelServer
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 
 def run(method: str, obs: str, budget: int, seed: int, reasoning: dict) -> dict:

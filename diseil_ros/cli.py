@@ -75,11 +75,11 @@ def _run(args: argparse.Namespace) -> int:
                       overrides=_overrides(args, ["obs", "method", "budget", "seed"]))
     out = writable_run_dir(Path(args.out or default_run_dir(cfg)))
     if args.in_process:  # torch: not for the graph's coordinator
-        from diseil_ros.nodes.in_process_run import run_in_process_recorded
+        from diseil_ros.run.in_process import run_in_process_recorded
 
         summary = run_in_process_recorded(cfg, out, progress=not args.no_progress)
     else:
-        from diseil_ros.nodes.coordinator import run_graph
+        from diseil_ros.graph.coordinator import run_graph
 
         summary = run_graph(cfg, out, attach=args.attach, namespace=args.namespace or "/",
                             progress=not args.no_progress)
@@ -113,11 +113,11 @@ def _resume(args: argparse.Namespace) -> int:
         return 0
     cfg = load_config(task="gridworld")  # replaced by the run's own config, read from its bags
     if args.in_process or started_by == "in-process":
-        from diseil_ros.nodes.in_process_run import run_in_process_recorded
+        from diseil_ros.run.in_process import run_in_process_recorded
 
         summary = run_in_process_recorded(cfg, out, resume=True, progress=not args.no_progress)
     else:
-        from diseil_ros.nodes.coordinator import run_graph
+        from diseil_ros.graph.coordinator import run_graph
 
         summary = run_graph(cfg, out, attach=args.attach, resume=True,
                             namespace=args.namespace or namespace, progress=not args.no_progress)
@@ -273,7 +273,8 @@ def _expert_eval(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from diseil_ros.acquisition import methods_for
     from diseil_ros.acquisition.registry import needs_models
-    from diseil_ros.analysis.bench import grid, run_bench
+    from diseil_ros.analysis.bench import run_bench
+    from diseil_ros.analysis.bench_jobs import grid
 
     def named(task: str) -> list[str]:
         if args.methods in ("all", "models"):
@@ -299,7 +300,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay, "bench": _bench,
                 "expert-eval": _expert_eval, "teach": _teach, "render": _render,
                 "report": _report, "dds-profile": _dds_profile, "serve-model": _serve_model}
-    from diseil_ros.nodes.termination import exit_status, interrupt_on_sigterm, signal_name
+    from diseil_ros.run.termination import exit_status, interrupt_on_sigterm, signal_name
 
     interrupt_on_sigterm()
     try:

@@ -53,7 +53,7 @@ log "tested in ${SECONDS} s"
 
 # shellcheck disable=SC1091
 set +u; source install/setup.sh; set -u
-where="$(python -c 'import diseil_ros.nodes.coordinator as c; print(c.__file__)')"
+where="$(python -c 'import diseil_ros.graph.coordinator as c; print(c.__file__)')"
 [[ "$where" == "$WS/install/"* ]] || { log "the sources came from $where, not the install"; exit 1; }
 log "the installed coordinator, budget 2 ($where)"
 SECONDS=0

@@ -23,18 +23,23 @@ MAY_IMPORT: dict[str, set[str]] = {
     "acquisition": {"core", "constraints", "tasks", "policies", "reasoning", *FOUNDATION},
     "runner": {"core", "constraints", "tasks", "policies", "reasoning", "acquisition",
                *FOUNDATION},
-    "recording": {"core", "tasks", *FOUNDATION, *GENERATED},
+    "recording": {"core", "tasks", "reasoning", "acquisition", *FOUNDATION, *GENERATED},
+    "run": {"core", "constraints", "tasks", "policies", "reasoning", "acquisition", "runner",
+            "recording", *FOUNDATION, *GENERATED},
     "station": {"core", *FOUNDATION},
     "nodes": {"core", "constraints", "tasks", "policies", "reasoning", "acquisition", "runner",
               "recording", "station", *FOUNDATION, *GENERATED},
+    "graph": {"core", "constraints", "tasks", "policies", "reasoning", "acquisition", "runner",
+              "recording", "run", "nodes", *FOUNDATION, *GENERATED},
     "analysis": {"core", "constraints", "tasks", "policies", "reasoning", "acquisition",
-                 "runner", "recording", "nodes", *FOUNDATION, *GENERATED},
+                 "runner", "recording", "run", "nodes", "graph", *FOUNDATION, *GENERATED},
 }
 TOP = {"cli", "cli_parser", "__init__"}  # the command line: may import any layer
 
 # third-party packages only some layers may import
 ONLY_IN = {
-    "rclpy": {"nodes"}, "rcl_interfaces": {"nodes"}, "sensor_msgs": {"nodes"},
+    "rclpy": {"nodes", "graph", "recording"}, "rcl_interfaces": {"nodes"},
+    "sensor_msgs": {"nodes", "recording"},
     "torch": {"policies", "acquisition"},
     "mujoco": {"tasks"}, "robosuite": {"tasks"}, "gym_pusht": {"tasks"}, "pymunk": {"tasks"},
 }
@@ -94,3 +99,77 @@ def test_the_check_catches_an_upward_import(tmp_path, monkeypatch):
     with pytest.raises(AssertionError, match=r"(?s)line 1: core imports torch.*line 2: the core "
                                              r"imports yaml.*line 5: core imports diseil_ros\.nodes"):
         test_imports_go_down_the_layers(bad)
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(PACKAGE).with_suffix("")
+    parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
+    return ".".join(("diseil_ros", *parts))
+
+
+def _module_graph(paths: list[Path]) -> dict[str, set[str]]:
+    """module -> the package's modules it imports (module level or in a function; ``from
+    package import module`` counts as importing the module)."""
+    names = {_module_name(p): p for p in paths}
+    graph: dict[str, set[str]] = {}
+    for name, path in names.items():
+        targets: set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                targets |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                targets |= {f"{node.module}.{a.name}" for a in node.names} | {node.module}
+        graph[name] = {t for t in targets if t in names and t != name
+                       and not name.startswith(t + ".")}  # a package's __init__ is not a cycle
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one node (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_the_layer_table_has_no_cycle():
+    assert _cycles({k: set(v) & set(MAY_IMPORT) for k, v in MAY_IMPORT.items()}) == []
+
+
+def test_no_module_imports_itself_round_a_cycle():
+    """Lazy imports included: a function-local import that closes a loop is still a cycle."""
+    assert _cycles(_module_graph(MODULES)) == []
+
+
+def test_the_cycle_check_catches_a_lazy_cycle(tmp_path, monkeypatch):
+    fake = tmp_path / "diseil_ros"
+    (fake / "runner").mkdir(parents=True)
+    (fake / "runner" / "a.py").write_text("from diseil_ros.runner import b\n")
+    (fake / "runner" / "b.py").write_text("def f():\n    from diseil_ros.runner.a import x\n")
+    monkeypatch.setattr(sys.modules[__name__], "PACKAGE", fake)
+    paths = sorted(fake.rglob("*.py"))
+    assert _cycles(_module_graph(paths)) == [["diseil_ros.runner.a", "diseil_ros.runner.b"]]

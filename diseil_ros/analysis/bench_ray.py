@@ -45,7 +45,7 @@ def run_job(job: Any, overrides: dict[str, Any] | None, graph: bool,
     """One job on a Ray worker: (name, seconds, where it ran, its run folder as .tar.gz)."""
     if not gpus:
         os.environ["CUDA_VISIBLE_DEVICES"] = ""  # before torch looks
-    from diseil_ros.analysis.bench import _run
+    from diseil_ros.analysis.bench_jobs import run_job
 
     with tempfile.TemporaryDirectory(prefix="diseil_ros-ray-") as scratch:
         if graph:
@@ -53,9 +53,9 @@ def run_job(job: Any, overrides: dict[str, Any] | None, graph: bool,
             from concurrent.futures import ProcessPoolExecutor
 
             with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
-                name, seconds = pool.submit(_run, job, scratch, overrides, True).result()
+                name, seconds = pool.submit(run_job, job, scratch, overrides, True).result()
         else:
-            name, seconds = _run(job, scratch, overrides)
+            name, seconds = run_job(job, scratch, overrides)
         packed = io.BytesIO()
         with tarfile.open(fileobj=packed, mode="w:gz") as tar:
             tar.add(Path(scratch) / name, arcname=name)
@@ -87,7 +87,7 @@ def run_on_ray(todo: list[Any], runs_dir: Path, overrides: dict[str, Any] | None
                address: str, cpus: float, gpus: float) -> list[str]:
     """Run ``todo`` as Ray tasks on the cluster at ``address`` ('auto': the one this machine
     belongs to); returns each failed job's name and reason, each reported as it failed."""
-    from diseil_ros.analysis.bench import report_done, report_failed
+    from diseil_ros.analysis.bench_jobs import report_done, report_failed
 
     ray = import_ray()
     if cpus <= 0 or gpus < 0:

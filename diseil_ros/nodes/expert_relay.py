@@ -18,7 +18,7 @@ from rclpy.node import Node
 
 from diseil_ros.msg import ActionBatch, ObservationBatch
 from diseil_ros.nodes import topics, validate
-from diseil_ros.nodes.convert import f64_field
+from diseil_ros.recording.encode import f64_field
 from diseil_ros.recording.decode import f64, rows
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, rollout_wait_s, serve

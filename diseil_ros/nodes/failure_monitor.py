@@ -17,7 +17,7 @@ from rclpy.node import Node
 from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.msg import EpisodeEvents, FailureRecord, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics, validate
-from diseil_ros.nodes.convert import failure_msg
+from diseil_ros.recording.encode import failure_msg
 from diseil_ros.recording.decode import rows, unpack_actions
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.params import declare_run_config

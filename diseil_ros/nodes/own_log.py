@@ -4,7 +4,7 @@ What the coordinator says goes to its stderr from Python (progress, errors) and 
 logger (its node's messages), which writes to file descriptor 2 directly. So file
 descriptor 2 itself is pointed at a pipe, and a thread copies what comes through to the
 terminal's stderr and to the log file; on the way out, fd 2 is put back and the copy
-drained. Nodes started before this keep their own logs (``nodes.children``).
+drained. Nodes started before this keep their own logs (``graph.children``).
 """
 from __future__ import annotations
 

@@ -23,7 +23,7 @@ from diseil_ros.acquisition.watch import PolicySide
 from diseil_ros.config import RunConfig
 from diseil_ros.msg import ActionBatch, ObservationBatch, StepLossBatch
 from diseil_ros.nodes import topics, validate
-from diseil_ros.nodes.convert import f64_field
+from diseil_ros.recording.encode import f64_field
 from diseil_ros.recording.decode import rows, unpack_observations
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.params import declare_run_config

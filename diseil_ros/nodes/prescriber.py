@@ -16,7 +16,7 @@ from diseil_ros.acquisition.teacher import (ACCEPT, DECLINE, EDIT, Consult, Teac
 from diseil_ros.core.prescribe import (Candidate, Prescription, PrescriptionRequest, Rejected,
                                        Rejection, Verdict, Verifier, prescribe)
 from diseil_ros.nodes import topics, validate
-from diseil_ros.nodes.convert import prescription_msg, reasoning_call_msg
+from diseil_ros.recording.encode import prescription_msg, reasoning_call_msg
 from diseil_ros.recording.decode import f64
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call, serve
 from diseil_ros.nodes.params import CLIENT_PARAMETERS, declare_node_parameters, declare_run_config

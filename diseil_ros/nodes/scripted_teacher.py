@@ -15,7 +15,7 @@ from rclpy.node import Node
 
 from diseil_ros.msg import ActionBatch, ObservationBatch, Start as StartMsg, TeachingRequest
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import f64_field
+from diseil_ros.recording.encode import f64_field
 from diseil_ros.nodes.lifecycle import companion, spin
 from diseil_ros.nodes.params import (SCRIPTED_TEACHER_PARAMETERS, declare_node_parameters,
                                      declare_run_config)

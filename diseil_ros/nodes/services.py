@@ -12,10 +12,6 @@ from diseil_ros.nodes.lifecycle import shutting_down
 from diseil_ros.nodes.workarounds.probe import PROBE_REPLY, probe_until_answered
 
 
-class RunFailed(RuntimeError):
-    """The run cannot go on: a node refused a request, or did not come up in time."""
-
-
 class ServiceTimeout(RuntimeError):
     pass
 

@@ -18,7 +18,7 @@ from rclpy.node import Node
 from diseil_ros.core.types import Start
 from diseil_ros.msg import ActionBatch, EpisodeEvents, ObservationBatch
 from diseil_ros.nodes import topics, validate
-from diseil_ros.nodes.convert import demonstration_msg, f64_field, pack_observations
+from diseil_ros.recording.encode import demonstration_msg, f64_field, pack_observations
 from diseil_ros.recording.decode import f64, rows, unpack_actions
 from diseil_ros.nodes.workarounds.direct import DirectReader
 from diseil_ros.nodes.params import SIM_BRIDGE_PARAMETERS, declare_node_parameters, declare_run_config

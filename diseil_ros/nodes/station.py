@@ -22,7 +22,7 @@ from rclpy.node import Node
 from diseil_ros.msg import (ActionBatch, Demonstration, EpisodeEvents, Evaluation,
                             ObservationBatch, RoundReport, Start as StartMsg, TeachingRequest)
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.convert import f64_field
+from diseil_ros.recording.encode import f64_field
 from diseil_ros.nodes.qos import STREAM_QOS
 from diseil_ros.nodes.services import PeerDied, ServiceTimeout, call
 from diseil_ros.nodes.teacher_desk import LATCHED

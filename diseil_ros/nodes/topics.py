@@ -8,7 +8,7 @@ from diseil_ros.srv import Rollout as _Rollout  # the generated module loads no 
 
 # Stream QoS (reliable, depth 1000: a burst of episode events is never overwritten before a
 # slow subscriber reads it) is ``nodes.qos.STREAM_QOS``: rclpy.qos loads rclpy's extension,
-# which a coordinator must not hold before it forks its nodes (nodes.children).
+# which a coordinator must not hold before it forks its nodes (graph.children).
 
 SCREENING = _Rollout.Request.SCREENING
 HELDOUT = _Rollout.Request.HELDOUT

@@ -1,6 +1,6 @@
 """Messages -> core types, by attribute access only: the same functions decode the live
 messages in the nodes and the messages a replay reads from a bag (mcap_ros2 objects), so
-this module needs no ROS build. ``nodes.convert`` holds the other direction."""
+this module needs no ROS build. ``recording.encode`` holds the other direction."""
 from __future__ import annotations
 
 import math

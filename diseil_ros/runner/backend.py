@@ -1,7 +1,7 @@
 """The backend interface Algorithm 1 runs over (``runner.loop``).
 
 Two backends implement it: ``runner.in_process.InProcess`` calls the library directly;
-``nodes.graph_backend.GraphBackend`` is a set of service proxies to the node graph and
+``graph.backend.GraphBackend`` is a set of service proxies to the node graph and
 records every round to its bag. Each also serves the round's ``Stages``
 (``acquisition.base``), so any registered method runs through either.
 """

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -12,7 +12,7 @@ from diseil_ros.acquisition.base import Acquisition, Stages, WatchResult
 from diseil_ros.acquisition.dataset import Dataset, fit_policy
 from diseil_ros.acquisition.perceive import (allocate_round, make_prescriber, make_verifier,
                                              perceive, prescription_request)
-from diseil_ros.acquisition.registry import make_watch
+from diseil_ros.acquisition.registry import effective_config, make_watch
 from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome, run_watched
 from diseil_ros.acquisition.watch import PolicySide
 from diseil_ros.config import RunConfig
@@ -22,7 +22,7 @@ from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import CallCost, Checkpoint, RoundRecord, RunStart
 from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.policies import make_task_policy
-from diseil_ros.runner.loop import needs_cameras
+from diseil_ros.runner.loop import needs_cameras, run_loop
 from diseil_ros.tasks import InvalidConfiguration, make_task
 from diseil_ros.tasks.base import ExpertTrajectory
 
@@ -140,3 +140,8 @@ class InProcess:
         if self.watch is None:
             raise ValueError(f"{self.cfg.method} reads no watch")
         return run_watched(self.task, self.policy, self.obs_kind, configs, self.watch)
+
+
+def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
+    """Algorithm 1 in this process (no ROS); the summary as JSON data."""
+    return run_loop(cfg, InProcess(effective_config(cfg)), progress=progress).model_dump(mode="json")

@@ -321,10 +321,3 @@ def evaluation_starts(task: Any, cfg: RunConfig) -> np.ndarray:
     starts = task.validation_configs() if cfg.evaluate_on == "validation" \
         else task.heldout_configs()
     return starts[:cfg.heldout_limit]
-
-
-def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
-    """Algorithm 1 in this process (no ROS); the summary as JSON data."""
-    from diseil_ros.runner.in_process import InProcess
-
-    return run_loop(cfg, InProcess(effective_config(cfg)), progress=progress).model_dump(mode="json")

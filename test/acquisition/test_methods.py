@@ -3,7 +3,7 @@ import pytest
 
 from diseil_ros.acquisition import methods_for, method_names
 from diseil_ros.config import load_config
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 TINY = {"budget": 2, "rollouts_per_round": 12, "d0_size": 10, "policy": {"train_steps": 40}}
 

@@ -3,7 +3,7 @@ import pytest
 
 from diseil_ros.acquisition.registry import effective_config, methods_for, needs_models
 from diseil_ros.config import load_config
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 EXPECTED = {
     "diseil-llm": {},

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from diseil_ros.config import load_config
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 TINY_LIFT = {"task": "lift", "budget": 1, "d0_size": 2, "rollouts_per_round": 2,
              "heldout_limit": 2, "diffusion": {"train_steps": 30, "hidden": 64}}

@@ -8,7 +8,7 @@ from diseil_ros.core.records import SUMMARY_SCHEMA, read_summary
 
 def test_a_run_writes_the_current_schema_version():
     from diseil_ros.config import load_config
-    from diseil_ros.runner.loop import run_in_process
+    from diseil_ros.runner.in_process import run_in_process
 
     summary = run_in_process(load_config(overrides={"budget": 1}), progress=False)
     assert summary["schema_version"] == SUMMARY_SCHEMA

@@ -12,7 +12,7 @@ from diseil_ros.config import load_config
 from diseil_ros.core.prioritize import MemoryEntry
 from diseil_ros.core.records import Checkpoint
 from diseil_ros.msg import Checkpoint as CheckpointMsg
-from diseil_ros.nodes.convert import checkpoint_msg, rng_state_msg
+from diseil_ros.recording.encode import checkpoint_msg, rng_state_msg
 from diseil_ros.recording import decode
 from diseil_ros.recording.bags import typestore
 from diseil_ros.recording.replay import NO_END_RECORD, run_end

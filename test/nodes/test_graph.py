@@ -12,7 +12,7 @@ from diseil_ros.config import load_config
 from diseil_ros.core.records import decisions
 from diseil_ros.nodes.workarounds.teardown import TEARDOWN_LIMIT_S
 from diseil_ros.recording.replay import read_bag, round_bags
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 from .conftest import (VENV_BIN, our_node_processes, our_shm_files, ros_env, run_cli,
                        sigint_default, wait_for)
@@ -171,7 +171,7 @@ def test_a_node_that_keeps_dying_stops_the_run_with_a_clear_message(tmp_path, do
     """A dead node is restarted (test_recovery); one killed a fourth time stops the run."""
     import os
 
-    from diseil_ros.nodes.restarts import MAX_RESTARTS
+    from diseil_ros.graph.restarts import MAX_RESTARTS
 
     out = tmp_path / "killed"
     proc = _start_long_run(out, domain)
@@ -247,7 +247,7 @@ def nodes_started_by_hand(tmp_path: Path, domain: int, names: list[str]):
 
 def test_attach_to_nodes_started_elsewhere(tmp_path, domain):
     """Nodes started by hand (another terminal, another host) and a coordinator that attaches."""
-    from diseil_ros.nodes.children import CHILDREN
+    from diseil_ros.graph.children import CHILDREN
 
     with nodes_started_by_hand(tmp_path, domain, CHILDREN) as nodes:
         out = tmp_path / "attached"
@@ -270,7 +270,7 @@ def test_round_zero_starts_before_every_node_is_up_and_a_missing_one_is_named(tm
     """D0 and the first fit need only sim_bridge, policy and expert_relay, so the run starts
     on those; a node that never comes up (here the clusterer) stops the run after round 0
     with its service named, within the start-up timeout."""
-    from diseil_ros.nodes.children import CHILDREN
+    from diseil_ros.graph.children import CHILDREN
 
     started = [name for name in CHILDREN if name != "clusterer"]
     with nodes_started_by_hand(tmp_path, domain, started):

@@ -10,7 +10,7 @@ from diseil_ros.acquisition import methods_for
 from diseil_ros.config import load_config
 from diseil_ros.core.records import decisions
 from diseil_ros.recording.replay import read_bag, round_bags
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 from .conftest import our_node_processes, run_cli
 

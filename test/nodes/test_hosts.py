@@ -13,7 +13,7 @@ import yaml
 
 from diseil_ros.config import load_config, to_ros_parameters
 from diseil_ros.core.records import decisions
-from diseil_ros.nodes.children import CHILDREN
+from diseil_ros.graph.children import CHILDREN
 
 from ..netns import TEST_SUBNET, NetworkNamespace, skip_unless_root_with_ip, veth_pair
 from .conftest import VENV_BIN, ros_env, sigint_default

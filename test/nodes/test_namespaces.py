@@ -8,7 +8,7 @@ import time
 from diseil_ros.config import load_config
 from diseil_ros.core.records import decisions
 from diseil_ros.nodes.lifecycle import spinning_node
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 from .conftest import GRAPH_RUN_BUDGET, VENV_BIN, our_node_processes, ros_env, wait_for
 

@@ -13,7 +13,7 @@ import pytest
 
 from diseil_ros.config import load_config
 from diseil_ros.core.records import decisions
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 from .conftest import GRAPH_RUN_BUDGET, our_node_processes, ros_env, run_cli, sigint_default
 

@@ -13,7 +13,7 @@ from PIL import Image
 from diseil_ros.analysis.render import T_STAR_RED
 from diseil_ros.analysis.run_report import SECTIONS
 from diseil_ros.config import load_config
-from diseil_ros.nodes.in_process_run import run_in_process_recorded
+from diseil_ros.run.in_process import run_in_process_recorded
 from diseil_ros.recording.decode import rows
 from diseil_ros.recording.replay import read_bag, round_bags
 

@@ -19,7 +19,7 @@ def graph(tmp_path_factory):
     """The six nodes as processes, and a client node in this process."""
     import yaml
 
-    from diseil_ros.nodes.children import Children
+    from diseil_ros.graph.children import Children
     from diseil_ros.nodes.lifecycle import spinning_node
 
     domain = next(_DOMAINS)

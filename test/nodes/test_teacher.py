@@ -8,7 +8,7 @@ import sys
 
 from diseil_ros.config import load_config
 from diseil_ros.core.records import decisions
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 from .conftest import our_node_processes, ros_env, run_cli
 

@@ -14,7 +14,7 @@ from diseil_ros.core.allocate import allocate
 from diseil_ros.core.prescribe import Kind, PrescriptionRequest, Rejected, prescribe
 from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.types import Failure
-from diseil_ros.nodes.convert import prescription_msg
+from diseil_ros.recording.encode import prescription_msg
 from diseil_ros.reasoning.client import ModelClient
 from diseil_ros.reasoning.stack import make_reasoning_prescriber, mode_name
 from diseil_ros.tasks import make_task

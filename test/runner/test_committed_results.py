@@ -5,7 +5,7 @@ must say so. Last moved by issue 21: |D0| = 3, the symmetric copies and the step
 import pytest
 
 from diseil_ros.config import load_config
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 
 COMMITTED = {  # success curve, expert steps, cited episode per round
     "state": ([0.645, 0.735, 0.705, 0.79], [2, 4, 6], [[9], [55, 2], [52, 18]]),

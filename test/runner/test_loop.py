@@ -5,7 +5,7 @@ import pytest
 
 from diseil_ros.config import load_config
 from diseil_ros.core.records import decisions
-from diseil_ros.runner.loop import run_in_process
+from diseil_ros.runner.in_process import run_in_process
 from diseil_ros.runner.summary import write_summary
 from diseil_ros.runner.sweep import sweep_d0
 

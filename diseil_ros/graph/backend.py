@@ -27,12 +27,14 @@ from diseil_ros.core.records import CallCost, Checkpoint, RoundRecord, RunStart
 from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.msg import Demonstration, RunInfo
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.children import Children
-from diseil_ros.nodes.convert import f32_field, memory_msgs, start_msg, without_trajectory
-from diseil_ros.nodes.restarts import Restarts
+from diseil_ros.graph.children import Children
+from diseil_ros.graph.live_topics import live_publishers
+from diseil_ros.recording.encode import f32_field, memory_msgs, start_msg, without_trajectory
+from diseil_ros.graph.restarts import Restarts
 from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S
-from diseil_ros.nodes.services import PeerDied, RunFailed, call, rollout_wait_s
-from diseil_ros.nodes.round_recorder import RoundRecorder, evaluation_msg
+from diseil_ros.nodes.services import PeerDied, call, rollout_wait_s
+from diseil_ros.run.folder import RunFailed
+from diseil_ros.recording.round_recorder import RoundRecorder, evaluation_msg
 from diseil_ros.recording.bags import prepare_recording
 from diseil_ros.recording.decode import allocation, failure, memory_entries, prescription, rows
 from diseil_ros.recording.replay import ReadAhead
@@ -62,28 +64,6 @@ SECONDS_PER_TRAIN_STEP = 0.5
 LEARNERS_PER_FIT = 3  # the policy and SafeDAgger's two cross-fitted safety learners
 
 
-def live_publishers(node: Any) -> dict[str, Any]:
-    """A publisher per recorded topic, on the coordinator: a person can watch a round as it
-    happens in any ROS tool. RunInfo and the round report are latched (a late viewer sees
-    which run this is and where it stands); failures are the failure monitor's own."""
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-    from diseil_ros import msg as msgs
-    from diseil_ros.recording.bags import TOPICS
-
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    stream = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-    out = {}
-    for topic, type_name in TOPICS.items():
-        if topic == "/diseil/failures":
-            continue
-        qos = latched if topic in ("/diseil/run_info", "/diseil/round_report") else stream
-        # published relative to the coordinator's namespace, recorded under the bag's name
-        out[topic] = node.create_publisher(getattr(msgs, type_name), topic.lstrip("/"), qos)
-    return out
-
-
 class GraphBackend:
     """Backend and Stages over service proxies, driven from a coordinator node."""
 
@@ -108,7 +88,7 @@ class GraphBackend:
             "watch_result": (WatchResult, topics.WATCH_RESULT)}.items()}
         self.startup_timeout = startup_timeout
         self.startup_deadline = time.monotonic() + startup_timeout
-        self.read_ahead = ReadAhead()
+        self.read_bag = ReadAhead()  # the summary decodes the bags prefetched during fits
         self.ready: set[str] = set()
         self.info: RunInfo | None = None
         self.last_bag: Path | None = None
@@ -132,6 +112,10 @@ class GraphBackend:
         self.info = self.recorder.info
         self.round_in_progress = self.recorder.round_in_progress
         return [deserialize_message(d, Demonstration) for d in run.demos]
+
+    def end_rounds(self) -> None:
+        if self.children is not None:
+            self.children.interrupt()  # they stop while the summary is read back
 
     # plumbing ---------------------------------------------------------------------------
     def alive(self) -> str | None:
@@ -198,7 +182,7 @@ class GraphBackend:
                          lambda: f"{topic} has {counter(topic)} {side}, expected {count}")
 
     def _recover(self, err: PeerDied) -> NoReturn:
-        """A node died: once the rounds run, restart it (``nodes.restarts``), wait for the
+        """A node died: once the rounds run, restart it (``graph.restarts``), wait for the
         graph to be whole again and lose the round (``RoundLost``: the loop runs it again);
         before, or past the restart limit, the run stops (resumable from its bags)."""
         if self.children is None or not self.rounds_started or self.children.interrupted:
@@ -279,7 +263,7 @@ class GraphBackend:
         # the previous round's bag is decoded for the summary while the policy refits
         fit = self.call("fit", Fit.Request(seed=seed, reset_dataset=new_dataset,
                                            demonstrations=demos),
-                        meanwhile=(lambda: self.read_ahead.prefetch(last)) if last else None)
+                        meanwhile=(lambda: self.read_bag.prefetch(last)) if last else None)
         if new_dataset and self.info is not None and not self.rounds_started:  # resumed
             self.need("d0", D0_NEEDS)
             self.need("rounds", ROUND_NEEDS)
@@ -356,8 +340,7 @@ class GraphBackend:
         rollout_id = self.rollout_id(topics.watched_rollout_id(round_index, pool))
         rolled = self.rollout(rollout_id, topics.WATCHED_PURPOSE, configs)
         res = self.call("watch_result", WatchResult.Request(
-            rollout_id=rollout_id,
-                                                            successes=list(rolled.successes)))
+            rollout_id=rollout_id, successes=list(rolled.successes)))
         return Found(res.found, res.episode, res.step, res.signal, res.candidates, res.n_failed,
                      rows(res.states, res.state_length), res.episode_failed)
 

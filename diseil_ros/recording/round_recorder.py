@@ -1,5 +1,5 @@
 """Each round's bag, from the messages of the round: the graph's as its nodes sent them,
-an in-process run's converted from its core types (``nodes.convert``), so both backends
+an in-process run's converted from its core types (``recording.encode``), so both backends
 write the same bags and ``diseil replay`` and ``diseil run --resume`` read either.
 
 Every message carries the time it happened in ``header.stamp`` (set when it arrived or,
@@ -19,7 +19,7 @@ from diseil_ros.acquisition.base import Acquisition
 from diseil_ros.config import RunConfig, to_ros_parameters
 from diseil_ros.core.records import Checkpoint, RoundRecord, RunStart
 from diseil_ros.msg import Evaluation, RoundReport, RunInfo
-from diseil_ros.nodes.convert import checkpoint_msg, prescription_msg, query_msg
+from diseil_ros.recording.encode import checkpoint_msg, prescription_msg, query_msg
 from diseil_ros.recording.bags import RoundBag
 from diseil_ros.recording.resume import RecordedRun
 

@@ -10,16 +10,27 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from diseil_ros.config import RunConfig
-from diseil_ros.nodes.services import RunFailed
-from diseil_ros.nodes.termination import signal_name
+from diseil_ros.run.termination import signal_name
 
 if TYPE_CHECKING:
-    from diseil_ros.nodes.children import Children
     from diseil_ros.recording.resume import RecordedRun
     from diseil_ros.runner.backend import Resume
+
+
+class RunFailed(RuntimeError):
+    """The run cannot start or go on: its folder cannot take it, a node refused a request,
+    or a node did not come up in time."""
+
+
+class NodeProcesses(Protocol):
+    """What the manifest records of the node processes a run started (``graph.children``)."""
+
+    forked: bool
+
+    def pids(self) -> dict[str, int]: ...
 
 
 class Manifest:
@@ -48,7 +59,7 @@ class Manifest:
                                          "earlier_end": earlier.get("ended"),
                                          "command": sys.argv})
 
-    def write(self, children: Children | None = None,
+    def write(self, children: NodeProcesses | None = None,
               restarts: Sequence[dict[str, Any]] = ()) -> None:
         if children is not None:
             self.data["nodes"] = children.pids()

@@ -5,7 +5,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from diseil_ros.config import load_config
-from diseil_ros.nodes.graph_backend import LEARNERS_PER_FIT, SECONDS_PER_TRAIN_STEP, GraphBackend
+from diseil_ros.graph.backend import LEARNERS_PER_FIT, SECONDS_PER_TRAIN_STEP, GraphBackend
 from diseil_ros.nodes.services import SECONDS_PER_EPISODE_STEP
 from diseil_ros.srv import Demonstrate, Rollout
 from diseil_ros.tasks import make_task

@@ -4,6 +4,8 @@ and ``diseil run --resume`` read it like any other run. rclpy is imported for it
 types and serializer only; no context is initialised."""
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, cast
 
@@ -13,11 +15,13 @@ from diseil_ros.acquisition.base import Acquisition
 from diseil_ros.config import RunConfig
 from diseil_ros.core.records import Checkpoint, RoundRecord, RunStart
 from diseil_ros.core.types import Start
-from diseil_ros.nodes.convert import (demonstration_msg, f32_field, failure_msg, mode_set_msg,
+from diseil_ros.recording.encode import (demonstration_msg, f32_field, failure_msg, mode_set_msg,
                                       reasoning_call_msg)
-from diseil_ros.nodes.round_recorder import RoundRecorder, evaluation_msg
-from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, open_run_folder,
-                                         resumption, write_partial_summary)
+from diseil_ros.recording.round_recorder import RoundRecorder, evaluation_msg
+from diseil_ros.recording.replay import read_bag
+from diseil_ros.recording.resume import RecordedRun
+from diseil_ros.run.drive import drive_run
+from diseil_ros.run.folder import Manifest
 from diseil_ros.reasoning.client import CallRecord
 from diseil_ros.recording.decode import trajectory
 from diseil_ros.runner.in_process import InProcess
@@ -26,13 +30,21 @@ from diseil_ros.tasks.base import ExpertTrajectory
 
 class RecordedInProcess:
     """``runner.in_process.InProcess``, with each round written to its bag as the graph's
-    coordinator writes it (``nodes.round_recorder``)."""
+    coordinator writes it (``recording.round_recorder``)."""
 
     def __init__(self, cfg: RunConfig, out: Path) -> None:
         self.inner = InProcess(cfg)
         self.task, self.stages = self.inner.task, self.inner.stages
         self.recorder = RoundRecorder(cfg, out)
         self.demo_msgs: dict[int, Any] = {}  # id(trajectory) -> its Demonstration, until recorded
+        self.read_bag = read_bag
+
+    def resume(self, run: RecordedRun) -> list[ExpertTrajectory]:
+        self.recorder.resume(run)
+        return [trajectory(d) for d in run.decoded_demos]
+
+    def end_rounds(self) -> None:
+        pass  # nothing runs beside this process
 
     @property
     def round_in_progress(self) -> int:
@@ -93,22 +105,9 @@ def run_in_process_recorded(cfg: RunConfig, out: Path, *, resume: bool = False,
                             progress: bool = True) -> dict[str, Any]:
     """Run (or, with ``resume``, continue) Algorithm 1 in this process into ``out``; the
     summary, read back from the bags."""
-    from diseil_ros.runner.loop import run_loop
+    @contextmanager
+    def open_backend(cfg: RunConfig, manifest: Manifest) -> Iterator[RecordedInProcess]:
+        yield RecordedInProcess(cfg, Path(out))
 
-    out = Path(out)
-    cfg, run_id, recorded = open_run_folder(out, cfg, None, resume)
-    manifest = Manifest(out, cfg, run_id, "in-process", len(recorded.rounds) if recorded else None)
-    if recorded is not None and recorded.finished:
-        return finish(out, manifest)
-    backend = RecordedInProcess(cfg, out)
-    again = None
-    if recorded is not None:
-        backend.recorder.resume(recorded)
-        again = resumption(recorded, [trajectory(d) for d in recorded.decoded_demos])
-    manifest.write()
-    try:
-        with ending_recorded(manifest, lambda: backend.round_in_progress):
-            run_loop(cfg, backend, run_id, progress=progress, resume=again)
-    finally:
-        write_partial_summary(out, manifest)
-    return finish(out, manifest)
+    return drive_run(cfg, out, open_backend, started_by="in-process", resume=resume,
+                     progress=progress)

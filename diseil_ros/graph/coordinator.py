@@ -12,27 +12,32 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from diseil_ros.config import RunConfig, to_ros_parameters
 from diseil_ros.nodes import domains
-from diseil_ros.nodes.children import Children
+from diseil_ros.graph.children import Children
 from diseil_ros.nodes.workarounds.fork import can_fork, read_in_child
-from diseil_ros.nodes.services import PeerDied, RunFailed, ServiceTimeout
+from diseil_ros.nodes.services import PeerDied, ServiceTimeout
 from diseil_ros.nodes.params import (COORDINATOR_PARAMETERS, declare_node_parameters,
                                      declare_run_config)
-from diseil_ros.nodes.run_folder import (Manifest, ending_recorded, finish, open_run_folder,
-                                         resumption, write_partial_summary)
+from diseil_ros.run.drive import drive_run
+from diseil_ros.run.folder import Manifest, RunFailed
 from diseil_ros.nodes.workarounds.discovery import ros_environment
 from diseil_ros.nodes.lifecycle import spinning_node
 from diseil_ros.nodes.workarounds.shm import clean_orphaned_segments
 from diseil_ros.nodes.own_log import stderr_copied_to
-from diseil_ros.nodes.termination import exit_status, interrupt_on_sigterm, signal_name
+from diseil_ros.run.termination import exit_status, interrupt_on_sigterm, signal_name
 from diseil_ros.paths import default_run_dir
 from diseil_ros.runner.summary import outcome_lines
+
+if TYPE_CHECKING:
+    from diseil_ros.graph.backend import GraphBackend
 
 # The nodes only the rounds need start once D0 is collected: by then sim_bridge and
 # expert_relay are idle and the policy is still loading torch, so they load on the core the
@@ -66,57 +71,49 @@ def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | 
     (the coordinator's command line) already name it when they are given. ``progress``:
     the run's progress bar on stderr (``runner.progress``)."""
     out = Path(out)
-    cfg, run_id, recorded = open_run_folder(out, cfg, run_id, resume)
     ros_environment()
     pick_domain_id()
-    manifest = Manifest(out, cfg, run_id, "attach" if attach else "exec",
-                        len(recorded.rounds) if recorded else None)
-    manifest.data["namespace"] = namespace
     remap = [] if namespace == "/" else ["-r", f"__ns:={namespace}"]
     if args is None and remap:
         args = ["coordinator", "--ros-args", *remap]
-    if recorded is not None and recorded.finished:
-        return finish(out, manifest)
-    params = out / "params.yaml"
-    params.write_text(yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False))
-    children = None if attach else Children(params, out / "logs", later=LATER_NODES,
-                                                 ros_args=remap)
-    backend = None
 
-    def nodes_started() -> None:
-        manifest.write(children, backend.restarts.log if backend else ())
+    @contextmanager
+    def open_backend(cfg: RunConfig, manifest: Manifest) -> Iterator[GraphBackend]:
+        params = out / "params.yaml"
+        params.write_text(yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False))
+        children = None if attach else Children(params, out / "logs", later=LATER_NODES,
+                                                     ros_args=remap)
+        backend: GraphBackend | None = None
 
-    try:
-        # the round loop, the bags and the replay load after the nodes are forked
-        from diseil_ros.nodes.graph_backend import GraphBackend
-        from diseil_ros.runner.loop import run_loop
+        def nodes_started() -> None:
+            manifest.write(children, backend.restarts.log if backend else ())
 
-        with stderr_copied_to(out / "logs" / "coordinator.log"), \
-                spinning_node("coordinator", args) as node:
-            # what the run runs, shown read-only (ros2 param get/describe /coordinator ...)
-            declare_run_config(node, given=cfg)
-            declare_node_parameters(node, COORDINATOR_PARAMETERS, {
-                "out": str(out), "attach": attach, "run_id": run_id, "resume": resume,
-                "service_timeout_s": float(timeout), "startup_timeout_s": float(startup_timeout)})
-            manifest.write(children)
-            backend = GraphBackend(node, cfg, out, children, timeout, startup_timeout,
-                                   nodes_started)
-            again = None
-            if recorded is not None:
-                again = resumption(recorded, backend.resume(recorded))
-            try:
-                with ending_recorded(manifest, lambda: backend.round_in_progress):
-                    run_loop(cfg, backend, run_id, progress=progress, resume=again)
-            finally:
+        try:
+            # the graph backend loads the bags and the replay: only after the nodes are forked
+            from diseil_ros.graph.backend import GraphBackend
+
+            with stderr_copied_to(out / "logs" / "coordinator.log"), \
+                    spinning_node("coordinator", args) as node:
+                # what the run runs, shown read-only (ros2 param get/describe /coordinator ...)
+                declare_run_config(node, given=cfg)
+                declare_node_parameters(node, COORDINATOR_PARAMETERS, {
+                    "out": str(out), "attach": attach, "run_id": manifest.data["run_id"],
+                    "resume": resume, "service_timeout_s": float(timeout),
+                    "startup_timeout_s": float(startup_timeout)})
+                manifest.write(children)
+                backend = GraphBackend(node, cfg, out, children, timeout, startup_timeout,
+                                       nodes_started)
+                yield backend
+        finally:
+            if backend is not None:
                 manifest.write(children, backend.restarts.log)
             if children is not None:
-                children.interrupt()  # they stop while the summary is read back
-            return finish(out, manifest, backend.read_ahead)
-    finally:
-        if children is not None:
-            children.stop()
-        clean_orphaned_segments(after_own_shutdown=True)
-        write_partial_summary(out, manifest)
+                children.stop()
+            clean_orphaned_segments(after_own_shutdown=True)
+
+    return drive_run(cfg, out, open_backend, started_by="attach" if attach else "exec",
+                     run_id=run_id, resume=resume, progress=progress,
+                     manifest_fields={"namespace": namespace})
 
 
 class CoordinatorNode:

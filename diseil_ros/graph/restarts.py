@@ -12,8 +12,8 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from diseil_ros.nodes.children import Children
-from diseil_ros.nodes.services import RunFailed
+from diseil_ros.graph.children import Children
+from diseil_ros.run.folder import RunFailed
 from diseil_ros.nodes.workarounds.probe import forget_answered
 
 MAX_RESTARTS = 3
