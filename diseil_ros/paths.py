@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Protocol
 
 
 def config_dir() -> Path:
@@ -29,7 +30,20 @@ def interface_dir() -> Path:
     return Path(get_package_share_directory("diseil_ros")) / "msg"
 
 
-def default_run_dir(cfg) -> Path:
+class NamedRun(Protocol):
+    """What names a run's folder (a ``config.RunConfig``)."""
+
+    @property
+    def task(self) -> str: ...
+    @property
+    def obs(self) -> str: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+
+
+def default_run_dir(cfg: NamedRun) -> Path:
     """bags/<task>-<obs>-<method>-s<seed>-<time>: where a run goes when no --out is given."""
     import time
 

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import io
+from typing import Any
 
 import numpy as np
 
@@ -22,14 +23,14 @@ def encode_png(rgb: np.ndarray) -> bytes:
     return buffer.getvalue()
 
 
-def key_states(task: Task, failure: Failure) -> list[np.ndarray]:
+def key_states(task: Task[Any], failure: Failure) -> list[np.ndarray]:
     """Privileged states at the start, at t* and at the end of a failed episode."""
     start = task.anchor(task.reset(np.asarray(failure.start_config, float)[None, :]))[0]
     end = failure.final_state if failure.final_state is not None else failure.anchor_state
     return [start, np.asarray(failure.anchor_state, float), np.asarray(end, float)]
 
 
-def failure_frames(task: Task, failure: Failure) -> tuple[list[str], list[bytes]]:
+def failure_frames(task: Task[Any], failure: Failure) -> tuple[list[str], list[bytes]]:
     """(frame names as recorded, PNG bytes) for the perception call."""
     pictures = task.render_frames(np.stack(key_states(task, failure)))
     names = [f"ep{failure.episode_id}:{name}" for name in FRAME_NAMES]

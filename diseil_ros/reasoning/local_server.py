@@ -51,7 +51,8 @@ os.execv(sys.executable, [sys.executable, *sys.argv[2:]])
 def free_port() -> int:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
+        port: int = sock.getsockname()[1]
+        return port
 
 
 class LocalModelServer:
@@ -69,7 +70,7 @@ class LocalModelServer:
         self.alias = alias or (model.stem if model else MODEL_ALIAS)
         self.startup_timeout = startup_timeout
         self.log = log
-        self.process: subprocess.Popen | None = None
+        self.process: subprocess.Popen[bytes] | None = None
 
     @property
     def base_url(self) -> str:
@@ -108,7 +109,7 @@ class LocalModelServer:
     def __enter__(self) -> str:
         return self.start()
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.stop()
 
     def settings(self) -> list[str]:

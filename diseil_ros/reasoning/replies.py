@@ -83,8 +83,8 @@ def label_model(root_causes: list[str], phases: list[str]) -> type[FailureLabel]
     """The labelling reply's model, its two fields closed to the store's vocabularies."""
     return create_model(
         "FailureLabel", __base__=FailureLabel,
-        root_cause=(Literal[tuple(root_causes)], ...),  # type: ignore[valid-type,arg-type]
-        phase=(Literal[tuple(phases)], ...),  # type: ignore[valid-type,arg-type]
+        root_cause=(Literal[tuple(root_causes)], ...),  # type: ignore[arg-type]
+        phase=(Literal[tuple(phases)], ...),  # type: ignore[arg-type]
     )
 
 

@@ -11,6 +11,7 @@ attempt is rejected with the reason, and after J_max rejections the core falls b
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 from diseil_ros.config import PrescribeConfig, ReasoningConfig
 from diseil_ros.constraints.render import render_store
@@ -29,7 +30,7 @@ from diseil_ros.tasks.base import Task
 class ReasoningStack:
     """The VLM and PM calls of a round; ``transcript`` holds every call since ``begin_round``."""
 
-    def __init__(self, task: Task, cfg: ReasoningConfig, client: ModelClient | None = None) -> None:
+    def __init__(self, task: Task[Any], cfg: ReasoningConfig, client: ModelClient | None = None) -> None:
         self.task, self.cfg = task, cfg
         self.client = client or ModelClient(cfg)
         md = task.store.metadata
@@ -180,7 +181,7 @@ class LabellingRepresentativePrescriber(RepresentativePrescriber):
         return super().propose(request, feedback)
 
 
-def make_reasoning_prescriber(task: Task, prescribe_cfg: PrescribeConfig,
+def make_reasoning_prescriber(task: Task[Any], prescribe_cfg: PrescribeConfig,
                               reasoning_cfg: ReasoningConfig,
                               client: ModelClient | None = None) -> tuple[Prescriber, ReasoningStack]:
     stack = ReasoningStack(task, reasoning_cfg, client)

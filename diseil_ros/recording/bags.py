@@ -39,7 +39,7 @@ def msgtype(name: str) -> str:
 
 
 @lru_cache(maxsize=1)
-def typestore():
+def typestore() -> Any:
     store = get_typestore(Stores.ROS2_JAZZY)
     types = {}
     for path in sorted(interface_dir().glob("*.msg")):
@@ -109,7 +109,7 @@ class RoundBag:
     def __enter__(self) -> RoundBag:
         return self
 
-    def __exit__(self, exc_type, *exc) -> None:
+    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
         if exc_type is None:
             self.close()
         else:

@@ -25,17 +25,17 @@ from diseil_ros.tasks.base import ExpertTrajectory
 from sensor_msgs.msg import Image
 
 
-def f64_field(values: Any) -> array:
+def f64_field(values: Any) -> array[Any]:
     """A float64[] field value without a Python-level loop (rosidl takes array('d') as is)."""
     return _packed(values, "d", np.float64)
 
 
-def f32_field(values: Any) -> array:
+def f32_field(values: Any) -> array[Any]:
     return _packed(values, "f", np.float32)
 
 
-def _packed(values: Any, typecode: str, dtype: Any) -> array:
-    out = array(typecode)
+def _packed(values: Any, typecode: str, dtype: Any) -> array[Any]:
+    out: array[Any] = array(typecode)
     out.frombytes(np.ascontiguousarray(values, dtype=dtype).tobytes())
     return out
 
@@ -49,7 +49,7 @@ def image_msg(chw: np.ndarray) -> Image:
     return msg
 
 
-def pack_observations(obs: np.ndarray, target) -> None:
+def pack_observations(obs: np.ndarray, target: Any) -> None:
     """Fill the state/images fields of an ObservationBatch or Demonstration."""
     if obs.ndim == 2:
         target.state_dim = obs.shape[1]
@@ -59,7 +59,7 @@ def pack_observations(obs: np.ndarray, target) -> None:
 
 
 # actions ---------------------------------------------------------------------------------
-def pack_actions(actions: np.ndarray) -> tuple[int, array]:
+def pack_actions(actions: np.ndarray) -> tuple[int, array[Any]]:
     """(action_dim, row-major float64 field): discrete (B,) actions have action_dim 1."""
     acts = np.asarray(actions, float)
     return (1 if acts.ndim == 1 else acts.shape[1]), f64_field(acts.ravel())

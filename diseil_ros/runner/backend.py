@@ -8,7 +8,7 @@ records every round to its bag. Each also serves the round's ``Stages``
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Generic, Protocol, TypeVar
+from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
@@ -32,7 +32,7 @@ DemoT = TypeVar("DemoT", bound=Demo)
 
 
 class Backend(Protocol[DemoT]):
-    task: Task  # samples configurations and names the held-out set; never steps here
+    task: Task[Any]  # samples configurations and names the held-out set; never steps here
     stages: Stages
 
     def demonstrate(self, round_index: int, start: Start, max_steps: int | None = None) -> DemoT:

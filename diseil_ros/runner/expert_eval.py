@@ -24,7 +24,7 @@ class ExpertEvaluation:
         return self.successes / max(1, self.episodes)
 
 
-def perturbed_anchors(task: Task, configs: np.ndarray, rng: np.random.Generator,
+def perturbed_anchors(task: Task[Any], configs: np.ndarray, rng: np.random.Generator,
                       steps: tuple[int, int] | None = None, expert_share: float = 0.5) -> np.ndarray:
     """Anchors reached by a weak controller: at each step the expert's action with
     probability ``expert_share``, else a uniform random action, for a number of steps drawn
@@ -52,7 +52,7 @@ def perturbed_anchors(task: Task, configs: np.ndarray, rng: np.random.Generator,
     return np.stack([a for a in anchors if a is not None])
 
 
-def evaluate_expert(task: Task, episodes: int, takeover: bool = False,
+def evaluate_expert(task: Task[Any], episodes: int, takeover: bool = False,
                     seed: int = 0, progress: bool = False) -> ExpertEvaluation:
     """The expert from the first ``episodes`` held-out starts, or (``takeover``) from
     anchored states reached from them by the weak controller of ``perturbed_anchors``
@@ -77,7 +77,8 @@ def evaluate_expert(task: Task, episodes: int, takeover: bool = False,
     def expert(s: Any, live: np.ndarray) -> np.ndarray:
         bar.update(1)
         bar.set_postfix_str(f"{len(live)} of {s.batch} episodes going", refresh=False)
-        return np.asarray(task.expert_actions(s))[live]
+        chosen: np.ndarray = np.asarray(task.expert_actions(s))[live]
+        return chosen
 
     # a takeover gets a full horizon from its anchor, as a SELECT demonstration does
     try:

@@ -320,4 +320,5 @@ def evaluation_starts(task: Any, cfg: RunConfig) -> np.ndarray:
     """The starts success is measured on (``evaluate_on``), the first ``heldout_limit``."""
     starts = task.validation_configs() if cfg.evaluate_on == "validation" \
         else task.heldout_configs()
-    return starts[:cfg.heldout_limit]
+    chosen: np.ndarray = starts[:cfg.heldout_limit]
+    return chosen

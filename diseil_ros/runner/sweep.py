@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -89,7 +89,10 @@ def sweep_d0(cfg: RunConfig, sizes: tuple[int, ...] = DEFAULT_SIZES, seeds: int 
     per_seed = [row.validation_success for row in rows]
     means = np.mean(per_seed, axis=0)
     chosen = sizes[int(np.argmin(np.abs(means - target)))]
-    mean_of = lambda name: [float(m) for m in np.mean([getattr(r, name) for r in rows], axis=0)]  # noqa: E731
+
+    def mean_of(name: str) -> list[float]:
+        return [float(m) for m in np.mean([getattr(r, name) for r in rows], axis=0)]
+
     return SweepResult(list(sizes), [float(m) for m in means], per_seed, chosen, target,
                        mean_of("training_error"), mean_of("training_success"))
 
@@ -130,13 +133,13 @@ def sweep_row(cfg: RunConfig, sizes: tuple[int, ...], offset: int,
     return row
 
 
-def d0_pool(task: Task, seed: int, size: int) -> np.ndarray:
+def d0_pool(task: Task[Any], seed: int, size: int) -> np.ndarray:
     """The first ``size`` collection starts of run seed ``seed``'s D0 stream (never a
     held-out or validation start): the pool the sweep's prefixes come from."""
     return task.sample_configs(SeedStreams(seed).d0, size, exclude=task.reserved_layouts())
 
 
-def training_fit(task: Task, policy: Policy, obs_kind: str, data: Dataset,
+def training_fit(task: Task[Any], policy: Policy, obs_kind: str, data: Dataset,
                  starts: np.ndarray) -> tuple[float, float]:
     """(``action_error`` on the training states, success from training starts)."""
     obs, actions = data.arrays()
@@ -144,7 +147,7 @@ def training_fit(task: Task, policy: Policy, obs_kind: str, data: Dataset,
     return error, success_rate(task, policy, obs_kind, starts)
 
 
-def action_error(task: Task, obs_kind: str, observations: np.ndarray, predicted: np.ndarray,
+def action_error(task: Task[Any], obs_kind: str, observations: np.ndarray, predicted: np.ndarray,
                  actions: np.ndarray) -> float:
     """The share of states whose predicted action is not the expert's (discrete), or points
     more than 45 degrees away from it (continuous: directions from the task's action origin,
