@@ -10,7 +10,7 @@ import threading
 from rclpy.node import Node
 
 import diseil_ros.core.allocate  # noqa: F401  scikit-learn loads at start-up, not in round 1
-from diseil_ros.acquisition.perceive import allocate_round, new_memory
+from diseil_ros.acquisition.wiring import allocate_round, new_memory
 from diseil_ros.nodes import topics, validate
 from diseil_ros.recording.encode import memory_msgs, mode_set_msg
 from diseil_ros.nodes.params import declare_run_config

@@ -73,7 +73,7 @@ class FailureMonitor(Node):
         self.traces.pop(rollout_id, None)
 
     def _on_obs(self, msg: ObservationBatch) -> None:
-        if msg.purpose != topics.WATCHED or msg.controller != topics.POLICY:
+        if msg.purpose != topics.MONITORED_PURPOSE or msg.controller != topics.POLICY:
             with self.lock:
                 self._ignore(msg.rollout_id)
             return
@@ -103,7 +103,7 @@ class FailureMonitor(Node):
 
     def _on_events(self, msg: EpisodeEvents) -> None:
         with self.lock:
-            if msg.purpose != topics.WATCHED:
+            if msg.purpose != topics.MONITORED_PURPOSE:
                 self._ignore(msg.rollout_id)
                 return
             self.ignored.discard(msg.rollout_id)

@@ -95,7 +95,7 @@ class PolicyNode(Node):
                                             action_dim=self.action_width,
                                             actions=f64_field(actions)))
         if first_loss:
-            if msg.purpose == topics.WATCHED and not wait_for_subscribers(
+            if msg.purpose == topics.MONITORED_PURPOSE and not wait_for_subscribers(
                     self.loss_pub, 1, LOSS_READER_TIMEOUT_S, self.context):
                 self.get_logger().error(f"no failure monitor matched to {self.loss_pub.topic_name}; "
                                         f"the losses of rollout {msg.rollout_id} are lost")

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from diseil_ros.acquisition.perceive import make_prescriber, make_verifier, prescription_request
+from diseil_ros.acquisition.wiring import make_prescriber, make_verifier, prescription_request
 from diseil_ros.acquisition.teacher import (ACCEPT, DECLINE, EDIT, Consult, TeacherAnswer,
                                             verify_with_teacher)
 from diseil_ros.core.prescribe import (Candidate, Prescription, PrescriptionRequest, Rejected,

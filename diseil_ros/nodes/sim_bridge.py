@@ -97,7 +97,7 @@ class SimBridge(Node):
         (read by the policy and the failure monitor), or the policy's outcome-only one."""
         if controller in (topics.EXPERT, topics.TEACHER):
             return "expert"
-        return "screening" if purpose == topics.WATCHED else "policy"
+        return "screening" if purpose == topics.MONITORED_PURPOSE else "policy"
 
     def _wait_for_listeners(self, controller: str, purpose: str) -> None:
         """Hold the rollout until its readers are matched with this node's publishers.

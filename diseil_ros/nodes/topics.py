@@ -38,7 +38,7 @@ STEP_LOSS = "diseil/step_loss"
 EPISODE_EVENTS = "diseil/episode_events"
 
 # The rollout purpose whose streams the failure monitor reads (a round's screening pools).
-WATCHED = SCREENING
+MONITORED_PURPOSE = SCREENING
 
 ROLLOUT = "diseil/rollout"
 RESET_TO_CONFIG = "diseil/reset_to_config"

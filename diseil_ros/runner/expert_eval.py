@@ -32,14 +32,18 @@ def perturbed_anchors(task: Task[Any], configs: np.ndarray, rng: np.random.Gener
     along the task (a grasp half made, a door half open) and off it; episodes that finished
     before their stop are dropped."""
     low, high = steps or (5, task.horizon // 2)
-    state = task.reset(configs)
     stop = rng.integers(low, high + 1, len(configs))
     anchors: list[np.ndarray | None] = [None] * len(configs)
-    for step in range(int(stop.max()) + 1):
-        for i in np.flatnonzero((stop == step) & ~state.done):
+    taken = 0  # steps so far
+
+    def keep_anchors(state: Any) -> None:
+        for i in np.flatnonzero((stop == taken) & ~state.done):
             anchors[i] = task.anchor(state)[i]
-        if step == stop.max():
-            break
+
+    def weak(state: Any, live: np.ndarray) -> np.ndarray:
+        nonlocal taken
+        keep_anchors(state)
+        taken += 1
         noise: np.ndarray
         if task.action_kind == "discrete":
             noise = rng.integers(0, task.n_actions, len(configs))
@@ -48,7 +52,10 @@ def perturbed_anchors(task: Task[Any], configs: np.ndarray, rng: np.random.Gener
         use_expert = rng.random(len(configs)) < expert_share
         actions = np.where(use_expert.reshape(-1, *[1] * (noise.ndim - 1)),
                            task.expert_actions(state), noise)
-        state = task.step(state, actions)
+        chosen: np.ndarray = actions[live]
+        return chosen
+
+    keep_anchors(drive(task, task.reset(configs), weak, max_steps=int(stop.max())))
     return np.stack([a for a in anchors if a is not None])
 
 

@@ -10,8 +10,9 @@ import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition, Stages, WatchResult
 from diseil_ros.acquisition.dataset import Dataset, fit_policy
-from diseil_ros.acquisition.perceive import (allocate_round, make_prescriber, make_verifier,
-                                             perceive, prescription_request)
+from diseil_ros.acquisition.perceive import perceive
+from diseil_ros.acquisition.wiring import (allocate_round, make_prescriber, make_verifier,
+                                           prescription_request)
 from diseil_ros.acquisition.registry import effective_config, make_watch
 from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome, run_watched
 from diseil_ros.acquisition.watch import PolicySide

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition, AcquisitionMethod, RoundContext
-from diseil_ros.acquisition.perceive import new_memory, policy_class_name
+from diseil_ros.acquisition.wiring import new_memory, policy_class_name
 from diseil_ros.acquisition.registry import effective_config, make_method
 from diseil_ros.config import RunConfig
 from diseil_ros.core.budget import Budget

@@ -309,7 +309,7 @@ def test_a_screening_rollout_waits_until_the_failure_monitor_is_matched(tmp_path
                     Fit.Request(seed=1, reset_dataset=True, demonstrations=[demo.demonstration]),
                     60).ok
         rollout = _client(probe, Rollout, topics.ROLLOUT).call_async(
-            Rollout.Request(rollout_id=7, purpose=topics.WATCHED, controller="policy",
+            Rollout.Request(rollout_id=7, purpose=topics.MONITORED_PURPOSE, controller="policy",
                             config_length=len(GOOD), configs=[float(v) for v in GOOD] * 3))
         time.sleep(3)
         assert not rollout.done(), "the screening rollout ran with nobody watching it"

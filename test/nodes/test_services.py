@@ -142,7 +142,7 @@ def test_failure_monitor_drops_malformed_stream_messages_and_keeps_serving(graph
     losses = node.create_publisher(StepLossBatch, topics.STEP_LOSS, STREAM_QOS)
     assert (wait_for_subscribers(events, 1, 30.0, node.context)
             and wait_for_subscribers(losses, 1, 30.0, node.context))
-    events.publish(EpisodeEvents(rollout_id=7, event=EpisodeEvents.END, purpose=topics.WATCHED,
+    events.publish(EpisodeEvents(rollout_id=7, event=EpisodeEvents.END, purpose=topics.MONITORED_PURPOSE,
                                  episode_ids=[0, 1], config_length=10, configs=[0.0] * 10,
                                  success=[False], lengths=[3, 3]))
     losses.publish(StepLossBatch(rollout_id=7, step=0, episode_ids=[0, 1], losses=[0.5]))

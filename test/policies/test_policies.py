@@ -56,7 +56,8 @@ def test_a_recorded_failure_replays_as_a_failure_so_select_needs_no_screen(fitte
     """What verify_candidate relies on to skip a SELECT's solvability screen: the greedy
     policy, rolled out again from a failure's anchored state (a batch of one, as the
     screen runs it), fails again, with the actions it took in the recorded batch."""
-    from diseil_ros.acquisition.perceive import perceive, policy_acts_deterministically
+    from diseil_ros.acquisition.perceive import perceive
+    from diseil_ros.acquisition.wiring import policy_acts_deterministically
     from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome
 
     kind, policy, _, _, _, _ = fitted
@@ -71,7 +72,7 @@ def test_a_recorded_failure_replays_as_a_failure_so_select_needs_no_screen(fitte
 def test_the_sampling_policy_is_screened_again():
     from types import SimpleNamespace
 
-    from diseil_ros.acquisition.perceive import policy_acts_deterministically
+    from diseil_ros.acquisition.wiring import policy_acts_deterministically
     from diseil_ros.policies.diffusion import DiffusionPolicy
 
     assert not DiffusionPolicy.deterministic

@@ -1,7 +1,7 @@
-"""The prescriber's settings (acquisition.perceive): the admission of new starts."""
+"""The stages assembled from the run config (acquisition.wiring): the admission of new starts."""
 import numpy as np
 
-from diseil_ros.acquisition.perceive import admitted, make_prescriber, make_verifier
+from diseil_ros.acquisition.wiring import admitted, make_prescriber, make_verifier
 from diseil_ros.config import load_config
 from diseil_ros.core.bridge import CoveragePrescriber
 from diseil_ros.core.prescribe import Candidate, Kind, RepresentativePrescriber, Rejected
