@@ -55,12 +55,30 @@ class WatchResult:
     episode_failed: bool = False  # the learner, left to finish ``episode``, failed it
 
 
+@dataclass
+class StageSeconds:
+    """Where an acquisition's time went: rolling the policy out, and the method's own work
+    (flagging, partition, prescription, a gate's models)."""
+
+    rollout_seconds: float = 0.0
+    method_seconds: float = 0.0
+
+    def __add__(self, other: StageSeconds) -> StageSeconds:
+        return StageSeconds(self.rollout_seconds + other.rollout_seconds,
+                            self.method_seconds + other.method_seconds)
+
+
+@dataclass
+class Screened:
+    """A screening rollout's flagged failures, and what the rollout and the flagging took."""
+
+    failures: list[Failure]
+    seconds: StageSeconds
+
+
 class Stages(Protocol):
-    def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float,
-               timings: dict[str, float]) -> list[Failure]:
-        """Roll the policy out from ``configs``, flag and describe every failed episode;
-        adds the rollout's seconds to ``rollout_seconds`` and the flagging's to
-        ``method_seconds`` of ``timings``."""
+    def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float) -> Screened:
+        """Roll the policy out from ``configs``, flag and describe every failed episode."""
 
     def allocate(self, round_index: int, failures: list[Failure],
                  memory: ClusterMemory) -> Allocation:
@@ -103,7 +121,7 @@ class Acquisition:
     calls: Sequence[CallCost] = ()
     query: Query | None = None
     labelled_states: np.ndarray | None = None  # (Q, P) anchors: expert actions at single states
-    timings: dict[str, float] = field(default_factory=dict)
+    timings: StageSeconds = field(default_factory=StageSeconds)
 
     @property
     def start(self) -> Start:
@@ -133,15 +151,13 @@ class ScreeningMethod(AcquisitionMethod):
     (DISEIL, the controls): ``decide`` sees the failures of the first pool that has any."""
 
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
-        timings: dict[str, float] = {}
-        failures = screen_pools(ctx, timings)
+        failures, screening = screen_pools(ctx)
         if not failures:
             self.stop_reason = no_failure_reason(ctx.rollouts_per_pool)
             return None
         t0 = time.perf_counter()
         acquisition = self.decide(ctx, failures)
-        timings["method_seconds"] += time.perf_counter() - t0
-        acquisition.timings = timings
+        acquisition.timings = screening + StageSeconds(method_seconds=time.perf_counter() - t0)
         return acquisition
 
     @abstractmethod
@@ -149,14 +165,14 @@ class ScreeningMethod(AcquisitionMethod):
         """This round's demonstration, from the round's flagged failures."""
 
 
-def screen_pools(ctx: RoundContext, timings: dict[str, float]) -> list[Failure]:
+def screen_pools(ctx: RoundContext) -> tuple[list[Failure], StageSeconds]:
     """Screen pools of fresh resets until one holds a failure, at most ``SCREENING_POOLS``;
-    the failures of that pool, or [] when none failed."""
-    timings.setdefault("rollout_seconds", 0.0)
-    timings.setdefault("method_seconds", 0.0)
+    the failures of that pool ([] when none failed), and the seconds of every pool."""
+    seconds = StageSeconds()
     for pool in range(SCREENING_POOLS):
-        failures = ctx.stages.screen(ctx.round_index, pool,
-                                     ctx.sample_resets(ctx.rollouts_per_pool), ctx.eta, timings)
-        if failures:
-            return failures
-    return []
+        screened = ctx.stages.screen(ctx.round_index, pool,
+                                     ctx.sample_resets(ctx.rollouts_per_pool), ctx.eta)
+        seconds += screened.seconds
+        if screened.failures:
+            return screened.failures, seconds
+    return [], seconds

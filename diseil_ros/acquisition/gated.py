@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 
 from diseil_ros.acquisition.base import (SCREENING_POOLS, Acquisition, AcquisitionMethod,
-                                          RoundContext)
+                                          RoundContext, StageSeconds)
 from diseil_ros.core.prescribe import Kind, Prescription
 from diseil_ros.core.records import Query
 from diseil_ros.core.types import Start
@@ -34,7 +34,7 @@ class GatedQuery(AcquisitionMethod):
                     Prescription(Kind.QUERY, (found.episode,), start, self.name),
                     query=Query(found.signal, pool + 1, found.candidates, found.n_failed,
                                       found.step, found.episode_failed),
-                    timings={"method_seconds": t_prepare,
-                             "rollout_seconds": time.perf_counter() - t0 - t_prepare})
+                    timings=StageSeconds(rollout_seconds=time.perf_counter() - t0 - t_prepare,
+                                         method_seconds=t_prepare))
         self.stop_reason = f"no query in {SCREENING_POOLS} pools of {ctx.rollouts_per_pool}"
         return None

@@ -7,7 +7,6 @@ reasoning knockouts) are registered as DISEIL with that override (dotted names, 
 """
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass, field
 from typing import Any
 from collections.abc import Callable
@@ -20,11 +19,58 @@ from diseil_ros.config import RunConfig, with_overrides
 @dataclass(frozen=True)
 class Entry:
     """``family``: diseil (DISEIL with ``changes``), control (a failure-replay control),
-    gate (a query-gated DAgger) or states (STAGGER); ``cls`` names the control or watch."""
+    gate (a query-gated DAgger) or states (STAGGER); ``make`` builds the control, or the
+    watch a gate or STAGGER reads where the policy lives. The factories import their
+    module when called: a gate's pulls torch, which a coordinator never loads."""
 
     family: str
-    cls: str = ""
+    make: Callable[[RunConfig], Any] | None = None
     changes: dict[str, Any] = field(default_factory=dict)
+
+
+def _a2(cfg: RunConfig) -> AcquisitionMethod:
+    from diseil_ros.acquisition.a2_random import UniformRandomFailure
+    return UniformRandomFailure(cfg)
+
+
+def _a3(cfg: RunConfig) -> AcquisitionMethod:
+    from diseil_ros.acquisition.a3_greedy import GreedyWorstLoss
+    return GreedyWorstLoss(cfg)
+
+
+def _a8(cfg: RunConfig) -> AcquisitionMethod:
+    from diseil_ros.acquisition.a8_fallback import FallbackRuleOnly
+    return FallbackRuleOnly(cfg)
+
+
+def _safedagger(cfg: RunConfig) -> RolloutWatch:
+    from diseil_ros.acquisition.safedagger import SafeDAgger
+    return SafeDAgger(cfg)
+
+
+def _dropoutdagger(cfg: RunConfig) -> RolloutWatch:
+    from diseil_ros.acquisition.dropoutdagger import DropoutDAgger
+    return DropoutDAgger(cfg)
+
+
+def _ensembledagger(cfg: RunConfig) -> RolloutWatch:
+    from diseil_ros.acquisition.ensembledagger import EnsembleDAgger
+    return EnsembleDAgger(cfg)
+
+
+def _thriftydagger(cfg: RunConfig) -> RolloutWatch:
+    from diseil_ros.acquisition.thriftydagger import ThriftyDAgger
+    return ThriftyDAgger(cfg)
+
+
+def _diffdagger(cfg: RunConfig) -> RolloutWatch:
+    from diseil_ros.acquisition.diffdagger import DiffDAgger
+    return DiffDAgger(cfg)
+
+
+def _stagger(cfg: RunConfig) -> RolloutWatch:
+    from diseil_ros.acquisition.stagger import StaggerWatch
+    return StaggerWatch(cfg)
 
 
 def _lm(**changes: Any) -> Entry:
@@ -35,15 +81,15 @@ _METHODS: dict[str, Entry] = {
     "diseil": Entry("diseil"),
     "a1-no-memory": Entry("diseil", changes={"memory.weight": 0.0}),
     **{f"a11-k{k}": Entry("diseil", changes={"partition.fixed_k": k}) for k in (2, 3, 4, 5)},
-    "a2-random": Entry("control", "a2_random.UniformRandomFailure"),
-    "a3-greedy": Entry("control", "a3_greedy.GreedyWorstLoss"),
-    "a8-fallback": Entry("control", "a8_fallback.FallbackRuleOnly"),
-    "safedagger": Entry("gate", "safedagger.SafeDAgger"),
-    "dropoutdagger": Entry("gate", "dropoutdagger.DropoutDAgger"),
-    "ensembledagger": Entry("gate", "ensembledagger.EnsembleDAgger"),
-    "thriftydagger": Entry("gate", "thriftydagger.ThriftyDAgger"),
-    "diffdagger": Entry("gate", "diffdagger.DiffDAgger"),
-    "stagger": Entry("states", "stagger.StaggerWatch"),
+    "a2-random": Entry("control", _a2),
+    "a3-greedy": Entry("control", _a3),
+    "a8-fallback": Entry("control", _a8),
+    "safedagger": Entry("gate", _safedagger),
+    "dropoutdagger": Entry("gate", _dropoutdagger),
+    "ensembledagger": Entry("gate", _ensembledagger),
+    "thriftydagger": Entry("gate", _thriftydagger),
+    "diffdagger": Entry("gate", _diffdagger),
+    "stagger": Entry("states", _stagger),
     # why a uniformly drawn failure (A2) does as well as DISEIL: knockouts that swap one of
     # its choices for A2's (results/README.md, the prescription-rule study)
     "k-size-sampled": Entry("diseil", changes={"prescribe.target_rule": "size_sampled"}),
@@ -119,11 +165,6 @@ def effective_config(cfg: RunConfig) -> RunConfig:
     return with_overrides(cfg, entry.changes) if entry.changes else cfg
 
 
-def _class(path: str) -> Callable[..., Any]:
-    module, cls = path.rsplit(".", 1)
-    return getattr(importlib.import_module(f"diseil_ros.acquisition.{module}"), cls)
-
-
 def make_method(cfg: RunConfig) -> AcquisitionMethod:
     """The method of ``cfg.method`` (``cfg`` already through ``effective_config``)."""
     entry = _entry(cfg.method)
@@ -132,7 +173,9 @@ def make_method(cfg: RunConfig) -> AcquisitionMethod:
 
         return Diseil(cfg.method)
     if entry.family == "control":
-        return _class(entry.cls)(cfg)
+        assert entry.make is not None
+        method: AcquisitionMethod = entry.make(cfg)
+        return method
     if entry.family == "gate":
         from diseil_ros.acquisition.gated import GatedQuery
 
@@ -145,6 +188,7 @@ def make_method(cfg: RunConfig) -> AcquisitionMethod:
 def make_watch(cfg: RunConfig) -> RolloutWatch | None:
     """The watch ``cfg.method`` reads where the policy lives (a gate, STAGGER), or None."""
     entry = _entry(cfg.method)
-    if entry.family not in ("gate", "states"):
+    if entry.family not in ("gate", "states") or entry.make is None:
         return None
-    return _class(entry.cls)(cfg)
+    watch: RolloutWatch = entry.make(cfg)
+    return watch

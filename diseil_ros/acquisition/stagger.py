@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from diseil_ros.acquisition.base import (Acquisition, AcquisitionMethod, RoundContext,
-                                          WatchResult)
+                                          StageSeconds, WatchResult)
 from diseil_ros.acquisition.watch import PolicySide, RolloutWatch
 from diseil_ros.config import RunConfig
 from diseil_ros.core.prescribe import Kind, Prescription
@@ -85,5 +85,4 @@ class Stagger(AcquisitionMethod):
                            query=Query(found.signal, 1, found.candidates, found.n_failed,
                                        found.step, found.episode_failed),
                            labelled_states=found.states,
-                           timings={"rollout_seconds": time.perf_counter() - t0,
-                                    "method_seconds": 0.0})
+                           timings=StageSeconds(rollout_seconds=time.perf_counter() - t0))

@@ -18,7 +18,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from diseil_ros.acquisition.base import Acquisition, Stages, WatchResult as Found
+from diseil_ros.acquisition.base import (Acquisition, Screened, StageSeconds, Stages,
+                                         WatchResult as Found)
 from diseil_ros.config import RunConfig
 from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.prescribe import Prescription
@@ -279,8 +280,7 @@ class GraphBackend:
         return self.round_msgs["evaluation"].success_rate
 
     # the stages -------------------------------------------------------------------------
-    def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float,
-               timings: dict[str, float]) -> list[Failure]:
+    def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float) -> Screened:
         t0 = time.perf_counter()
         rollout_id = self.rollout_id(topics.screening_rollout_id(round_index, pool))
         screened = self.rollout(rollout_id, topics.SCREENING, configs)
@@ -289,10 +289,9 @@ class GraphBackend:
             rollout_id=rollout_id, round_index=round_index, eta=eta,
             run_length=self.cfg.flag.run_length, episode_ids=list(screened.episode_ids),
             timeout_s=min(30.0, self.timeout / 2))).failures
-        timings["rollout_seconds"] += t1 - t0
-        timings["method_seconds"] += time.perf_counter() - t1
         self.round_msgs["failures"] = list(records)
-        return [failure(f) for f in records]
+        return Screened([failure(f) for f in records],
+                        StageSeconds(t1 - t0, time.perf_counter() - t1))
 
     def light_failures(self) -> list[Any]:
         """The round's failure records without their trajectories (the bag keeps those)."""

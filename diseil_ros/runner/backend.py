@@ -19,13 +19,27 @@ from diseil_ros.tasks.base import Task
 
 
 class Demo(Protocol):
-    """A demonstration as a backend holds it (a trajectory, or its message)."""
+    """A demonstration as a backend holds it (a trajectory, or its message), and who
+    taught it."""
 
     @property
     def expert_steps(self) -> int: ...
 
     @property
     def success(self) -> bool: ...
+
+    @property
+    def taught_by(self) -> str:
+        """"scripted" (the oracle) or the teacher who answered."""
+
+    @property
+    def teacher_seconds(self) -> float | None:
+        """A teacher's seconds, from the request shown to the demonstration's end; None
+        where the expert's seconds as the loop measured them stand."""
+
+    @property
+    def decision_seconds(self) -> float:
+        """A teacher's seconds from the request shown to the answer."""
 
 
 DemoT = TypeVar("DemoT", bound=Demo)

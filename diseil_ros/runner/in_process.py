@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from diseil_ros.acquisition.base import Acquisition, Stages, WatchResult
+from diseil_ros.acquisition.base import Acquisition, Screened, StageSeconds, Stages, WatchResult
 from diseil_ros.acquisition.dataset import Dataset, fit_policy
 from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.acquisition.wiring import (allocate_round, make_prescriber, make_verifier,
@@ -98,15 +98,12 @@ class InProcess:
         pass
 
     # the stages -------------------------------------------------------------------------
-    def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float,
-               timings: dict[str, float]) -> list[Failure]:
+    def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float) -> Screened:
         t0 = time.perf_counter()
         episodes = rollout_configs(self.task, self.policy, self.obs_kind, configs)
         t1 = time.perf_counter()
         failures = perceive(self.task, episodes, eta, self.cfg.flag.run_length)
-        timings["rollout_seconds"] += t1 - t0
-        timings["method_seconds"] += time.perf_counter() - t1
-        return failures
+        return Screened(failures, StageSeconds(t1 - t0, time.perf_counter() - t1))
 
     def allocate(self, round_index: int, failures: list[Failure],
                  memory: ClusterMemory) -> Allocation:

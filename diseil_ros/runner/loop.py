@@ -16,7 +16,7 @@ import time
 from functools import cache
 from pathlib import Path
 from importlib.metadata import PackageNotFoundError, version
-from typing import Any
+from typing import Any, Generic
 
 import numpy as np
 
@@ -31,7 +31,7 @@ from diseil_ros.core.prioritize import ClusterMemory
 from diseil_ros.core.records import (Checkpoint, Fairness, RoundRecord, RoundTimings, RunStart,
                                      RunSummary, round_record, run_summary)
 from diseil_ros.core.types import Start
-from diseil_ros.runner.backend import Backend, Resume, RoundLost, TeacherAbsent
+from diseil_ros.runner.backend import Backend, DemoT, Resume, RoundLost, TeacherAbsent
 from diseil_ros.runner.progress import PhaseClock, progress_bar
 from diseil_ros.runner.seeds import SeedStreams
 
@@ -84,8 +84,8 @@ def new_run_id(cfg: RunConfig) -> str:
             f"{time.strftime('%Y%m%d-%H%M%S')}-{uuid.uuid4().hex[:6]}")
 
 
-def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
-             progress: bool = False, resume: Resume[Any] | None = None) -> RunSummary:
+def run_loop(cfg: RunConfig, backend: Backend[DemoT], run_id: str | None = None,
+             progress: bool = False, resume: Resume[DemoT] | None = None) -> RunSummary:
     """Run Algorithm 1 for ``cfg.method`` over ``backend``; the run's summary. With
     ``resume`` (a run read back from its bags) it continues that run after its last
     finished round, as if it had never stopped."""
@@ -96,7 +96,7 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
         raise ValueError(f"task {cfg.task} has no {cfg.obs!r} observations")
     excluded = task.reserved_layouts()  # held-out and validation, whatever the limit
     heldout = evaluation_starts(task, cfg)
-    run = _Run(cfg, SeedStreams(cfg.seed), make_method(cfg), new_memory(cfg))
+    run: _Run[DemoT] = _Run(cfg, SeedStreams(cfg.seed), make_method(cfg), new_memory(cfg))
     bar = progress_bar(cfg, progress, 0 if resume is None else len(resume.rounds))
     run.phase = PhaseClock(bar)
 
@@ -153,7 +153,7 @@ def run_loop(cfg: RunConfig, backend: Backend[Any], run_id: str | None = None,
                        elapsed0 + time.perf_counter() - wall0, stopped_early)
 
 
-def _round_zero(cfg: RunConfig, backend: Backend[Any], run: _Run, heldout: np.ndarray,
+def _round_zero(cfg: RunConfig, backend: Backend[DemoT], run: _Run[DemoT], heldout: np.ndarray,
                 excluded: set[tuple[float, ...]], run_id: str | None, wall0: float
                 ) -> tuple[RunStart, float, float, float]:
     """D0, the first fit, the initial held-out evaluation; (start, initial success,
@@ -186,19 +186,19 @@ def _round_zero(cfg: RunConfig, backend: Backend[Any], run: _Run, heldout: np.nd
     return start, initial, initial_shared, eta
 
 
-class _Run:
+class _Run(Generic[DemoT]):
     """What the loop carries from round to round: D, the seed streams, the cluster memory,
     the method's own state; a round that is lost (``RoundLost``) starts again from it."""
 
     def __init__(self, cfg: RunConfig, streams: SeedStreams, method: AcquisitionMethod,
                  memory: ClusterMemory) -> None:
         self.cfg, self.streams, self.method, self.memory = cfg, streams, method, memory
-        self.dataset: list[Any] = []
+        self.dataset: list[DemoT] = []
         self.coverage = CoverageRecord()  # phi of every state D's demonstrations visited
-        self.answered: dict[bytes, Any] = {}  # the expert's answers of a round run again
+        self.answered: dict[bytes, DemoT] = {}  # the expert's answers of a round run again
         self.phase: Any = PhaseClock(None)  # shows what the loop is doing (the progress bar)
 
-    def cover(self, backend: Backend[Any], demos: list[Any]) -> None:
+    def cover(self, backend: Backend[DemoT], demos: list[DemoT]) -> None:
         """Add what ``demos`` demonstrate to the coverage record."""
         for demo in demos:
             states = backend.visited_states(demo)
@@ -216,7 +216,7 @@ class _Run:
         self.memory.entries = list(c.memory)
         self.method.restore(c.method_state)
 
-    def resume(self, backend: Backend[Any], resume: Resume[Any]) -> float:
+    def resume(self, backend: Backend[DemoT], resume: Resume[DemoT]) -> float:
         """Restore the state of ``resume``'s last finished round and refit its policy on D;
         eta (as the run recorded it)."""
         c = resume.checkpoint
@@ -233,8 +233,8 @@ class _Run:
                 "the resumed run would not decide as the original")
         return c.eta
 
-    def round(self, backend: Backend[Any], ctx: RoundContext, budget: Budget,
-              heldout: np.ndarray) -> tuple[RoundRecord, Acquisition, Any, float] | None:
+    def round(self, backend: Backend[DemoT], ctx: RoundContext, budget: Budget,
+              heldout: np.ndarray) -> tuple[RoundRecord, Acquisition, DemoT, float] | None:
         """One round, run again from its start while the backend loses it to a node that
         died and was restarted; None when the method stops."""
         begin = self.checkpoint(ctx.round_index - 1, budget.used, ctx.eta)
@@ -250,8 +250,8 @@ class _Run:
                     except RoundLost:
                         continue
 
-    def _round(self, backend: Backend[Any], ctx: RoundContext, heldout: np.ndarray,
-               step_cap: int | None) -> tuple[RoundRecord, Acquisition, Any, float] | None:
+    def _round(self, backend: Backend[DemoT], ctx: RoundContext, heldout: np.ndarray,
+               step_cap: int | None) -> tuple[RoundRecord, Acquisition, DemoT, float] | None:
         self.phase(f"round {ctx.round_index}: {self.cfg.method} screens and chooses a start",
                    "screening")
         acquisition = self.method.acquire(ctx)
@@ -278,24 +278,24 @@ class _Run:
         shared = time.perf_counter() - t_shared
         timings = RoundTimings(shared_seconds=shared, fit_seconds=fit_seconds,
                                expert_seconds=expert_seconds,
-                               rollout_seconds=acquisition.timings.get("rollout_seconds", 0.0),
-                               method_seconds=acquisition.timings.get("method_seconds", 0.0),
-                               teacher_seconds=float(getattr(demo, "teacher_seconds",
-                                                             expert_seconds)),
-                               decision_seconds=float(getattr(demo, "decision_seconds", 0.0)),
+                               rollout_seconds=acquisition.timings.rollout_seconds,
+                               method_seconds=acquisition.timings.method_seconds,
+                               teacher_seconds=(expert_seconds if demo.teacher_seconds is None
+                                                else float(demo.teacher_seconds)),
+                               decision_seconds=float(demo.decision_seconds),
                                declined_seconds=declined_seconds(acquisition.prescription))
         record = round_record(ctx.round_index, acquisition.prescription, eta=ctx.eta,
                               goodness=goodness, expert_steps=demo.expert_steps,
                               expert_success=demo.success, success_rate=success,
                               timings=timings,
-                              taught_by=getattr(demo, "taught_by", "scripted"), failures=acquisition.failures,
+                              taught_by=demo.taught_by, failures=acquisition.failures,
                               allocation=acquisition.allocation, calls=acquisition.calls,
                               query=acquisition.query)
         self.answered.clear()
         return record, acquisition, demo, eta_after
 
-    def _demonstrate(self, backend: Backend[Any], round_index: int,
-                     acquisition: Acquisition, step_cap: int | None) -> Any:
+    def _demonstrate(self, backend: Backend[DemoT], round_index: int,
+                     acquisition: Acquisition, step_cap: int | None) -> DemoT:
         """The expert's answer, no longer than ``step_cap`` steps (a step budget's steps
         left: states to label beyond it are dropped); one already given in an attempt of
         this round that was lost is reused, so the expert is never asked twice for the

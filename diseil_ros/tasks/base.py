@@ -55,6 +55,9 @@ class ExpertTrajectory:
     states: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     """(T, P) the privileged state at each step (what the coverage record describes);
     (0, 0) where a source did not keep them."""
+    taught_by: str = "scripted"  # the scripted oracle, or the teacher who answered
+    teacher_seconds: float | None = None  # a teacher's; None: the expert's measured seconds
+    decision_seconds: float = 0.0  # a teacher's: from the request shown to the answer
 
     @property
     def expert_steps(self) -> int:
