@@ -68,25 +68,64 @@ class StageSeconds:
                             self.method_seconds + other.method_seconds)
 
 
+@dataclass(frozen=True)
+class Sent:
+    """A round's evidence as the messages that crossed the node graph, each stamped when
+    it arrived, so the round's bag holds exactly what was sent (``graph.backend``). Empty
+    in process: there the recorder encodes the core values (``recording.encode``), as the
+    nodes do before they send them."""
+
+    failures: tuple[object, ...] = ()  # FailureRecord, as the failure monitor flagged them
+    mode_set: object | None = None  # ModeSet, from the clusterer
+    prescription: object | None = None  # Prescription, from the prescriber
+    calls: tuple[object, ...] = ()  # ReasoningCall, the prescriber's model calls
+
+    def __or__(self, other: Sent) -> Sent:
+        """Both stages' messages; where both sent one kind, ``other``'s."""
+        return Sent(other.failures or self.failures,
+                    other.mode_set if other.mode_set is not None else self.mode_set,
+                    other.prescription if other.prescription is not None else self.prescription,
+                    other.calls or self.calls)
+
+
 @dataclass
 class Screened:
     """A screening rollout's flagged failures, and what the rollout and the flagging took."""
 
     failures: list[Failure]
-    seconds: StageSeconds
+    seconds: StageSeconds = field(default_factory=StageSeconds)
+    sent: Sent = Sent()
+
+
+@dataclass
+class Allocated:
+    """A round's partition, priorities and context set (``Stages.allocate``)."""
+
+    allocation: Allocation
+    sent: Sent = Sent()
+
+
+@dataclass
+class Prescribed:
+    """The accepted prescription and the model calls that led to it."""
+
+    prescription: Prescription
+    calls: Sequence[CallCost] = ()
+    sent: Sent = Sent()
 
 
 class Stages(Protocol):
     def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float) -> Screened:
         """Roll the policy out from ``configs``, flag and describe every failed episode."""
 
-    def allocate(self, round_index: int, failures: list[Failure],
-                 memory: ClusterMemory) -> Allocation:
-        """Partition, prioritise with the cluster memory ``memory`` (the run's, which the
-        loop carries from round to round), add the target to it, build the context set."""
+    def allocate(self, round_index: int, screened: Screened,
+                 memory: ClusterMemory) -> Allocated:
+        """Partition ``screened``'s failures, prioritise with the cluster memory ``memory``
+        (the run's, which the loop carries from round to round), add the target to it,
+        build the context set."""
 
-    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure],
-                  coverage: CoverageRecord) -> tuple[Prescription, Sequence[CallCost]]:
+    def prescribe(self, round_index: int, allocated: Allocated, screened: Screened,
+                  coverage: CoverageRecord) -> Prescribed:
         """The propose-verify-revise loop, given what D already demonstrates; the
         prescription and the model calls it made."""
 
@@ -122,6 +161,7 @@ class Acquisition:
     query: Query | None = None
     labelled_states: np.ndarray | None = None  # (Q, P) anchors: expert actions at single states
     timings: StageSeconds = field(default_factory=StageSeconds)
+    sent: Sent = Sent()  # the evidence as it crossed the graph, for the round's bag
 
     @property
     def start(self) -> Start:
@@ -151,28 +191,30 @@ class ScreeningMethod(AcquisitionMethod):
     (DISEIL, the controls): ``decide`` sees the failures of the first pool that has any."""
 
     def acquire(self, ctx: RoundContext) -> Acquisition | None:
-        failures, screening = screen_pools(ctx)
-        if not failures:
+        screened = screen_pools(ctx)
+        if not screened.failures:
             self.stop_reason = no_failure_reason(ctx.rollouts_per_pool)
             return None
         t0 = time.perf_counter()
-        acquisition = self.decide(ctx, failures)
-        acquisition.timings = screening + StageSeconds(method_seconds=time.perf_counter() - t0)
+        acquisition = self.decide(ctx, screened)
+        acquisition.timings = screened.seconds + StageSeconds(
+            method_seconds=time.perf_counter() - t0)
+        acquisition.sent = screened.sent | acquisition.sent
         return acquisition
 
     @abstractmethod
-    def decide(self, ctx: RoundContext, failures: list[Failure]) -> Acquisition:
+    def decide(self, ctx: RoundContext, screened: Screened) -> Acquisition:
         """This round's demonstration, from the round's flagged failures."""
 
 
-def screen_pools(ctx: RoundContext) -> tuple[list[Failure], StageSeconds]:
+def screen_pools(ctx: RoundContext) -> Screened:
     """Screen pools of fresh resets until one holds a failure, at most ``SCREENING_POOLS``;
-    the failures of that pool ([] when none failed), and the seconds of every pool."""
+    that pool's failures (none when none failed), with the seconds of every pool."""
     seconds = StageSeconds()
     for pool in range(SCREENING_POOLS):
         screened = ctx.stages.screen(ctx.round_index, pool,
                                      ctx.sample_resets(ctx.rollouts_per_pool), ctx.eta)
         seconds += screened.seconds
         if screened.failures:
-            return screened.failures, seconds
-    return [], seconds
+            return Screened(screened.failures, seconds, screened.sent)
+    return Screened([], seconds)

@@ -8,17 +8,16 @@ constraint store's checks pass and the current policy does not already solve it
 """
 from __future__ import annotations
 
-from diseil_ros.acquisition.base import Acquisition, RoundContext, ScreeningMethod
-from diseil_ros.core.types import Failure
+from diseil_ros.acquisition.base import Acquisition, RoundContext, ScreeningMethod, Screened
 
 
 class Diseil(ScreeningMethod):
     def __init__(self, name: str = "diseil") -> None:
         self.name = name
 
-    def decide(self, ctx: RoundContext, failures: list[Failure]) -> Acquisition:
-        allocation = ctx.stages.allocate(ctx.round_index, failures, ctx.memory)
-        prescription, calls = ctx.stages.prescribe(ctx.round_index, allocation, failures,
-                                                   ctx.coverage)
-        return Acquisition(prescription, failures=failures, allocation=allocation,
-                           calls=list(calls))
+    def decide(self, ctx: RoundContext, screened: Screened) -> Acquisition:
+        allocated = ctx.stages.allocate(ctx.round_index, screened, ctx.memory)
+        prescribed = ctx.stages.prescribe(ctx.round_index, allocated, screened, ctx.coverage)
+        return Acquisition(prescribed.prescription, failures=screened.failures,
+                           allocation=allocated.allocation, calls=list(prescribed.calls),
+                           sent=allocated.sent | prescribed.sent)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from abc import abstractmethod
 
-from diseil_ros.acquisition.base import Acquisition, RoundContext, ScreeningMethod
+from diseil_ros.acquisition.base import Acquisition, RoundContext, ScreeningMethod, Screened
 from diseil_ros.config import RunConfig
 from diseil_ros.core.prescribe import Kind, Prescription
 from diseil_ros.core.types import Failure, Start
@@ -22,7 +22,7 @@ class FailureReplay(ScreeningMethod):
     def choose(self, failures: list[Failure], ctx: RoundContext) -> Failure:
         """The failure this round corrects."""
 
-    def decide(self, ctx: RoundContext, failures: list[Failure]) -> Acquisition:
-        chosen = self.choose(failures, ctx)
+    def decide(self, ctx: RoundContext, screened: Screened) -> Acquisition:
+        chosen = self.choose(screened.failures, ctx)
         prescription = Prescription(Kind.SELECT, (chosen.episode_id,), Start.at(chosen), self.name)
-        return Acquisition(prescription, failures=failures)
+        return Acquisition(prescription, failures=screened.failures)

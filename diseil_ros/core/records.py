@@ -31,6 +31,20 @@ class CallCost(Protocol):
     latency_s: float
 
 
+@dataclass(frozen=True)
+class HeldOut:
+    """The held-out evaluation of a round's policy: one outcome per start, in order, and
+    (graph) the Evaluation message as it was published, for the round's bag (in process
+    the recorder builds it from the outcomes)."""
+
+    successes: tuple[bool, ...]
+    sent: object | None = None
+
+    @property
+    def success_rate(self) -> float:
+        return sum(self.successes) / len(self.successes) if self.successes else 0.0
+
+
 @dataclass
 class Checkpoint:
     """What the round loop carries from a finished round into the next beyond D and the

@@ -14,18 +14,17 @@ import time
 import uuid
 from pathlib import Path
 from typing import Any, NoReturn
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 
-from diseil_ros.acquisition.base import (Acquisition, Screened, StageSeconds, Stages,
-                                         WatchResult as Found)
+from diseil_ros.acquisition.base import (Acquisition, Allocated, Prescribed, Screened, Sent,
+                                         StageSeconds, Stages, WatchResult as Found)
 from diseil_ros.config import RunConfig
 from diseil_ros.core.coverage import CoverageRecord
-from diseil_ros.core.prescribe import Prescription
 from diseil_ros.core.prioritize import ClusterMemory
-from diseil_ros.core.records import CallCost, Checkpoint, RoundRecord, RunStart
-from diseil_ros.core.types import Allocation, Failure, Start
+from diseil_ros.core.records import Checkpoint, HeldOut, RoundRecord, RunStart
+from diseil_ros.core.types import Start
 from diseil_ros.msg import Demonstration, RunInfo
 from diseil_ros.nodes import topics
 from diseil_ros.graph.children import Children
@@ -93,7 +92,6 @@ class GraphBackend:
         self.ready: set[str] = set()
         self.info: RunInfo | None = None
         self.last_bag: Path | None = None
-        self.round_msgs: dict[str, Any] = {}  # what the nodes sent this round, for its bag
         self.restarts = Restarts(node, children)
         self.live_publishers = live_publishers(node)
         self.recorder = RoundRecorder(cfg, out, self._publish_live)
@@ -107,12 +105,10 @@ class GraphBackend:
 
     def resume(self, run: RecordedRun) -> list[Demonstration]:
         """Continue ``run``: its RunInfo for the bags to come, and D as messages."""
-        from rclpy.serialization import deserialize_message
-
         self.recorder.resume(run)
         self.info = self.recorder.info
         self.round_in_progress = self.recorder.round_in_progress
-        return [deserialize_message(d, Demonstration) for d in run.demos]
+        return run.demonstrations()
 
     def end_rounds(self) -> None:
         if self.children is not None:
@@ -271,13 +267,12 @@ class GraphBackend:
             self.rounds_started = True
         return float(fit.eta), float(fit.fit_seconds)
 
-    def evaluate(self, round_index: int, configs: np.ndarray) -> float:
+    def evaluate(self, round_index: int, configs: np.ndarray) -> HeldOut:
         res = self.rollout(self.rollout_id(topics.heldout_rollout_id(round_index)), topics.HELDOUT,
                            configs)
         successes = [bool(s) for s in res.successes]
-        self.round_msgs["evaluation"] = self.recorder.live(
-            "/diseil/evaluation", evaluation_msg(round_index, successes))
-        return self.round_msgs["evaluation"].success_rate
+        return HeldOut(tuple(successes), self.recorder.live(
+            "/diseil/evaluation", evaluation_msg(round_index, successes)))
 
     # the stages -------------------------------------------------------------------------
     def screen(self, round_index: int, pool: int, configs: np.ndarray, eta: float) -> Screened:
@@ -289,36 +284,35 @@ class GraphBackend:
             rollout_id=rollout_id, round_index=round_index, eta=eta,
             run_length=self.cfg.flag.run_length, episode_ids=list(screened.episode_ids),
             timeout_s=min(30.0, self.timeout / 2))).failures
-        self.round_msgs["failures"] = list(records)
         return Screened([failure(f) for f in records],
-                        StageSeconds(t1 - t0, time.perf_counter() - t1))
+                        StageSeconds(t1 - t0, time.perf_counter() - t1), Sent(tuple(records)))
 
-    def light_failures(self) -> list[Any]:
+    @staticmethod
+    def light_failures(screened: Screened) -> list[Any]:
         """The round's failure records without their trajectories (the bag keeps those)."""
-        return [without_trajectory(r) for r in self.round_msgs["failures"]]
+        return [without_trajectory(r) for r in screened.sent.failures]
 
-    def allocate(self, round_index: int, failures: list[Failure],
-                 memory: ClusterMemory) -> Allocation:
+    def allocate(self, round_index: int, screened: Screened,
+                 memory: ClusterMemory) -> Allocated:
         res = self.call("partition", Partition.Request(
-            round_index=round_index, failures=self.light_failures(),
+            round_index=round_index, failures=self.light_failures(screened),
             memory=memory_msgs(memory.entries)))
-        self.round_msgs["mode_set"] = self.recorder.live("/diseil/mode_set", res.mode_set)
+        mode_set = self.recorder.live("/diseil/mode_set", res.mode_set)
         memory.entries = memory_entries(res.memory)
-        return allocation(res.mode_set)
+        return Allocated(allocation(mode_set), Sent(mode_set=mode_set))
 
-    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure],
-                  coverage: CoverageRecord) -> tuple[Prescription, Sequence[CallCost]]:
+    def prescribe(self, round_index: int, allocated: Allocated, screened: Screened,
+                  coverage: CoverageRecord) -> Prescribed:
         covered = np.asarray(coverage.descriptors, float)
         self.tell_teacher(round_index, "waiting for the teacher to answer the proposal")
         res = self.call("prescribe", Prescribe.Request(
-            round_index=round_index, mode_set=self.round_msgs["mode_set"],
-            failures=self.light_failures(),
+            round_index=round_index, mode_set=allocated.sent.mode_set,
+            failures=self.light_failures(screened),
             coverage_dim=covered.shape[1] if covered.size else 0,
             coverage=covered.ravel().tolist()))
-        for call_msg in res.calls:
-            self.recorder.live("/diseil/reasoning_calls", call_msg)
-        self.round_msgs["prescription"] = self.recorder.live("/diseil/prescription", res.prescription)
-        return prescription(res.prescription), list(res.calls)
+        calls = tuple(self.recorder.live("/diseil/reasoning_calls", c) for c in res.calls)
+        sent = self.recorder.live("/diseil/prescription", res.prescription)
+        return Prescribed(prescription(sent), calls, Sent(prescription=sent, calls=calls))
 
     def tell_teacher(self, round_index: int, what: str) -> None:
         """On the terminal: what the run waits for, and where the teacher answers it."""
@@ -346,29 +340,22 @@ class GraphBackend:
     # recording --------------------------------------------------------------------------
     def _recorded(self) -> None:
         self.last_bag = self.recorder.last_bag
-        self.round_msgs = {}
         self.round_in_progress, self.attempt = self.recorder.round_in_progress, 0
 
-    def record_start(self, start: RunStart, d0: list[Demonstration], expert_seconds: float,
-                     fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,
-                     elapsed: float) -> None:
-        evaluation = self.round_msgs["evaluation"]
-        self.recorder.start(start, d0, evaluation, expert_seconds, fit_seconds, shared_seconds,
+    def record_start(self, start: RunStart, d0: list[Demonstration], heldout: HeldOut,
+                     expert_seconds: float, fit_seconds: float, shared_seconds: float,
+                     checkpoint: Checkpoint, elapsed: float) -> None:
+        self.recorder.start(start, d0, heldout, expert_seconds, fit_seconds, shared_seconds,
                             checkpoint, elapsed)
         self.info = self.recorder.info
         self._recorded()
-        self.node.get_logger().info(f"round 0: held-out SR {evaluation.success_rate:.3f}")
+        self.node.get_logger().info(f"round 0: held-out SR {heldout.success_rate:.3f}")
         self.need("rounds", ROUND_NEEDS)
         self.rounds_started = True
 
     def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: Demonstration,
-                     checkpoint: Checkpoint, elapsed: float) -> None:
-        msgs = self.round_msgs
-        self.recorder.round(record, acquisition,
-                            msgs["failures"] if acquisition.failures is not None else [],
-                            msgs["mode_set"] if acquisition.allocation is not None else None,
-                            list(acquisition.calls), demo, msgs["evaluation"], checkpoint, elapsed,
-                            msgs.get("prescription"))
+                     heldout: HeldOut, checkpoint: Checkpoint, elapsed: float) -> None:
+        self.recorder.round(record, acquisition, demo, heldout, checkpoint, elapsed)
         self._recorded()
         self.node.get_logger().info(
             f"round {record.round}: "

@@ -33,6 +33,14 @@ class RecordedRun(Recorded):
     demos: list[bytes]  # CDR of each Demonstration of D, in the order D grew
     decoded_demos: list[Any]  # the same, decoded (mcap_ros2)
 
+    def demonstrations(self) -> list[Any]:
+        """D as rclpy Demonstration messages, to send or to record again."""
+        from rclpy.serialization import deserialize_message
+
+        from diseil_ros.msg import Demonstration
+
+        return [deserialize_message(d, Demonstration) for d in self.demos]
+
     @property
     def finished(self) -> bool:
         return (self.stopped_early is not None

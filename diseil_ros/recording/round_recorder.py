@@ -11,15 +11,17 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import yaml
 
 from diseil_ros.acquisition.base import Acquisition
 from diseil_ros.config import RunConfig, to_ros_parameters
-from diseil_ros.core.records import Checkpoint, RoundRecord, RunStart
+from diseil_ros.core.records import Checkpoint, HeldOut, RoundRecord, RunStart
 from diseil_ros.msg import Evaluation, RoundReport, RunInfo
-from diseil_ros.recording.encode import checkpoint_msg, prescription_msg, query_msg
+from diseil_ros.reasoning.client import CallRecord
+from diseil_ros.recording.encode import (checkpoint_msg, failure_msg, mode_set_msg,
+                                         prescription_msg, query_msg, reasoning_call_msg)
 from diseil_ros.recording.bags import RoundBag
 from diseil_ros.recording.resume import RecordedRun
 
@@ -33,6 +35,34 @@ def serialize(msg: Any) -> bytes:
 def evaluation_msg(round_index: int, successes: list[bool]) -> Evaluation:
     return Evaluation(round_index=round_index, n_episodes=len(successes), successes=successes,
                       success_rate=sum(successes) / len(successes) if successes else 0.0)
+
+
+def evaluation_of(heldout: HeldOut, round_index: int) -> Evaluation:
+    """The Evaluation message as it was published (graph), or built from the outcomes."""
+    if isinstance(heldout.sent, Evaluation):
+        return heldout.sent
+    return evaluation_msg(round_index, list(heldout.successes))
+
+
+def evidence_msgs(acquisition: Acquisition, round_index: int,
+                  eta: float) -> list[tuple[str, Any]]:
+    """What the method saw and decided, by topic: the messages as they crossed the graph
+    (``acquisition.sent``) or, in process, the core values encoded as the nodes encode
+    them before they send them."""
+    sent, r, failures = acquisition.sent, round_index, acquisition.failures or []
+    messages: list[tuple[str, Any]] = [("/diseil/failures", m) for m in (
+        sent.failures or [failure_msg(f, r, eta) for f in failures])]
+    if sent.mode_set is not None:
+        messages.append(("/diseil/mode_set", sent.mode_set))
+    elif acquisition.allocation is not None:
+        messages.append(("/diseil/mode_set", mode_set_msg(acquisition.allocation, failures, r)))
+    messages += [("/diseil/reasoning_calls", c) for c in (
+        sent.calls or [reasoning_call_msg(cast(CallRecord, c), r) for c in acquisition.calls])]
+    messages.append(("/diseil/prescription", sent.prescription if sent.prescription is not None
+                     else prescription_msg(acquisition.prescription, r)))
+    if acquisition.query is not None:
+        messages.append(("/diseil/query", query_msg(acquisition.query, r)))
+    return messages
 
 
 def stamp_ns(msg: Any) -> int | None:
@@ -85,11 +115,12 @@ class RoundRecorder:
         self.last_bag = bag.path
         self.round_in_progress = round_index + 1
 
-    def start(self, start: RunStart, d0: list[Any], evaluation: Evaluation, expert_seconds: float,
+    def start(self, start: RunStart, d0: list[Any], heldout: HeldOut, expert_seconds: float,
               fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,
               elapsed: float) -> None:
         """Round 0's bag: RunInfo, D0, the initial evaluation and its report."""
         cfg, f = self.cfg, start.fairness
+        evaluation = evaluation_of(heldout, 0)
         self.info = RunInfo(
             run_id=start.run_id, task=start.task, obs=start.obs, method=start.method,
             seed=start.seed, budget=start.budget, d0_size=start.d0_size,
@@ -107,21 +138,14 @@ class RoundRecorder:
                           run_elapsed_seconds=elapsed)),
                       ("/diseil/checkpoint", checkpoint_msg(checkpoint))])
 
-    def round(self, record: RoundRecord, acquisition: Acquisition, failures: list[Any],
-              mode_set: Any, calls: list[Any], demo: Any, evaluation: Evaluation,
-              checkpoint: Checkpoint, elapsed: float, prescription: Any = None) -> None:
+    def round(self, record: RoundRecord, acquisition: Acquisition, demo: Any,
+              heldout: HeldOut, checkpoint: Checkpoint, elapsed: float) -> None:
         """A finished round's bag: what the method saw and decided, the demonstration, the
         evaluation after the refit, the report and the checkpoint."""
         r, t = record.round, record.timings
+        evaluation = evaluation_of(heldout, r)
         evaluation.demonstrations = checkpoint.demonstrations_used
-        messages: list[tuple[str, Any]] = [("/diseil/failures", m) for m in failures]
-        if mode_set is not None:
-            messages.append(("/diseil/mode_set", mode_set))
-        messages += [("/diseil/reasoning_calls", c) for c in calls]
-        messages.append(("/diseil/prescription", prescription if prescription is not None
-                         else prescription_msg(acquisition.prescription, r)))
-        if acquisition.query is not None:
-            messages.append(("/diseil/query", query_msg(acquisition.query, r)))
+        messages = evidence_msgs(acquisition, r, record.eta)
         messages += [("/diseil/demonstration", demo), ("/diseil/evaluation", evaluation),
                      ("/diseil/round_report", RoundReport(
                          round_index=r, demonstrations_used=checkpoint.demonstrations_used,

@@ -6,26 +6,55 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition
 from diseil_ros.config import RunConfig
-from diseil_ros.core.records import Checkpoint, RoundRecord, RunStart
+from diseil_ros.core.records import Checkpoint, HeldOut, RoundRecord, RunStart
 from diseil_ros.core.types import Start
-from diseil_ros.recording.encode import (demonstration_msg, f32_field, failure_msg, mode_set_msg,
-                                      reasoning_call_msg)
-from diseil_ros.recording.round_recorder import RoundRecorder, evaluation_msg
+from diseil_ros.msg import Demonstration
+from diseil_ros.recording.encode import demonstration_msg, f32_field
+from diseil_ros.recording.round_recorder import RoundRecorder
 from diseil_ros.recording.replay import read_bag
 from diseil_ros.recording.resume import RecordedRun
 from diseil_ros.run.drive import drive_run
 from diseil_ros.run.folder import Manifest
-from diseil_ros.reasoning.client import CallRecord
 from diseil_ros.recording.decode import trajectory
 from diseil_ros.runner.in_process import InProcess
 from diseil_ros.tasks.base import ExpertTrajectory
+
+
+@dataclass
+class RecordedDemo:
+    """An in-process demonstration and the Demonstration message its round's bag records
+    (the message the graph's expert relay would have sent for it)."""
+
+    trajectory: ExpertTrajectory
+    message: Demonstration
+
+    @property
+    def expert_steps(self) -> int:
+        return self.trajectory.expert_steps
+
+    @property
+    def success(self) -> bool:
+        return self.trajectory.success
+
+    @property
+    def taught_by(self) -> str:
+        return self.trajectory.taught_by
+
+    @property
+    def teacher_seconds(self) -> float | None:
+        return self.trajectory.teacher_seconds
+
+    @property
+    def decision_seconds(self) -> float:
+        return self.trajectory.decision_seconds
 
 
 class RecordedInProcess:
@@ -36,12 +65,12 @@ class RecordedInProcess:
         self.inner = InProcess(cfg)
         self.task, self.stages = self.inner.task, self.inner.stages
         self.recorder = RoundRecorder(cfg, out)
-        self.demo_msgs: dict[int, Any] = {}  # id(trajectory) -> its Demonstration, until recorded
         self.read_bag = read_bag
 
-    def resume(self, run: RecordedRun) -> list[ExpertTrajectory]:
+    def resume(self, run: RecordedRun) -> list[RecordedDemo]:
         self.recorder.resume(run)
-        return [trajectory(d) for d in run.decoded_demos]
+        return [RecordedDemo(trajectory(decoded), message)
+                for decoded, message in zip(run.decoded_demos, run.demonstrations())]
 
     def end_rounds(self) -> None:
         pass  # nothing runs beside this process
@@ -51,50 +80,40 @@ class RecordedInProcess:
         return self.recorder.round_in_progress
 
     def demonstrate(self, round_index: int, start: Start,
-                    max_steps: int | None = None) -> ExpertTrajectory:
+                    max_steps: int | None = None) -> RecordedDemo:
         demo = self.inner.demonstrate(round_index, start, max_steps)
-        self.demo_msgs[id(demo)] = demonstration_msg(demo, round_index, start)
-        return demo
+        return RecordedDemo(demo, demonstration_msg(demo, round_index, start))
 
-    def label_states(self, round_index: int, states: np.ndarray) -> ExpertTrajectory:
+    def label_states(self, round_index: int, states: np.ndarray) -> RecordedDemo:
         demo = self.inner.label_states(round_index, states)
         first = self.task.restore(states[:1])  # the start a graph run records for labels
         begin = Start(self.task.configs_of(first)[0], np.asarray(states[0], float), int(first.t[0]))
-        self.demo_msgs[id(demo)] = demonstration_msg(demo, round_index, begin)
-        return demo
+        return RecordedDemo(demo, demonstration_msg(demo, round_index, begin))
 
-    def visited_states(self, demo: ExpertTrajectory) -> np.ndarray:
-        return self.inner.visited_states(demo)
+    def visited_states(self, demo: RecordedDemo) -> np.ndarray:
+        return self.inner.visited_states(demo.trajectory)
 
-    def goodness(self, demo: ExpertTrajectory) -> float:
-        losses = self.inner.step_losses(demo)
-        self.demo_msgs[id(demo)].step_loss = f32_field(losses)  # recorded with it
+    def goodness(self, demo: RecordedDemo) -> float:
+        losses = self.inner.step_losses(demo.trajectory)
+        demo.message.step_loss = f32_field(losses)  # recorded with it
         return float(np.mean(losses))
 
-    def fit(self, seed: int, demos: list[ExpertTrajectory],
+    def fit(self, seed: int, demos: list[RecordedDemo],
             new_dataset: bool = False) -> tuple[float, float]:
-        return self.inner.fit(seed, demos, new_dataset)
+        return self.inner.fit(seed, [d.trajectory for d in demos], new_dataset)
 
-    def evaluate(self, round_index: int, configs: np.ndarray) -> float:
+    def evaluate(self, round_index: int, configs: np.ndarray) -> HeldOut:
         return self.inner.evaluate(round_index, configs)
 
-    def record_start(self, start: RunStart, d0: list[ExpertTrajectory], expert_seconds: float,
-                     fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,
-                     elapsed: float) -> None:
-        self.recorder.start(start, [self.demo_msgs.pop(id(d)) for d in d0],
-                            evaluation_msg(0, self.inner.successes), expert_seconds,
+    def record_start(self, start: RunStart, d0: list[RecordedDemo], heldout: HeldOut,
+                     expert_seconds: float, fit_seconds: float, shared_seconds: float,
+                     checkpoint: Checkpoint, elapsed: float) -> None:
+        self.recorder.start(start, [d.message for d in d0], heldout, expert_seconds,
                             fit_seconds, shared_seconds, checkpoint, elapsed)
 
-    def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: ExpertTrajectory,
-                     checkpoint: Checkpoint, elapsed: float) -> None:
-        r, failures = record.round, acquisition.failures or []
-        mode_set = (mode_set_msg(acquisition.allocation, failures, r)
-                    if acquisition.allocation is not None else None)
-        self.recorder.round(record, acquisition, [failure_msg(f, r, record.eta) for f in failures],
-                            mode_set, [reasoning_call_msg(cast(CallRecord, c), r) for c in acquisition.calls],
-                            self.demo_msgs.pop(id(demo)), evaluation_msg(r, self.inner.successes),
-                            checkpoint, elapsed)
-        self.demo_msgs.clear()  # answers of lost attempts, never recorded
+    def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: RecordedDemo,
+                     heldout: HeldOut, checkpoint: Checkpoint, elapsed: float) -> None:
+        self.recorder.round(record, acquisition, demo.message, heldout, checkpoint, elapsed)
 
     def record_stop(self, round_index: int, demonstrations_used: int, eta: float,
                     reason: str, elapsed: float) -> None:

@@ -13,7 +13,7 @@ from typing import Any, Generic, Protocol, TypeVar
 import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition, Stages
-from diseil_ros.core.records import Checkpoint, RoundRecord, RunStart
+from diseil_ros.core.records import Checkpoint, HeldOut, RoundRecord, RunStart
 from diseil_ros.core.types import Start
 from diseil_ros.tasks.base import Task
 
@@ -66,17 +66,19 @@ class Backend(Protocol[DemoT]):
         """Add ``demos`` to D (a new D first with ``new_dataset``), refit from scratch with
         ``seed``; (eta, fit seconds)."""
 
-    def evaluate(self, round_index: int, configs: np.ndarray) -> float:
-        """Held-out success of the current policy from ``configs``."""
+    def evaluate(self, round_index: int, configs: np.ndarray) -> HeldOut:
+        """The current policy's outcome from each of ``configs``."""
 
-    def record_start(self, start: RunStart, d0: list[DemoT], expert_seconds: float,
-                     fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,
-                     elapsed: float) -> None:
+    def record_start(self, start: RunStart, d0: list[DemoT], heldout: HeldOut,
+                     expert_seconds: float, fit_seconds: float, shared_seconds: float,
+                     checkpoint: Checkpoint, elapsed: float) -> None:
         """Round 0 is done: D0 collected, the first fit and held-out evaluation."""
 
     def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: DemoT,
-                     checkpoint: Checkpoint, elapsed: float) -> None:
-        """A round is done (its bag is written here, for the graph); ``checkpoint`` holds
+                     heldout: HeldOut, checkpoint: Checkpoint, elapsed: float) -> None:
+        """A round is done (its bag is written here): the method's evidence, the
+        demonstration and the evaluation after the refit, as the round's stages returned
+        them, so a backend keeps nothing of a round between calls; ``checkpoint`` holds
         eta after the refit and the demonstrations used."""
 
     def record_stop(self, round_index: int, demonstrations_used: int, eta: float,

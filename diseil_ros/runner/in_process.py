@@ -3,12 +3,12 @@ into the library (``runner.backend``)."""
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from diseil_ros.acquisition.base import Acquisition, Screened, StageSeconds, Stages, WatchResult
+from diseil_ros.acquisition.base import (Acquisition, Allocated, Prescribed, Screened,
+                                         StageSeconds, Stages, WatchResult)
 from diseil_ros.acquisition.dataset import Dataset, fit_policy
 from diseil_ros.acquisition.perceive import perceive
 from diseil_ros.acquisition.wiring import (allocate_round, make_prescriber, make_verifier,
@@ -18,10 +18,10 @@ from diseil_ros.acquisition.rollout import rollout_configs, run_to_outcome, run_
 from diseil_ros.acquisition.watch import PolicySide
 from diseil_ros.config import RunConfig
 from diseil_ros.core.coverage import CoverageRecord
-from diseil_ros.core.prescribe import Candidate, Prescriber, Prescription, Rejected, prescribe
+from diseil_ros.core.prescribe import Candidate, Prescriber, Rejected, prescribe
 from diseil_ros.core.prioritize import ClusterMemory
-from diseil_ros.core.records import CallCost, Checkpoint, RoundRecord, RunStart
-from diseil_ros.core.types import Allocation, Failure, Start
+from diseil_ros.core.records import Checkpoint, HeldOut, RoundRecord, RunStart
+from diseil_ros.core.types import Start
 from diseil_ros.policies import make_task_policy
 from diseil_ros.runner.loop import needs_cameras, run_loop
 from diseil_ros.tasks import InvalidConfiguration, make_task
@@ -47,7 +47,6 @@ class InProcess:
         self.prescriber: Prescriber | None = None
         self.stack: ReasoningStack | None = None
         self.watch = make_watch(cfg)
-        self.successes: list[bool] = []  # of the last held-out evaluation
         if self.watch is None:  # screening methods partition: load scikit-learn now, not
             import diseil_ros.core.allocate  # noqa: F401  inside round 1's method seconds
         self.stages: Stages = self
@@ -79,18 +78,17 @@ class InProcess:
             self.data.add(demo)
         return fit_policy(self.policy, self.data, seed, self.cfg.flag.eta_quantile)
 
-    def evaluate(self, round_index: int, configs: np.ndarray) -> float:
-        self.successes = [bool(s) for s in run_to_outcome(self.task, self.policy, self.obs_kind,
-                                                          self.task.reset(configs))]
-        return float(np.mean(self.successes))
+    def evaluate(self, round_index: int, configs: np.ndarray) -> HeldOut:
+        return HeldOut(tuple(bool(s) for s in run_to_outcome(
+            self.task, self.policy, self.obs_kind, self.task.reset(configs))))
 
-    def record_start(self, start: RunStart, d0: list[ExpertTrajectory], expert_seconds: float,
-                     fit_seconds: float, shared_seconds: float, checkpoint: Checkpoint,
-                     elapsed: float) -> None:
+    def record_start(self, start: RunStart, d0: list[ExpertTrajectory], heldout: HeldOut,
+                     expert_seconds: float, fit_seconds: float, shared_seconds: float,
+                     checkpoint: Checkpoint, elapsed: float) -> None:
         pass
 
     def record_round(self, record: RoundRecord, acquisition: Acquisition, demo: ExpertTrajectory,
-                     checkpoint: Checkpoint, elapsed: float) -> None:
+                     heldout: HeldOut, checkpoint: Checkpoint, elapsed: float) -> None:
         pass
 
     def record_stop(self, round_index: int, demonstrations_used: int, eta: float,
@@ -105,9 +103,9 @@ class InProcess:
         failures = perceive(self.task, episodes, eta, self.cfg.flag.run_length)
         return Screened(failures, StageSeconds(t1 - t0, time.perf_counter() - t1))
 
-    def allocate(self, round_index: int, failures: list[Failure],
-                 memory: ClusterMemory) -> Allocation:
-        return allocate_round(self.cfg, failures, memory, round_index)
+    def allocate(self, round_index: int, screened: Screened,
+                 memory: ClusterMemory) -> Allocated:
+        return Allocated(allocate_round(self.cfg, screened.failures, memory, round_index))
 
     def _solves(self, candidate: Candidate) -> bool:
         try:
@@ -116,17 +114,17 @@ class InProcess:
             raise Rejected("simulator", f"the simulator refused this configuration: {err}") from None
         return bool(run_to_outcome(self.task, self.policy, self.obs_kind, state)[0])
 
-    def prescribe(self, round_index: int, allocation: Allocation, failures: list[Failure],
-                  coverage: CoverageRecord) -> tuple[Prescription, Sequence[CallCost]]:
+    def prescribe(self, round_index: int, allocated: Allocated, screened: Screened,
+                  coverage: CoverageRecord) -> Prescribed:
         if self.prescriber is None:
             self.prescriber, self.stack = make_prescriber(self.cfg, self.task)
         if self.stack is not None:
             self.stack.begin_round(round_index)
-        request = prescription_request(self.cfg, self.task, round_index, allocation, failures,
-                                       coverage)
+        request = prescription_request(self.cfg, self.task, round_index, allocated.allocation,
+                                       screened.failures, coverage)
         result = prescribe(self.prescriber, request, make_verifier(self.cfg, self.task, self._solves),
                            self.cfg.prescribe.j_max)
-        return result, list(self.stack.transcript) if self.stack is not None else []
+        return Prescribed(result, list(self.stack.transcript) if self.stack is not None else [])
 
     def prepare_watch(self, round_index: int, fit_seed: int) -> None:
         if self.watch is None:

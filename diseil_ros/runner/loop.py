@@ -28,7 +28,7 @@ from diseil_ros.core.budget import Budget
 from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.prescribe import declined_seconds
 from diseil_ros.core.prioritize import ClusterMemory
-from diseil_ros.core.records import (Checkpoint, Fairness, RoundRecord, RoundTimings, RunStart,
+from diseil_ros.core.records import (Checkpoint, HeldOut, Fairness, RoundRecord, RoundTimings, RunStart,
                                      RunSummary, round_record, run_summary)
 from diseil_ros.core.types import Start
 from diseil_ros.runner.backend import Backend, DemoT, Resume, RoundLost, TeacherAbsent
@@ -134,12 +134,12 @@ def run_loop(cfg: RunConfig, backend: Backend[DemoT], run_id: str | None = None,
             backend.record_stop(round_index, budget.used, eta, stopped_early,
                                 elapsed0 + time.perf_counter() - wall0)
             break
-        record, acquisition, demo, eta_after = done
+        record, acquisition, demo, heldout_after, eta_after = done
         spent = budget.spent
         budget.spend(demo.expert_steps, record.timings.teacher_spent)
         rounds.append(record)
         run.cover(backend, [demo])
-        backend.record_round(record, acquisition, demo,
+        backend.record_round(record, acquisition, demo, heldout_after,
                              run.checkpoint(round_index, budget.used, eta_after),
                              elapsed0 + time.perf_counter() - wall0)
         eta = eta_after
@@ -181,9 +181,9 @@ def _round_zero(cfg: RunConfig, backend: Backend[DemoT], run: _Run[DemoT], heldo
                           expert=f"{cfg.task}:{type(task).__name__}.expert_actions",
                           policy=policy_class_name(task, cfg.obs)),
         config=cfg.model_dump(), versions=package_versions())
-    backend.record_start(start, list(run.dataset), expert_seconds, fit_seconds, initial_shared,
-                         run.checkpoint(0, 0, eta), time.perf_counter() - wall0)
-    return start, initial, initial_shared, eta
+    backend.record_start(start, list(run.dataset), initial, expert_seconds, fit_seconds,
+                         initial_shared, run.checkpoint(0, 0, eta), time.perf_counter() - wall0)
+    return start, initial.success_rate, initial_shared, eta
 
 
 class _Run(Generic[DemoT]):
@@ -234,7 +234,7 @@ class _Run(Generic[DemoT]):
         return c.eta
 
     def round(self, backend: Backend[DemoT], ctx: RoundContext, budget: Budget,
-              heldout: np.ndarray) -> tuple[RoundRecord, Acquisition, DemoT, float] | None:
+              heldout: np.ndarray) -> tuple[RoundRecord, Acquisition, DemoT, HeldOut, float] | None:
         """One round, run again from its start while the backend loses it to a node that
         died and was restarted; None when the method stops."""
         begin = self.checkpoint(ctx.round_index - 1, budget.used, ctx.eta)
@@ -251,7 +251,8 @@ class _Run(Generic[DemoT]):
                         continue
 
     def _round(self, backend: Backend[DemoT], ctx: RoundContext, heldout: np.ndarray,
-               step_cap: int | None) -> tuple[RoundRecord, Acquisition, DemoT, float] | None:
+               step_cap: int | None
+               ) -> tuple[RoundRecord, Acquisition, DemoT, HeldOut, float] | None:
         self.phase(f"round {ctx.round_index}: {self.cfg.method} screens and chooses a start",
                    "screening")
         acquisition = self.method.acquire(ctx)
@@ -271,7 +272,7 @@ class _Run(Generic[DemoT]):
         try:
             self.phase(f"round {ctx.round_index}: held-out evaluation ({len(heldout)} starts)",
                        "heldout")
-            success = backend.evaluate(ctx.round_index, heldout)
+            outcome = backend.evaluate(ctx.round_index, heldout)
         except RoundLost:
             self.dataset.pop()
             raise
@@ -286,13 +287,13 @@ class _Run(Generic[DemoT]):
                                declined_seconds=declined_seconds(acquisition.prescription))
         record = round_record(ctx.round_index, acquisition.prescription, eta=ctx.eta,
                               goodness=goodness, expert_steps=demo.expert_steps,
-                              expert_success=demo.success, success_rate=success,
+                              expert_success=demo.success, success_rate=outcome.success_rate,
                               timings=timings,
                               taught_by=demo.taught_by, failures=acquisition.failures,
                               allocation=acquisition.allocation, calls=acquisition.calls,
                               query=acquisition.query)
         self.answered.clear()
-        return record, acquisition, demo, eta_after
+        return record, acquisition, demo, outcome, eta_after
 
     def _demonstrate(self, backend: Backend[DemoT], round_index: int,
                      acquisition: Acquisition, step_cap: int | None) -> DemoT:
