@@ -44,7 +44,8 @@ def measure(task: str, trajectories: bool) -> dict[str, Any]:
             mock.patch.object(encode, "trajectory_fields",
                               encode.trajectory_fields if trajectories else lambda f: {}):
         t0 = time.perf_counter()
-        summary = in_process_run.run_in_process_recorded(cfg, Path(tmp) / "run", progress=False)
+        summary = in_process_run.run_in_process_recorded(cfg, Path(tmp) / "run",
+                                                         progress=False).model_dump(mode="json")
         wall = time.perf_counter() - t0
         bags = sorted((Path(tmp) / "run").glob("round_*"))
         sizes = {int(b.name[6:]): sum(f.stat().st_size for f in b.iterdir()) for b in bags}

@@ -29,7 +29,7 @@ def lift_run(device: str) -> dict:
     cfg = load_config(task="lift", overrides={"budget": 2, "seed": 0,
                                               "policy": {"device": device}})
     t0 = time.perf_counter()
-    summary = run_in_process(cfg, progress=False)
+    summary = run_in_process(cfg, progress=False).model_dump(mode="json")
     return {"device": device, "wall_s": round(time.perf_counter() - t0, 1),
             "success_curve": summary["success_curve"],
             "initial_shared_s": round(summary["initial_shared_seconds"], 2),

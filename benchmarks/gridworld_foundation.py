@@ -29,7 +29,7 @@ def _one(args: tuple[str, int, int, str]) -> dict:
     cfg = load_config(overrides={"obs": obs, "seed": seed, "budget": budget})
     summary = run_in_process(cfg, progress=False)
     write_summary(summary, Path(out) / f"{obs}-s{seed}")
-    return summary
+    return summary.model_dump(mode="json")
 
 
 def mean_se(values: list[float]) -> tuple[float, float]:

@@ -29,7 +29,7 @@ def run(method: str, obs: str, budget: int, seed: int, reasoning: dict) -> dict:
     cfg = load_config(overrides={"method": method, "obs": obs, "budget": budget, "seed": seed,
                                  "reasoning": reasoning})
     start = time.perf_counter()
-    summary = run_in_process(cfg, progress=False)
+    summary = run_in_process(cfg, progress=False).model_dump(mode="json")
     summary["process_seconds"] = time.perf_counter() - start
     return summary
 

@@ -6,7 +6,7 @@ import os
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from collections.abc import Sequence
 
 import yaml
@@ -14,6 +14,9 @@ import yaml
 from diseil_ros.cli_parser import build_parser
 from diseil_ros.config import ConfigError, claimed_port, load_config
 from diseil_ros.paths import default_run_dir
+
+if TYPE_CHECKING:
+    from diseil_ros.core.records import RunSummary
 
 
 def _settings(args: argparse.Namespace) -> dict[str, Any]:
@@ -107,7 +110,10 @@ def _resume(args: argparse.Namespace) -> int:
     ended = manifest.get("ended")
     if isinstance(ended, dict) and ended.get("status") == "completed" \
             and (out / "summary.json").is_file():
-        summary = json.loads((out / "summary.json").read_text())
+        from diseil_ros.core.records import RunSummary, read_summary
+
+        summary = RunSummary.model_validate(read_summary((out / "summary.json").read_text(),
+                                                         str(out / "summary.json")))
         print(f"{out}: the run already finished; nothing to resume", file=sys.stderr)
         _print_result(summary, out)
         return 0
@@ -125,7 +131,7 @@ def _resume(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_result(summary: dict[str, Any], out: Path) -> None:
+def _print_result(summary: RunSummary, out: Path) -> None:
     from diseil_ros.runner.summary import outcome_lines
 
     print("\n".join(outcome_lines(summary)))
@@ -183,7 +189,7 @@ def _replay(args: argparse.Namespace) -> int:
 
     summary = summary_from_run(args.run_dir)
     if args.out is None:
-        print(json.dumps(summary, indent=2))
+        print(json.dumps(summary.model_dump(mode="json"), indent=2))
     else:
         print(write_summary_file(summary, args.out))
     return 0

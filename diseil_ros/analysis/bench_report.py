@@ -64,7 +64,7 @@ class Bench:
         bench = cls(folder, json.loads((folder / "results.json").read_text()))
         for run in sorted((folder / "runs").glob("*")) if (folder / "runs").is_dir() else []:
             if any(run.glob("round_*")):
-                summary = summary_from_run(run)
+                summary = summary_from_run(run).model_dump(mode="json")
                 bench.run_dirs.setdefault(setting_key(summary), []).append(run)
                 bench.sources["bags"] += 1
             elif (run / "summary.json").is_file():

@@ -360,9 +360,11 @@ def budget_spent_by(start: RunStart, rounds: Sequence[RoundRecord]) -> Budget:
                   [r.expert_steps for r in rounds], [r.timings.teacher_spent for r in rounds])
 
 
-def decisions(summary: dict[str, Any]) -> dict[str, Any]:
-    """A summary (as JSON data) without its timings and run id: what two runs of the same
-    seed must agree on."""
+def decisions(summary: RunSummary | dict[str, Any]) -> dict[str, Any]:
+    """A summary (or its JSON data, as read from summary.json) without its timings and run
+    id, as JSON data: what two runs of the same seed must agree on."""
+    if isinstance(summary, RunSummary):
+        summary = summary.model_dump(mode="json")
     # the versions say where a run was made (the sources' commit), not what it decided
     out = {k: v for k, v in summary.items() if k not in (*TIMING_FIELDS, "versions")}
     rounds = []

@@ -37,6 +37,7 @@ from diseil_ros.paths import default_run_dir
 from diseil_ros.runner.summary import outcome_lines
 
 if TYPE_CHECKING:
+    from diseil_ros.core.records import RunSummary
     from diseil_ros.graph.backend import GraphBackend
 
 # The nodes only the rounds need start once D0 is collected: by then sim_bridge and
@@ -61,7 +62,7 @@ def pick_domain_id() -> None:
 def run_graph(cfg: RunConfig, out: Path, *, attach: bool = False, run_id: str | None = None,
               timeout: float = 120.0, startup_timeout: float = 60.0,
               args: list[str] | None = None, resume: bool = False,
-              namespace: str = "/", progress: bool = False) -> dict[str, Any]:
+              namespace: str = "/", progress: bool = False) -> RunSummary:
     """Start (or attach to) the graph, run Algorithm 1 over it (``runner.loop``), write
     summary.json from the bags, and stop everything. With ``resume`` it continues the run
     in ``out`` after its last finished round (``cfg`` is then read from its bags).

@@ -20,6 +20,7 @@ from mcap_ros2.decoder import DecoderFactory
 from diseil_ros.config import RunConfig, unwrap_ros_parameters, validate_config
 from diseil_ros.core.prescribe import declined_seconds
 from diseil_ros.core.records import (Fairness, RoundRecord, RoundTimings, RunEnd, RunStart,
+                                     RunSummary,
                                      budget_spent_by, round_record, run_summary)
 from diseil_ros.recording import decode
 
@@ -192,11 +193,10 @@ def recorded(run_dir: str | Path,
 
 
 def summary_from_run(run_dir: str | Path,
-                     read: Callable[[Path], dict[str, list[Any]]] = read_bag) -> dict[str, Any]:
-    """The run's summary (``RunSummary`` as JSON data) from its round bags."""
+                     read: Callable[[Path], dict[str, list[Any]]] = read_bag) -> RunSummary:
+    """The run's summary from its round bags."""
     run = recorded(run_dir, read)
     return run_summary(run.start, run.rounds, run.initial_success_rate,
                        run.initial_shared_seconds, run.elapsed_seconds, run.stopped_early,
                        run_end(run_dir, len(run.rounds),
-                               budget_spent_by(run.start, run.rounds).exhausted, run.stopped_early)
-                       ).model_dump(mode="json")
+                               budget_spent_by(run.start, run.rounds).exhausted, run.stopped_early))

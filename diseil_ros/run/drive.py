@@ -14,6 +14,7 @@ from diseil_ros.run.folder import (Manifest, ending_recorded, finish, open_run_f
 from diseil_ros.runner.backend import Backend, DemoT
 
 if TYPE_CHECKING:
+    from diseil_ros.core.records import RunSummary
     from diseil_ros.recording.resume import RecordedRun
 
 
@@ -43,7 +44,7 @@ and closes what it started when the run is over, however it ends."""
 
 def drive_run(cfg: RunConfig, out: Path, open_backend: OpenBackend, *, started_by: str,
               run_id: str | None = None, resume: bool = False, progress: bool = False,
-              manifest_fields: dict[str, Any] | None = None) -> dict[str, Any]:
+              manifest_fields: dict[str, Any] | None = None) -> RunSummary:
     """Run (or, with ``resume``, continue) Algorithm 1 into ``out`` and return its summary,
     read back from the bags. ``started_by``: how the manifest says the nodes were started
     (fork, exec, attach) or ``in-process``."""

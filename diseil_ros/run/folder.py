@@ -16,6 +16,7 @@ from diseil_ros.config import RunConfig
 from diseil_ros.run.termination import signal_name
 
 if TYPE_CHECKING:
+    from diseil_ros.core.records import RunSummary
     from diseil_ros.recording.resume import RecordedRun
     from diseil_ros.runner.backend import Resume
 
@@ -135,15 +136,16 @@ def resumption(recorded: RecordedRun, demos: list[Any]) -> Resume[Any]:
 
 
 def finish(out: Path, manifest: Manifest, read: Callable[[Path], Any] | None = None
-           ) -> dict[str, Any]:
+           ) -> RunSummary:
     """summary.json from the run's bags (each decoded by ``read``: ``read_bag``, or a
     backend's read-ahead), and the run's end in the manifest."""
     from diseil_ros.recording.replay import read_bag, summary_from_run
     from diseil_ros.runner.summary import write_summary
 
     summary = summary_from_run(out, read=read or read_bag)
-    ended = summary["ended"]
-    manifest.end(ended["status"], ended["round"], ended["reason"])
+    ended = summary.ended
+    assert ended is not None  # summary_from_run always says how the run ended
+    manifest.end(ended.status, ended.round, ended.reason)
     write_summary(summary, out)
     return summary
 

@@ -8,13 +8,12 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from diseil_ros.acquisition.base import Acquisition
 from diseil_ros.config import RunConfig
-from diseil_ros.core.records import Checkpoint, HeldOut, RoundRecord, RunStart
+from diseil_ros.core.records import Checkpoint, HeldOut, RoundRecord, RunStart, RunSummary
 from diseil_ros.core.types import Start
 from diseil_ros.msg import Demonstration
 from diseil_ros.recording.encode import demonstration_msg, f32_field
@@ -121,7 +120,7 @@ class RecordedInProcess:
 
 
 def run_in_process_recorded(cfg: RunConfig, out: Path, *, resume: bool = False,
-                            progress: bool = True) -> dict[str, Any]:
+                            progress: bool = True) -> RunSummary:
     """Run (or, with ``resume``, continue) Algorithm 1 in this process into ``out``; the
     summary, read back from the bags."""
     @contextmanager

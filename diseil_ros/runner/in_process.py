@@ -3,7 +3,7 @@ into the library (``runner.backend``)."""
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,7 +20,7 @@ from diseil_ros.config import RunConfig
 from diseil_ros.core.coverage import CoverageRecord
 from diseil_ros.core.prescribe import Candidate, Prescriber, Rejected, prescribe
 from diseil_ros.core.prioritize import ClusterMemory
-from diseil_ros.core.records import Checkpoint, HeldOut, RoundRecord, RunStart
+from diseil_ros.core.records import Checkpoint, HeldOut, RoundRecord, RunStart, RunSummary
 from diseil_ros.core.types import Start
 from diseil_ros.policies import make_task_policy
 from diseil_ros.runner.loop import needs_cameras, run_loop
@@ -138,6 +138,6 @@ class InProcess:
         return run_watched(self.task, self.policy, self.obs_kind, configs, self.watch)
 
 
-def run_in_process(cfg: RunConfig, progress: bool = True) -> dict[str, Any]:
-    """Algorithm 1 in this process (no ROS); the summary as JSON data."""
-    return run_loop(cfg, InProcess(effective_config(cfg)), progress=progress).model_dump(mode="json")
+def run_in_process(cfg: RunConfig, progress: bool = True) -> RunSummary:
+    """Algorithm 1 in this process (no ROS), nothing recorded; the run's summary."""
+    return run_loop(cfg, InProcess(effective_config(cfg)), progress=progress)

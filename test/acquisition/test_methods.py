@@ -11,11 +11,11 @@ TINY = {"budget": 2, "rollouts_per_round": 12, "d0_size": 10, "policy": {"train_
 @pytest.mark.parametrize("method", methods_for("gridworld"))
 def test_smoke_run(method):
     summary = run_in_process(load_config(overrides={**TINY, "method": method}), progress=False)
-    assert summary["method"] == method
-    assert summary["demonstrations_used"] == 2 or summary["stopped_early"]
-    assert len(summary["success_curve"]) == summary["demonstrations_used"] + 1
-    for r in summary["rounds"]:
-        assert r["expert_steps"] >= 1 and r["goodness"] >= 0
+    assert summary.method == method
+    assert summary.demonstrations_used == 2 or summary.stopped_early
+    assert len(summary.success_curve) == summary.demonstrations_used + 1
+    for r in summary.rounds:
+        assert r.expert_steps >= 1 and r.goodness >= 0
 
 
 def test_registry_names_every_method_and_the_diffdagger_slot():
@@ -33,8 +33,8 @@ def test_registry_names_every_method_and_the_diffdagger_slot():
 
 def test_stagger_counts_one_demonstration_per_round_of_state_queries():
     summary = run_in_process(load_config(overrides={**TINY, "method": "stagger"}), progress=False)
-    queries = {r["queries"] for r in summary["rounds"]}
-    assert len(queries) == 1 and summary["expert_steps"] == [queries.pop()] * 2
+    queries = {r.queries for r in summary.rounds}
+    assert len(queries) == 1 and summary.expert_steps == [queries.pop()] * 2
 
 
 def test_knockouts_are_diseil_with_one_dotted_override():

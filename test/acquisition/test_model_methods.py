@@ -44,12 +44,12 @@ def test_model_knockouts_run_against_the_server(method, small_model_config):
     cfg = load_config(overrides={"method": method, "budget": 1, "d0_size": 10,
                                  "rollouts_per_round": 20, "reasoning": small_model_config})
     summary = run_in_process(cfg, progress=False)
-    row = summary["rounds"][0]
-    assert summary["demonstrations_used"] == 1 and row["reasoning"]["calls"] >= 1
+    row = summary.rounds[0]
+    assert summary.demonstrations_used == 1 and row.reasoning.calls >= 1
     if method == "a4-rule-prescription":
-        assert row["prescriber"] == "representative" and row["prescription_kind"] == "SELECT"
-        assert row["reasoning"]["calls"] == len(row["context_episode_ids"])  # labelling only
+        assert row.prescriber == "representative" and row.prescription_kind == "SELECT"
+        assert row.reasoning.calls == len(row.context_episode_ids)  # labelling only
     else:
-        assert row["prescriber"] == "language_model"
-        assert all(r["check"] not in ("workspace", "reachability", "valid_path")
-                   for r in row["rejected"])  # no store checks under A6
+        assert row.prescriber == "language_model"
+        assert all(r.check not in ("workspace", "reachability", "valid_path")
+                   for r in row.rejected)  # no store checks under A6

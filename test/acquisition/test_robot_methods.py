@@ -13,17 +13,17 @@ TINY_LIFT = {"task": "lift", "budget": 1, "d0_size": 2, "rollouts_per_round": 2,
 @pytest.mark.parametrize("method", ["diseil", "diffdagger", "safedagger"])
 def test_one_round_of_lift_with_the_diffusion_policy(method):
     summary = run_in_process(load_config(overrides={**TINY_LIFT, "method": method}), progress=False)
-    assert summary["fairness"]["policy"] == "DiffusionPolicy"
-    assert summary["heldout_size"] == 2
-    if method != "diseil" and summary["stopped_early"]:  # a gate may trust this policy
-        assert "no query in 5 pools" in summary["stopped_early"]
-        assert summary["success_curve"] == [summary["initial_success_rate"]]
+    assert summary.fairness.policy == "DiffusionPolicy"
+    assert summary.heldout_size == 2
+    if method != "diseil" and summary.stopped_early:  # a gate may trust this policy
+        assert "no query in 5 pools" in summary.stopped_early
+        assert summary.success_curve == [summary.initial_success_rate]
         return
-    assert len(summary["success_curve"]) == 2
-    (round_,) = summary["rounds"]
-    assert round_["expert_steps"] >= 1 and np.isfinite(round_["goodness"])
+    assert len(summary.success_curve) == 2
+    (round_,) = summary.rounds
+    assert round_.expert_steps >= 1 and np.isfinite(round_.goodness)
     if method != "diseil":
-        assert round_["prescription_kind"] == "QUERY" and round_["anchor_step"] >= 0
+        assert round_.prescription_kind == "QUERY" and round_.anchor_step >= 0
 
 
 def test_diffdagger_gate_needs_two_consecutive_steps_over_the_threshold():
@@ -66,7 +66,7 @@ def test_dropoutdagger_spread_on_the_diffusion_policy():
 def test_one_round_of_pusht_with_the_diffusion_policy(method):
     tiny = {**TINY_LIFT, "task": "pusht", "method": method}
     summary = run_in_process(load_config(task="pusht", overrides=tiny), progress=False)
-    assert summary["fairness"]["policy"] == "DiffusionPolicy" and summary["heldout_size"] == 2
-    (round_,) = summary["rounds"]
-    assert round_["expert_steps"] >= 1 and round_["prescription_kind"] == "SELECT"
-    assert len(round_["start_config"]) == 5
+    assert summary.fairness.policy == "DiffusionPolicy" and summary.heldout_size == 2
+    (round_,) = summary.rounds
+    assert round_.expert_steps >= 1 and round_.prescription_kind == "SELECT"
+    assert len(round_.start_config) == 5

@@ -11,8 +11,8 @@ def test_a_run_writes_the_current_schema_version():
     from diseil_ros.runner.in_process import run_in_process
 
     summary = run_in_process(load_config(overrides={"budget": 1}), progress=False)
-    assert summary["schema_version"] == SUMMARY_SCHEMA
-    assert read_summary(json.dumps(summary))["schema_version"] == SUMMARY_SCHEMA
+    assert summary.schema_version == SUMMARY_SCHEMA
+    assert read_summary(summary.model_dump_json())["schema_version"] == SUMMARY_SCHEMA
 
 
 def test_a_summary_without_a_version_reads_as_the_first():

@@ -37,7 +37,7 @@ def _taught(tmp_path, domain, budget: int, *params: str, settings=()) -> dict:
         teacher.wait()
 
 
-def _without_teacher(summary: dict) -> dict:
+def _without_teacher(summary) -> dict:
     out = decisions(summary)
     out["rounds"] = [{k: v for k, v in r.items() if k != "taught_by"} for r in out["rounds"]]
     out.pop("config", None)  # expert: teacher

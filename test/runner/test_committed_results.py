@@ -20,6 +20,6 @@ def test_the_committed_decisions_reproduce(obs, device):
                                                     "policy": {"device": device}}),
                              progress=False)
     curve, steps, cited = COMMITTED[obs]
-    assert summary["success_curve"] == curve
-    assert summary["expert_steps"] == steps
-    assert [r["cited_episode_ids"] for r in summary["rounds"]] == cited
+    assert summary.success_curve == curve
+    assert summary.expert_steps == steps
+    assert [r.cited_episode_ids for r in summary.rounds] == cited

@@ -43,9 +43,9 @@ def test_same_seed_same_decisions():
 
 def test_each_demonstration_is_expert_controlled_from_the_prescription():
     summary = run_in_process(load_config(overrides=SMALL), progress=False)
-    for r in summary["rounds"]:
-        if r["prescription_kind"] in {"SELECT", "FALLBACK"}:
-            assert r["anchor_step"] is not None and r["cited_episode_ids"]
+    for r in summary.rounds:
+        if r.prescription_kind in {"SELECT", "FALLBACK"}:
+            assert r.anchor_step is not None and r.cited_episode_ids
 
 
 def test_sweep_picks_the_prefix_closest_to_half():
@@ -77,10 +77,10 @@ def test_every_method_honours_a_step_budget(method):
     cfg = load_config(overrides={**SMALL, "budget": 13, "budget_unit": "expert_steps",
                                  "method": method})
     summary = run_in_process(cfg, progress=False)
-    assert summary["budget_unit"] == "expert_steps" and not summary["stopped_early"]
-    assert summary["total_expert_steps"] == 13 and summary["demonstrations_used"] >= 2
-    check_budget_spent(summary)
-    assert all(steps >= 1 for steps in summary["expert_steps"])
+    assert summary.budget_unit == "expert_steps" and not summary.stopped_early
+    assert summary.total_expert_steps == 13 and summary.demonstrations_used >= 2
+    check_budget_spent(summary.model_dump(mode="json"))
+    assert all(steps >= 1 for steps in summary.expert_steps)
 
 
 def test_the_coverage_record_holds_every_state_d_demonstrates():
