@@ -20,11 +20,20 @@ from diseil_ros.core.types import EPISODE_ID_MAX, Failure, FailureMode, Partitio
 
 
 class Kind(str, Enum):
+    """What a prescription hands the expert; its value is what summaries and messages hold
+    (and what it prints as)."""
+
     SELECT = "SELECT"  # restore a cited failure's anchored state; the expert continues from t*
     BRIDGE = "BRIDGE"  # a new start configuration built from >= 2 cited failures
     FALLBACK = "FALLBACK"  # nearest untried failure after J_max rejections
     QUERY = "QUERY"  # a query gate fired: the expert takes over the episode at that state
     STATES = "STATES"  # STAGGER: the expert labels single states, no rollout
+
+    def __str__(self) -> str:
+        return self.value
+
+    def __format__(self, spec: str) -> str:
+        return format(self.value, spec)
 
 
 class Rejected(Exception):

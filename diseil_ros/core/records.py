@@ -87,7 +87,7 @@ class RejectedRecord(_Record):
     attempt: int
     check: str
     reason: str
-    kind: str | None
+    kind: Kind | None
     cited: list[int]
     teacher: str | None = None  # check teacher: who declined
     seconds: float | None = None  # check teacher: the decision's seconds
@@ -141,7 +141,7 @@ class RoundRecord(_Record):
     target_adjusted_severity: float | None
     target_mode_label: str | None
     context_episode_ids: list[int] | None
-    prescription_kind: str  # SELECT, BRIDGE, FALLBACK, QUERY or STATES
+    prescription_kind: Kind
     prescriber: str
     cited_episode_ids: list[int]
     start_config: list[float]
@@ -299,13 +299,13 @@ def round_record(round_index: int, prescription: Prescription, *, eta: float,
         fields.update(edited_by=edit.edited_by or None, refused_edits=list(edit.refused) or None,
                       proposed_config=list(edit.proposed) if edit.proposed is not None else None)
     fields.update(
-        round=round_index, prescription_kind=prescription.kind.value,
+        round=round_index, prescription_kind=prescription.kind,
         prescriber=prescription.prescriber, cited_episode_ids=[int(c) for c in prescription.cited],
         start_config=[float(v) for v in prescription.config],
         anchor_step=int(prescription.anchor_step) if prescription.from_anchor else None,
         confidence=prescription.confidence, rationale=prescription.rationale or None,
         rejected=[RejectedRecord(attempt=r.attempt, check=r.check, reason=r.reason,
-                                 kind=r.kind.value if r.kind else None, cited=list(r.cited),
+                                 kind=r.kind, cited=list(r.cited),
                                  **({"teacher": r.teacher or None, "seconds": r.seconds}
                                     if r.check == "teacher" else {}))
                   for r in prescription.rejected],
