@@ -6,7 +6,7 @@ import os
 import json
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 from collections.abc import Sequence
 
 import yaml
@@ -14,9 +14,7 @@ import yaml
 from diseil_ros.cli_parser import build_parser
 from diseil_ros.config import ConfigError, claimed_port, load_config
 from diseil_ros.paths import default_run_dir
-
-if TYPE_CHECKING:
-    from diseil_ros.core.records import RunSummary
+from diseil_ros.runner.summary import print_outcome
 
 
 def _settings(args: argparse.Namespace) -> dict[str, Any]:
@@ -86,7 +84,7 @@ def _run(args: argparse.Namespace) -> int:
 
         summary = run_graph(cfg, out, attach=args.attach, namespace=args.namespace or "/",
                             progress=not args.no_progress)
-    _print_result(summary, out)
+    print_outcome(summary, out)
     return 0
 
 
@@ -115,7 +113,7 @@ def _resume(args: argparse.Namespace) -> int:
         summary = RunSummary.model_validate(read_summary((out / "summary.json").read_text(),
                                                          str(out / "summary.json")))
         print(f"{out}: the run already finished; nothing to resume", file=sys.stderr)
-        _print_result(summary, out)
+        print_outcome(summary, out)
         return 0
     cfg = load_config(task="gridworld")  # replaced by the run's own config, read from its bags
     if args.in_process or started_by == "in-process":
@@ -127,15 +125,8 @@ def _resume(args: argparse.Namespace) -> int:
 
         summary = run_graph(cfg, out, attach=args.attach, resume=True,
                             namespace=args.namespace or namespace, progress=not args.no_progress)
-    _print_result(summary, out)
+    print_outcome(summary, out)
     return 0
-
-
-def _print_result(summary: RunSummary, out: Path) -> None:
-    from diseil_ros.runner.summary import outcome_lines
-
-    print("\n".join(outcome_lines(summary)))
-    print(out)
 
 
 def _teach(args: argparse.Namespace) -> int:

@@ -34,7 +34,7 @@ from diseil_ros.nodes.workarounds.shm import clean_orphaned_segments
 from diseil_ros.nodes.own_log import stderr_copied_to
 from diseil_ros.run.termination import exit_status, interrupt_on_sigterm, signal_name
 from diseil_ros.paths import default_run_dir
-from diseil_ros.runner.summary import outcome_lines
+from diseil_ros.runner.summary import print_outcome
 
 if TYPE_CHECKING:
     from diseil_ros.core.records import RunSummary
@@ -206,8 +206,7 @@ def main(args: list[str] | None = None) -> int:
     except (RunFailed, PeerDied, ServiceTimeout, ValueError) as err:
         print(f"coordinator: run stopped: {err}", file=sys.stderr)
         return 1
-    print("\n".join(outcome_lines(summary)))
-    print(out)
+    print_outcome(summary, out)
     return 0
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -28,32 +28,15 @@ from diseil_ros.tasks.base import ExpertTrajectory
 
 
 @dataclass
-class RecordedDemo:
-    """An in-process demonstration and the Demonstration message its round's bag records
+class RecordedDemo(ExpertTrajectory):
+    """An in-process demonstration, with the Demonstration message its round's bag records
     (the message the graph's expert relay would have sent for it)."""
 
-    trajectory: ExpertTrajectory
-    message: Demonstration
+    message: Demonstration = field(kw_only=True)
 
-    @property
-    def expert_steps(self) -> int:
-        return self.trajectory.expert_steps
-
-    @property
-    def success(self) -> bool:
-        return self.trajectory.success
-
-    @property
-    def taught_by(self) -> str:
-        return self.trajectory.taught_by
-
-    @property
-    def teacher_seconds(self) -> float | None:
-        return self.trajectory.teacher_seconds
-
-    @property
-    def decision_seconds(self) -> float:
-        return self.trajectory.decision_seconds
+    @classmethod
+    def of(cls, demo: ExpertTrajectory, message: Demonstration) -> RecordedDemo:
+        return cls(**{f.name: getattr(demo, f.name) for f in fields(demo)}, message=message)
 
 
 class RecordedInProcess:
@@ -68,7 +51,7 @@ class RecordedInProcess:
 
     def resume(self, run: RecordedRun) -> list[RecordedDemo]:
         self.recorder.resume(run)
-        return [RecordedDemo(trajectory(decoded), message)
+        return [RecordedDemo.of(trajectory(decoded), message)
                 for decoded, message in zip(run.decoded_demos, run.demonstrations())]
 
     def end_rounds(self) -> None:
@@ -81,25 +64,26 @@ class RecordedInProcess:
     def demonstrate(self, round_index: int, start: Start,
                     max_steps: int | None = None) -> RecordedDemo:
         demo = self.inner.demonstrate(round_index, start, max_steps)
-        return RecordedDemo(demo, demonstration_msg(demo, round_index, start))
+        return RecordedDemo.of(demo, demonstration_msg(demo, round_index, start))
 
     def label_states(self, round_index: int, states: np.ndarray) -> RecordedDemo:
         demo = self.inner.label_states(round_index, states)
         first = self.task.restore(states[:1])  # the start a graph run records for labels
         begin = Start(self.task.configs_of(first)[0], np.asarray(states[0], float), int(first.t[0]))
-        return RecordedDemo(demo, demonstration_msg(demo, round_index, begin))
+        return RecordedDemo.of(demo, demonstration_msg(demo, round_index, begin))
 
     def visited_states(self, demo: RecordedDemo) -> np.ndarray:
-        return self.inner.visited_states(demo.trajectory)
+        return self.inner.visited_states(demo)
 
     def goodness(self, demo: RecordedDemo) -> float:
-        losses = self.inner.step_losses(demo.trajectory)
+        losses = self.inner.step_losses(demo)
         demo.message.step_loss = f32_field(losses)  # recorded with it
         return float(np.mean(losses))
 
     def fit(self, seed: int, demos: list[RecordedDemo],
             new_dataset: bool = False) -> tuple[float, float]:
-        return self.inner.fit(seed, [d.trajectory for d in demos], new_dataset)
+        trajectories: list[ExpertTrajectory] = list(demos)
+        return self.inner.fit(seed, trajectories, new_dataset)
 
     def evaluate(self, round_index: int, configs: np.ndarray) -> HeldOut:
         return self.inner.evaluate(round_index, configs)

@@ -29,3 +29,9 @@ def outcome_lines(summary: RunSummary) -> list[str]:
     if summary.stopped_early:
         lines.append(f"stopped early, in {summary.stopped_early}")
     return lines
+
+
+def print_outcome(summary: RunSummary, out: Path) -> None:
+    """A finished run's last words on stdout: its outcome, then its folder."""
+    print("\n".join(outcome_lines(summary)))
+    print(out)
