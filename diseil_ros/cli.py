@@ -233,6 +233,13 @@ def _serve_model(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export(args: argparse.Namespace) -> int:
+    from diseil_ros.analysis.export import export_run
+
+    print(export_run(args.run_dir, args.fmt, args.out, images=not args.no_images))
+    return 0
+
+
 def _report(args: argparse.Namespace) -> int:
     folder = args.folder
     if args.out is not None and not args.out.parent.is_dir():
@@ -296,7 +303,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     commands = {"run": _run, "sweep-d0": _sweep, "replay": _replay, "bench": _bench,
                 "expert-eval": _expert_eval, "teach": _teach, "render": _render,
-                "report": _report, "dds-profile": _dds_profile, "serve-model": _serve_model}
+                "report": _report, "export": _export, "dds-profile": _dds_profile,
+                "serve-model": _serve_model}
     from diseil_ros.run.termination import exit_status, interrupt_on_sigterm, signal_name
 
     interrupt_on_sigterm()

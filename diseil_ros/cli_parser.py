@@ -152,6 +152,17 @@ def build_parser() -> argparse.ArgumentParser:
                        help="robot tasks: control steps per second while a key is held "
                             "(default 20, the simulator's control rate)")
 
+    export = sub.add_parser("export", help="a finished run's demonstrations (D0 and each "
+                                           "round's) as a robomimic HDF5 dataset")
+    export.add_argument("run_dir", type=given_path)
+    export.add_argument("--format", dest="fmt", default="robomimic", choices=["robomimic"],
+                        help="the dataset layout (default robomimic)")
+    export.add_argument("--out", type=given_path, required=True,
+                        help="the folder the dataset goes into (created under an existing "
+                             "parent); the file is RUN_ID.hdf5")
+    export.add_argument("--no-images", action="store_true",
+                        help="a state run: leave out the pictures rendered from its states")
+
     render = sub.add_parser("render", help="animate a recorded failure or demonstration "
                                            "(GIF or MP4) from its round's bag alone")
     render.add_argument("run_dir", type=given_path)

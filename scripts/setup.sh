@@ -103,7 +103,10 @@ if [[ "$(cat "$REQ_STAMP" 2>/dev/null)" != "$req_hash" ]]; then
   fi
   log "installing pinned requirements"
   uv_q install -r requirements.txt
-  uv_q install --no-deps "robosuite==1.5.2" "gym-pusht==0.1.8"
+  # robomimic (diseil export's read-back test) --no-deps: its torchvision, egl_probe and
+  # tensorboard are for its training scripts; its dataset class needs torch, h5py, tqdm and
+  # termcolor, all pinned in requirements.txt
+  uv_q install --no-deps "robosuite==1.5.2" "gym-pusht==0.1.8" "robomimic==0.3.0"
   echo "$req_hash" > "$REQ_STAMP"
 fi
 
