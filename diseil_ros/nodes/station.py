@@ -34,7 +34,7 @@ from diseil_ros.station.run_state import DeskWatch, run_state
 from diseil_ros.station.teleop import (CONTROLS as ROBOT_CONTROLS, GRIPPER_KEY, POINTER_CONTROLS,
                                       PointerTeleop, Teleop)
 from diseil_ros.station.teleop import GRID_CONTROLS, grid_action
-from diseil_ros.tasks import make_task
+from diseil_ros.tasks import InvalidConfiguration, make_task
 from diseil_ros.tasks.robot import RobosuiteTask
 
 PHASES = {TeachingRequest.IDLE: "idle", TeachingRequest.DECIDING: "deciding",
@@ -46,6 +46,24 @@ LIVE_FRAME = 192  # pixels a side of the live robot picture (the page shows it a
 def image_uri(msg: Any, shown: int = 160) -> str:
     """A sensor_msgs/Image as a PNG data URI, a small picture upscaled to about ``shown``."""
     return png_uri(image_hwc(msg), max(1, round(shown / max(1, msg.width))))
+
+
+def editable_start(task: Any, start: Any) -> dict[str, Any]:
+    """What the page's edit box starts from: the proposed start as a configuration. For an
+    anchored start (a SELECT's t* state) that is the configuration whose reset stands
+    where the failure stood at t* (``Task.config_at``), where the task has one; else the
+    episode's start configuration, and the page says so."""
+    config = [float(v) for v in start.config]
+    if start.from_anchor and task is not None:
+        try:
+            at = task.config_at(np.asarray(start.anchor_state, float))
+        except (InvalidConfiguration, ValueError):
+            at = None
+        if at is not None:
+            return {"start": [float(v) for v in at], "start_is": "the t* state"}
+        return {"start": config, "start_is": "the failed episode's start (its t* state is "
+                                             "not a configuration of this task)"}
+    return {"start": config, "start_is": "the proposed start"}
 
 
 class Station:
@@ -123,7 +141,8 @@ class Station:
         request = {
             "request_id": msg.request_id, "phase": PHASES.get(msg.phase, str(msg.phase)),
             "round": msg.round_index, "attempt": msg.attempt, "j_max": msg.j_max,
-            "kind": p.kind, "cited": list(p.cited_episode_ids), "start": list(p.start.config),
+            "kind": p.kind, "cited": list(p.cited_episode_ids),
+            **editable_start(self.task, p.start),
             "from_anchor": bool(p.start.from_anchor), "anchor_step": p.start.anchor_step,
             "rationale": p.rationale, "target_reason": p.target_reason,
             "confidence": p.confidence, "label": p.target_label,

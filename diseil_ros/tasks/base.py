@@ -216,6 +216,12 @@ class Task(ABC, Generic[StateT]):
     def configs_of(self, state: StateT) -> np.ndarray:
         """(B, L): the configuration each episode of ``state`` was reset to."""
 
+    def config_at(self, anchor: np.ndarray) -> np.ndarray | None:
+        """(L,) a configuration whose reset stands where the anchored state (P,) stands, for a
+        teacher who edits an anchored start as a configuration; None where a reset cannot
+        reach it (a robot arm's pose is not part of a configuration)."""
+        return None
+
     @abstractmethod
     def descriptor(self, anchor: np.ndarray, t_star: int, episode_length: int) -> np.ndarray: ...
 

@@ -182,6 +182,12 @@ class GridWorld(Task[GridState]):
         return np.concatenate([state.start, state.goal, state.obstacles.reshape(state.batch, -1)],
                               axis=1).astype(float)
 
+    def config_at(self, anchor: np.ndarray) -> np.ndarray | None:
+        """The layout with the agent started on the cell it stood on at t*."""
+        state = self.restore(np.asarray(anchor, float)[None, :])
+        return np.concatenate([state.agent[0], state.goal[0],
+                               state.obstacles[0].ravel()]).astype(float)
+
     def restore(self, anchors: np.ndarray) -> GridState:
         arr = np.asarray(anchors, dtype=float)
         if arr.ndim == 1:

@@ -187,3 +187,15 @@ def test_optimal_actions_are_every_move_onto_a_shortest_path(gridworld):
     assert not optimal[2].any()  # on the goal nothing is left to do
     expert = gridworld.expert_actions_at(anchors[:2])
     assert optimal[np.arange(2), expert].all()  # the expert's tie-break is one of them
+
+
+def test_an_anchored_state_as_a_configuration_starts_the_agent_where_it_stood(gridworld):
+    anchor = np.array([1, 3, 4, *LAYOUT], float)  # agent (1,3) at t=4
+    config = gridworld.config_at(anchor)
+    assert config.tolist() == [1.0, 3.0, *LAYOUT[2:]]  # the layout, started on (1,3)
+    state = gridworld.reset(config[None, :])
+    assert state.agent[0].tolist() == [1, 3] and state.t[0] == 0
+    assert np.array_equal(gridworld.observe(state, "image"),
+                          gridworld.observe(gridworld.restore(anchor[None, :]), "image"))
+    with pytest.raises(InvalidConfiguration):
+        gridworld.config_at(np.array([9, 9, 0, *LAYOUT], float))
