@@ -62,7 +62,7 @@ def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
     task, arrows = make_task("gridworld"), [Keys.ARROW_UP, Keys.ARROW_DOWN, Keys.ARROW_LEFT,
                                             Keys.ARROW_RIGHT]
     answered, pressed, keys = set(), set(), {}  # request ids; (rollout, step); rollout -> keys
-    reloaded, shots = False, []
+    reloaded, shots, stale_seen = False, [], 0
     try:
         driver.get(url)
         deadline = time.monotonic() + 400
@@ -77,6 +77,11 @@ def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
                 assert "Why this start: " in ask and "Why this mode: mode " in ask, ask
                 captions = [c.text for c in driver.find_elements(By.CSS_SELECTOR, "#frames figcaption")]
                 assert captions[-1] == "the proposed start", captions  # drawn, whatever its kind
+                live = driver.find_element(By.ID, "live")  # a past demonstration's end is not live
+                if live.is_displayed():
+                    assert "stale" in live.get_attribute("class")
+                    assert driver.find_element(By.ID, "livenote").text.startswith("Not live")
+                    stale_seen += 1
                 if len(answered) == 1:
                     driver.find_element(By.ID, "reason").send_keys(REASON)
                     driver.find_element(By.ID, "decline").click()
@@ -90,6 +95,7 @@ def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
             elif request["phase"] == "demonstrating" and step \
                     and (step["rollout_id"], step["step"]) not in pressed:
                 pressed.add((step["rollout_id"], step["step"]))
+                assert "stale" not in driver.find_element(By.ID, "live").get_attribute("class")
                 action = int(task.expert_actions_at(np.array([step["privileged"]]))[0])
                 driver.find_element(By.TAG_NAME, "body").send_keys(arrows[action])
                 keys[step["rollout_id"]] = keys.get(step["rollout_id"], 0) + 1
@@ -117,7 +123,7 @@ def test_a_person_declines_then_teaches_three_demonstrations_in_the_browser(
         driver.quit()
     output = run.stdout.read()
     assert run.returncode == 0, output
-    assert reloaded
+    assert reloaded and stale_seen >= 1
     shot_dir = Path(os.environ.get("DISEIL_STATION_SHOTS", tmp_path))  # results/teacher/
     for name, png in zip(("request", "after_decline", "second_request", "history"),
                          shots[:3] + shots[-1:]):
