@@ -93,7 +93,11 @@ def cost_rows(diseil: Sequence[dict[str, Any]], baseline: Sequence[dict[str, Any
               ) -> list[tuple[str, tuple[str, ...]]]:
     """A17: (protocol, cells) for P1 (the first round) and for every round: the baseline's
     and DISEIL's round seconds, DISEIL's shared (refit + held-out) and screening seconds,
-    the add-on (DISEIL's round minus the baseline's) and DISEIL's tokens, means over runs."""
+    the add-on and DISEIL's tokens, means over runs. The add-on is the paper's: every
+    DISEIL-specific stage (the screening rollouts, flagging, partition, prescription, model
+    calls) less the gate's watched rollout the baseline runs in their place. It is not
+    DISEIL's round minus the baseline's, which also counts the gate's own models (SafeDAgger
+    refits two safety classifiers a round) and so went negative on GridWorld."""
     if not diseil or not baseline:
         return []
     out: list[tuple[str, tuple[str, ...]]] = []
@@ -107,8 +111,11 @@ def cost_rows(diseil: Sequence[dict[str, Any]], baseline: Sequence[dict[str, Any
         shared = sum(r["timings"]["shared_seconds"] for r in ours) / len(ours)
         screening = sum(r["timings"]["rollout_seconds"] for r in ours) / len(ours)
         tokens = sum(map(_tokens, ours)) / len(ours)
+        add_on = (sum(r["timings"]["rollout_seconds"] + r["timings"]["method_seconds"]
+                      for r in ours) / len(ours)
+                  - sum(r["timings"]["rollout_seconds"] for r in theirs) / len(theirs))
         out.append((protocol, (f"{base:.2f}", f"{total:.2f}", f"{shared:.2f}", f"{screening:.2f}",
-                               f"{total - base:+.2f}", f"{tokens:.0f}")))
+                               f"{add_on:+.2f}", f"{tokens:.0f}")))
     return out
 
 

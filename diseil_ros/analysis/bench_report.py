@@ -288,8 +288,10 @@ class BenchReport:
                        "paper: SafeDAgger s", "paper: DISEIL s", "paper: shared s",
                        "paper: add-on s", "paper: tokens"], rows, text_columns=(0, 1))
                 + paragraph(src["source"] + ". P1: the first round; all: every round, mean over "
-                            "runs. Shared = refit + held-out evaluation; add-on = DISEIL's round "
-                            "minus SafeDAgger's; screening = DISEIL's failure-screening rollouts. "
+                            "runs. Shared = refit + held-out evaluation; add-on = DISEIL's own "
+                            "stages (screening rollouts, flagging, partition, prescription, model "
+                            "calls) less SafeDAgger's watched rollout in their place, as the paper "
+                            "defines it; screening = DISEIL's failure-screening rollouts. "
                             "Seconds on this machine.", "note"))
 
     def confidence(self) -> str:

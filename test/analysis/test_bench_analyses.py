@@ -49,12 +49,14 @@ def test_confidence_against_the_change_in_success():
 
 def test_cost_rows_first_round_and_all_rounds():
     """DISEIL rounds of 4 s (shared 2, screening 1, method 0.5, expert 0.5) and 6 s;
-    SafeDAgger's of 3 s: P1 add-on = 4 - 3 = +1; over all rounds (4 + 6) / 2 - 3 = +2."""
+    SafeDAgger's of 3 s with a 0.5 s watched rollout: the add-on is DISEIL's own stages
+    less that rollout, 1 + 0.5 - 0.5 = +1 in every round (the paper's definition, not the
+    rounds' difference, +1 and +2)."""
     diseil = [{"rounds": [_round(2, True, tokens=100), _round(2, True, shared=4.0, tokens=300)]}]
     safe = [{"rounds": [_round(0, False, shared=2.0, rollout=0.5, method=0.0, expert=0.5)]}]
     rows = dict(cost_rows(diseil, safe))
     assert rows["P1"] == ("3.00", "4.00", "2.00", "1.00", "+1.00", "100")
-    assert rows["all rounds"] == ("3.00", "5.00", "3.00", "1.00", "+2.00", "200")
+    assert rows["all rounds"] == ("3.00", "5.00", "3.00", "1.00", "+1.00", "200")
     assert cost_rows(diseil, []) == []
 
 
