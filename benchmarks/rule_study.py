@@ -197,6 +197,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("folder", type=Path, help="a bench folder (results.json, runs/)")
     args = parser.parse_args()
+    if not any((args.folder / "runs").glob("*/summary.json")):
+        # the cause, silhouette and query columns read the runs: without them the study
+        # would be rewritten with those columns empty
+        raise SystemExit(f"{args.folder}: not computed: the runs are not in this folder "
+                         "(runs/*/summary.json); its study.md stands as it was written")
     result = study(args.folder)
     (args.folder / "study.json").write_text(json.dumps(result, indent=1) + "\n")
     text = markdown(result)
