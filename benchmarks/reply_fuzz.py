@@ -7,11 +7,12 @@ Every run must end as the project ends a run (completed, or stopped early with a
 a traceback, a crash or a run that does not end is counted and its last lines kept. Each
 rejected attempt is counted by the check that refused it.
 
-    .venv/bin/python benchmarks/reply_fuzz.py --replies 10000 --out results/reply_fuzz.json
+    .venv/bin/python benchmarks/reply_fuzz.py --replies 10000 --jobs 2 --out results/reply_fuzz.json
 """
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import random
@@ -126,20 +127,30 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--replies", type=int, default=10_000)
     parser.add_argument("--budget", type=int, default=40)
+    parser.add_argument("--jobs", type=int, default=1, help="runs at once against the server")
     parser.add_argument("--out", type=Path, default=Path("results/reply_fuzz.json"))
     args = parser.parse_args()
     server = FakeServer(seed=0)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     base_url = f"http://127.0.0.1:{server.server_address[1]}/v1"
-    runs, t0 = [], time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        seed = 0
+    runs: list[dict[str, Any]] = []
+    t0, seeds = time.perf_counter(), itertools.count()  # next() on it is atomic
+
+    def worker(tmp: Path) -> None:  # runs one seed after another until enough replies
         while server.replies["served"] < args.replies:
-            runs.append(one_run(base_url, seed, args.budget, Path(tmp) / f"run{seed}"))
-            print(f"seed {seed}: {runs[-1]['outcome']}, {server.replies['served']} replies so far",
-                  file=sys.stderr, flush=True)
-            seed += 1
+            seed = next(seeds)
+            runs.append(one_run(base_url, seed, args.budget, tmp / f"run{seed}"))
+            print(f"seed {seed}: {runs[-1]['outcome']}, {server.replies['served']} replies so "
+                  "far", file=sys.stderr, flush=True)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        threads = [threading.Thread(target=worker, args=(Path(tmp),)) for _ in range(args.jobs)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
     server.shutdown()
+    runs.sort(key=lambda r: r["seed"])
     clean = ("completed", "stopped_early")
     result = {
         "replies": server.replies["served"], "server_errors": server.replies["status 500"],
