@@ -16,3 +16,5 @@ string policy
 string config_yaml         # the validated run config as a ROS parameter file
 string[] package_names     # the software the run used, with package_versions
 string[] package_versions
+uint32 schema_version      # the bags' layout (recording.bags.BAG_SCHEMA); 0 in bags written
+                           # before it was recorded, read as 1

@@ -34,6 +34,22 @@ TOPICS: dict[str, str] = {
 }
 
 
+BAG_SCHEMA = 1
+"""The round bags' layout version, written in every RunInfo. Raise it when a topic or a
+field changes meaning or goes away; a reader refuses a version above its own
+(``check_bag_schema``). Bags written before it was recorded read as 1."""
+
+
+def check_bag_schema(info: Any, where: Path) -> int:
+    """The RunInfo's bag layout version, or a ValueError naming the bag when a newer
+    diseil_ros wrote it."""
+    version = int(getattr(info, "schema_version", 0)) or 1
+    if version > BAG_SCHEMA:
+        raise ValueError(f"{where} has bag schema_version {version}; this diseil_ros reads 1 to "
+                         f"{BAG_SCHEMA} (a newer version wrote it: update diseil_ros)")
+    return version
+
+
 def msgtype(name: str) -> str:
     return f"{PACKAGE}/msg/{name}"
 

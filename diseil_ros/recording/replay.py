@@ -23,6 +23,7 @@ from diseil_ros.core.records import (Fairness, RoundRecord, RoundTimings, RunEnd
                                      RunSummary,
                                      budget_spent_by, round_record, run_summary)
 from diseil_ros.recording import decode
+from diseil_ros.recording.bags import check_bag_schema
 
 
 class DamagedBag(ValueError):
@@ -168,6 +169,7 @@ def recorded(run_dir: str | Path,
     bags = round_bags(run_dir)
     first = read(bags[0])
     info = _one(first, "/diseil/run_info", bags[0])
+    check_bag_schema(info, bags[0])
     initial = _one(first, "/diseil/evaluation", bags[0])
     last_report = _one(first, "/diseil/round_report", bags[0])
     initial_shared = last_report.shared_seconds

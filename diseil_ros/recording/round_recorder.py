@@ -22,7 +22,7 @@ from diseil_ros.msg import Evaluation, RoundReport, RunInfo
 from diseil_ros.reasoning.client import CallRecord
 from diseil_ros.recording.encode import (checkpoint_msg, failure_msg, mode_set_msg,
                                          prescription_msg, query_msg, reasoning_call_msg)
-from diseil_ros.recording.bags import RoundBag
+from diseil_ros.recording.bags import BAG_SCHEMA, RoundBag
 from diseil_ros.recording.resume import RecordedRun
 
 
@@ -127,7 +127,8 @@ class RoundRecorder:
             rollouts_per_round=cfg.rollouts_per_round, heldout_size=start.heldout_size,
             d0_sha=f.d0_sha, heldout_sha=f.heldout_sha, expert=f.expert, policy=f.policy,
             config_yaml=yaml.safe_dump(to_ros_parameters(cfg), sort_keys=False),
-            package_names=list(start.versions), package_versions=list(start.versions.values()))
+            package_names=list(start.versions), package_versions=list(start.versions.values()),
+            schema_version=BAG_SCHEMA)
         self._bag(0, [*(("/diseil/d0_demonstrations", d) for d in d0),
                       ("/diseil/evaluation", evaluation),
                       ("/diseil/round_report", RoundReport(

@@ -80,3 +80,29 @@ def test_an_unparsed_rejected_attempt_reads_back_though_rosbags_refuses_its_byte
         assert (attempt.check, attempt.reason, attempt.seconds, list(attempt.cited_episode_ids),
                 list(attempt.config)) == ("parse", reason, 0.5, [], [])
     assert refused > 0  # the case is still there (else rosbags reads it, and this can go)
+
+
+def test_a_bag_written_by_a_newer_layout_is_refused_naming_the_bag(tmp_path):
+    from types import SimpleNamespace
+
+    from diseil_ros.recording.bags import BAG_SCHEMA, check_bag_schema
+
+    where = tmp_path / "round_000"
+    assert check_bag_schema(SimpleNamespace(schema_version=BAG_SCHEMA), where) == BAG_SCHEMA
+    assert check_bag_schema(SimpleNamespace(), where) == 1  # written before it was recorded
+    assert check_bag_schema(SimpleNamespace(schema_version=0), where) == 1
+    with pytest.raises(ValueError, match=r"round_000 has bag schema_version 2; this diseil_ros "
+                                         r"reads 1 to 1 \(a newer version"):
+        check_bag_schema(SimpleNamespace(schema_version=BAG_SCHEMA + 1), where)
+
+
+def test_every_round_bag_says_its_layout_version(tmp_path):
+    from diseil_ros.config import load_config
+    from diseil_ros.recording.bags import BAG_SCHEMA
+    from diseil_ros.recording.replay import read_bag, round_bags
+    from diseil_ros.run.in_process import run_in_process_recorded
+
+    run_in_process_recorded(load_config(overrides={"budget": 1}), tmp_path / "run", progress=False)
+    bags = round_bags(tmp_path / "run")
+    assert len(bags) == 2
+    assert all(read_bag(b)["/diseil/run_info"][0].schema_version == BAG_SCHEMA for b in bags)
