@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from collections.abc import Callable
 
 import numpy as np
 
@@ -26,6 +26,7 @@ from diseil_ros.recording.decode import image_hwc, rows, unpack_actions, unpack_
 from diseil_ros.recording.resume import RecordedRun, read_run
 
 FORMATS = ("robomimic",)
+Render = Callable[[np.ndarray], np.ndarray]  # (T, P) states -> (T, H, W, 3) uint8 pictures
 STATE_KEY, IMAGE_KEY = "state", "camera_image"
 
 
@@ -59,7 +60,7 @@ def finished_run(run_dir: Path) -> RecordedRun:
     return run
 
 
-def demonstrations(run: RecordedRun, render: Any = None) -> list[ExportedDemo]:
+def demonstrations(run: RecordedRun, render: Render | None = None) -> list[ExportedDemo]:
     """D in the order it grew. ``render`` ((T, P) states -> (T, H, W, 3) uint8) draws a
     state run's frames; None leaves them out."""
     kinds = {r.round: str(r.prescription_kind) for r in run.rounds}
@@ -132,7 +133,7 @@ def export_run(run_dir: Path, fmt: str, out: Path, images: bool = True) -> Path:
     target = out / f"{run.start.run_id}.hdf5"
     if target.exists():
         raise ValueError(f"{target} exists; export into another folder or remove it")
-    render = None
+    render: Render | None = None
     if images and run.start.obs == "state":
         from diseil_ros.tasks import make_task
 
