@@ -9,16 +9,16 @@ exactly like in-process ones."""
 from __future__ import annotations
 
 import json
-import multiprocessing
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 from diseil_ros.core.records import read_summary
 from diseil_ros.analysis.aggregate import aggregate
-from diseil_ros.analysis.bench_jobs import Job, job_overrides, report_done, report_failed, run_job
+from diseil_ros.analysis.bench_jobs import (Job, job_overrides, report_done, report_failed,
+                                            run_job, run_job_in_fresh_process)
 from diseil_ros.analysis.report import (budget_figure, goodness_markdown, learning_curves,
                                         paired_markdown, table_markdown)
 
@@ -52,12 +52,13 @@ def run_bench(jobs: list[Job], out: Path, workers: int = 2,
         failed = run_on_ray(todo, runs_dir, job_overrides(overrides), graph, ray, ray_cpus,
                             ray_gpus)
     elif todo:
-        # a graph job needs a fresh process: the coordinator forks its nodes before ROS loads
-        pool_args: dict[str, Any] = {"mp_context": multiprocessing.get_context("spawn"),
-                                     "max_tasks_per_child": 1} if graph else {}
         sent = job_overrides(overrides)
-        with ProcessPoolExecutor(workers, **pool_args) as pool:
-            futures = {pool.submit(run_job, j, str(runs_dir), sent, graph): j for j in todo}
+        # a graph job runs in a fresh process of its own (``run_job_in_fresh_process``),
+        # which a thread here waits for
+        pool: Executor = ThreadPoolExecutor(workers) if graph else ProcessPoolExecutor(workers)
+        runner = run_job_in_fresh_process if graph else run_job
+        with pool:
+            futures = {pool.submit(runner, j, str(runs_dir), sent, graph): j for j in todo}
             for done, future in enumerate(as_completed(futures), start=1):
                 try:
                     name, seconds = future.result()

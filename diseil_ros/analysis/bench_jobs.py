@@ -2,7 +2,9 @@
 graph, and the progress lines the bench prints (shared by local processes and Ray)."""
 from __future__ import annotations
 
+import multiprocessing
 import os
+import signal
 import sys
 import time
 from dataclasses import dataclass
@@ -59,6 +61,57 @@ def run_job(job: Job, runs_dir: str, settings: dict[str, Any] | None = None,
         os.environ.pop("ROS_DOMAIN_ID", None)
         run_graph(cfg, out)  # writes out/summary.json from the bags
     return job.name, time.perf_counter() - start
+
+
+def run_job_in_fresh_process(job: Job, runs_dir: str, settings: dict[str, Any] | None = None,
+                             graph: bool = True) -> tuple[str, float]:
+    """``run_job`` in a spawned process started for this job alone, waited for here.
+
+    A graph job needs a fresh process (the coordinator forks its nodes before it loads
+    ROS). ProcessPoolExecutor's ``max_tasks_per_child=1`` gives one too, but CPython 3.11
+    sometimes takes a worker that leaves at its task limit for one that died, and breaks
+    the whole pool (cpython#115634, #119592): every job still queued then failed with
+    BrokenProcessPool. Here a job's process ending is the job's own outcome: its error,
+    or how it ended when it sent nothing (an exit code or a signal's name)."""
+    context = multiprocessing.get_context("spawn")
+    receive, send = context.Pipe(duplex=False)
+    process = context.Process(target=_run_and_send, args=(send, job, runs_dir, settings, graph),
+                              name=f"diseil-bench-{job.name}")
+    process.start()
+    send.close()  # the child holds the only sending end: its death ends recv() with EOFError
+    try:
+        outcome = receive.recv()
+    except EOFError:
+        outcome = None
+    finally:
+        receive.close()
+        process.join()
+    if outcome is None:
+        raise RuntimeError(f"its process ended with {_how_it_ended(process.exitcode)} and "
+                           "sent no result")
+    if outcome[0] == "error":
+        raise RuntimeError(outcome[1])
+    name, seconds = outcome[1]
+    return str(name), float(seconds)
+
+
+def _run_and_send(send: Any, job: Job, runs_dir: str, settings: dict[str, Any] | None,
+                  graph: bool) -> None:
+    try:
+        outcome: tuple[str, Any] = ("done", run_job(job, runs_dir, settings, graph))
+    except BaseException as err:  # noqa: BLE001 - the parent reports it as the job's failure
+        outcome = ("error", f"{type(err).__name__}: {err}")
+    send.send(outcome)
+    send.close()
+
+
+def _how_it_ended(code: int | None) -> str:
+    if code is not None and code < 0:
+        try:
+            return signal.Signals(-code).name
+        except ValueError:
+            return f"signal {-code}"
+    return f"exit code {code}"
 
 
 def report_done(done: int, total: int, name: str, seconds: float, t0: float,

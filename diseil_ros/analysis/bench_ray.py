@@ -45,15 +45,11 @@ def run_job(job: Any, overrides: dict[str, Any] | None, graph: bool,
     """One job on a Ray worker: (name, seconds, where it ran, its run folder as .tar.gz)."""
     if not gpus:
         os.environ["CUDA_VISIBLE_DEVICES"] = ""  # before torch looks
-    from diseil_ros.analysis.bench_jobs import run_job
+    from diseil_ros.analysis.bench_jobs import run_job, run_job_in_fresh_process
 
     with tempfile.TemporaryDirectory(prefix="diseil_ros-ray-") as scratch:
         if graph:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-
-            with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
-                name, seconds = pool.submit(run_job, job, scratch, overrides, True).result()
+            name, seconds = run_job_in_fresh_process(job, scratch, overrides)
         else:
             name, seconds = run_job(job, scratch, overrides)
         packed = io.BytesIO()

@@ -107,3 +107,40 @@ def test_a_failing_job_is_named_and_the_others_are_kept(tmp_path, monkeypatch):
         run_bench([good, bad], tmp_path, workers=2)
     assert (tmp_path / "runs" / good.name / "summary.json").is_file()
     assert not (tmp_path / "results.json").exists()  # nothing aggregated from a partial grid
+
+
+def test_a_job_in_a_fresh_process_reports_its_error_and_how_its_process_ended(tmp_path,
+                                                                              monkeypatch):
+    """The graph bench's runner: each job in a spawned process of its own. An error comes
+    back by its type and message; a process that dies sends nothing and is reported by the
+    signal that ended it, and the next job still runs (no pool to break)."""
+    import multiprocessing
+    import os
+    import signal
+    import threading
+    import time
+
+    from diseil_ros.analysis.bench_jobs import run_job_in_fresh_process
+
+    monkeypatch.setenv("DISEIL_BENCH_TINY", "1")
+    with pytest.raises(RuntimeError, match=r"ConfigError: .*budget"):
+        run_job_in_fresh_process(Job("gridworld", "state", "a2-random", 0, -1), str(tmp_path),
+                                 graph=False)
+
+    def kill_the_job_process():
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            for child in multiprocessing.active_children():
+                if child.name.startswith("diseil-bench-") and child.pid:
+                    os.kill(child.pid, signal.SIGKILL)
+                    return
+            time.sleep(0.05)
+
+    killer = threading.Thread(target=kill_the_job_process)
+    killer.start()
+    job = Job("gridworld", "state", "a2-random", 0, 1)
+    with pytest.raises(RuntimeError, match="ended with SIGKILL and sent no result"):
+        run_job_in_fresh_process(job, str(tmp_path), graph=False)
+    killer.join()
+    assert run_job_in_fresh_process(job, str(tmp_path), graph=False)[0] == job.name
+    assert (tmp_path / job.name / "summary.json").is_file()
