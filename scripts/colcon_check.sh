@@ -33,10 +33,18 @@ COLCON="$WS/colcon-venv/bin/colcon"
 export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV"
 export PATH="$VENV/bin:$PATH"
 cd "$WS"
-log "colcon build (about 3 min)"
+# rosidl's typesupport libraries are most of the build; with ccache (scripts/setup.sh installs
+# it) a workspace anywhere reuses what an earlier check compiled (CCACHE_BASEDIR: paths
+# under the workspace are hashed relative to it)
+launcher=()
+if command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+fi
+log "colcon build (about 3 min; under a minute with ccache's earlier results)"
 SECONDS=0
-"$COLCON" build \
-  --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" >"$WS/build.log" 2>&1 \
+# rosidl writes some includes in set order: one hash seed, the same generated sources
+CCACHE_BASEDIR="$WS" CCACHE_NOHASHDIR=1 PYTHONHASHSEED=0 "$COLCON" build \
+  --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" "${launcher[@]}" >"$WS/build.log" 2>&1 \
   || { tail -60 "$WS/build.log" >&2; exit 1; }
 log "built in ${SECONDS} s"
 

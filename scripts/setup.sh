@@ -74,17 +74,19 @@ if [[ "$(cat "$LLM_STAMP" 2>/dev/null)" != "$llm_hash" ]]; then
 fi
 
 # The teacher station's browser test drives Debian's chromium through its driver; the
-# two-host graph and Ray cluster tests build network namespaces with iproute2's `ip`.
+# two-host graph and Ray cluster tests build network namespaces with iproute2's `ip`;
+# ccache keeps the rosidl typesupport objects, which this script and colcon_check.sh compile
+# in every fresh clone.
 if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null \
-    || ! command -v ip >/dev/null; then
+    || ! command -v ip >/dev/null || ! command -v ccache >/dev/null; then
   if [[ "$(id -u)" -eq 0 ]]; then
-    log "installing chromium, chromium-driver and iproute2 (about 1 min)"
+    log "installing chromium, chromium-driver, iproute2 and ccache (about 1 min)"
     apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver iproute2 \
-      >/dev/null
+      ccache >/dev/null
   else
     log "not root: install chromium, chromium-driver and iproute2 (apt) for the browser, " \
-        "two-host and Ray tests"
+        "two-host and Ray tests, and ccache for faster rebuilds of the interfaces"
   fi
 fi
 
@@ -131,12 +133,20 @@ if [[ "$(cat "$IFACE_STAMP" 2>/dev/null)" != "$iface_hash" ]] \
   export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV"
   BUILD="$ROOT/build/venv"
   rm -rf "$BUILD"; mkdir -p "$BUILD"
+  # with ccache, a clone anywhere on this machine reuses the objects an earlier one compiled
+  # (paths hashed relative to the clone; rosidl orders some includes by a set, so one hash
+  # seed keeps its generated sources the same)
+  launcher=()
+  command -v ccache >/dev/null \
+    && launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  export CCACHE_BASEDIR="$ROOT" CCACHE_NOHASHDIR=1 PYTHONHASHSEED=0
   cmake -S "$ROOT" -B "$BUILD" -DCMAKE_INSTALL_PREFIX="$VENV" \
-    -DPython3_EXECUTABLE="$VPY" -DDISEIL_INSTALL_PYTHON_SOURCES=OFF \
+    -DPython3_EXECUTABLE="$VPY" -DDISEIL_INSTALL_PYTHON_SOURCES=OFF "${launcher[@]}" \
     -DBUILD_TESTING=OFF >"$ROOT/build/cmake-configure.log" 2>&1 \
     || { cat "$ROOT/build/cmake-configure.log" >&2; exit 1; }
   cmake --build "$BUILD" -j2 >"$ROOT/build/cmake-build.log" 2>&1 \
     || { tail -50 "$ROOT/build/cmake-build.log" >&2; exit 1; }
+  unset CCACHE_BASEDIR CCACHE_NOHASHDIR PYTHONHASHSEED
   cmake --install "$BUILD" >"$ROOT/build/cmake-install.log" 2>&1 \
     || { tail -50 "$ROOT/build/cmake-install.log" >&2; exit 1; }
   # rosidl writes an egg-info for the generated package; pip would treat it as an older
