@@ -1,7 +1,12 @@
-"""Every registered method that needs no model server (of the four fixed-k knockouts, one)
-runs through the node graph and makes the decisions it makes in process (GridWorld state,
-seed 0, B = 3), via ``diseil bench --graph``: one fresh coordinator process and one ROS
-domain per running job."""
+"""Every registered method that needs no model server runs through the node graph and makes
+the decisions it makes in process (GridWorld state, seed 0, B = 3), via ``diseil bench
+--graph``: one fresh coordinator process and one ROS domain per running job.
+
+The question here is whether each of a method's settings reaches the node that reads it,
+so of the DISEIL knockouts that change one setting to another value, one stands for the
+setting: a11-k3 for ``partition.fixed_k``, k-size-sampled for ``prescribe.target_rule``
+(and, with k-random-member, for their combination). Each value's own code is run in
+process (``test/acquisition/test_methods.py``)."""
 import json
 
 import pytest
@@ -14,8 +19,10 @@ from diseil_ros.runner.in_process import run_in_process
 
 from .conftest import our_node_processes, run_cli
 
-# a11-k3 stands for the four fixed-k knockouts: k is a value of one code path
-METHODS = [m for m in methods_for("gridworld") if m not in ("a11-k2", "a11-k4", "a11-k5")]
+SAME_SETTING = ("a11-k2", "a11-k4", "a11-k5",  # partition.fixed_k, as a11-k3
+                "k-uniform-mode", "r-size-severity",  # prescribe.target_rule, as k-size-sampled
+                "k-size-random-member")  # k-size-sampled's and k-random-member's together
+METHODS = [m for m in methods_for("gridworld") if m not in SAME_SETTING]
 BUDGET = 3
 
 
@@ -27,6 +34,14 @@ def bench(tmp_path_factory):
                       "--jobs", "2", "--out", str(out)], domain=0, timeout=900)
     assert result.returncode == 0, result.stderr[-3000:]
     return out
+
+
+def test_each_left_out_knockout_changes_only_a_setting_a_tested_one_changes():
+    from diseil_ros.acquisition.registry import _METHODS
+
+    tested = {key for m in METHODS for key in _METHODS[m].changes}
+    for m in SAME_SETTING:
+        assert _METHODS[m].family == "diseil" and set(_METHODS[m].changes) <= tested, m
 
 
 def test_the_graph_bench_writes_results_and_table(bench):
