@@ -4,13 +4,14 @@
 # the ROS of .venv/ (scripts/setup.sh), `colcon test` on a fast part of the suite, then a
 # short run of the colcon-installed coordinator, the executable `ros2 run` would start.
 #
-#   scripts/colcon_check.sh [WORKSPACE]      (default: a new folder under /tmp)
+#   scripts/colcon_check.sh [WORKSPACE]      (default: build/colcon in this checkout, replaced)
 #   COLCON_TESTS='pytest_(core|constraints)'  the ctest names to run (-R); one per test folder
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
-WS="${1:-$(mktemp -d /tmp/diseil-colcon.XXXXXX)}"
+WS="${1:-$ROOT/build/colcon}"
+mkdir -p "$WS"; WS="$(cd "$WS" && pwd)"
 TESTS="${COLCON_TESTS:-pytest_(core|constraints|config)}"
 log() { printf '[colcon] %s\n' "$*" >&2; }
 
@@ -34,8 +35,8 @@ export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV"
 export PATH="$VENV/bin:$PATH"
 cd "$WS"
 # rosidl's typesupport libraries are most of the build; with ccache (scripts/setup.sh installs
-# it) a workspace anywhere reuses what an earlier check compiled (CCACHE_BASEDIR: paths
-# under the workspace are hashed relative to it)
+# it) a check in any clone reuses what an earlier one compiled: paths under the checkout
+# (the workspace and .venv/, whose headers every compile includes) are hashed relative to it
 launcher=()
 if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
@@ -43,7 +44,7 @@ fi
 log "colcon build (about 3 min; under a minute with ccache's earlier results)"
 SECONDS=0
 # rosidl writes some includes in set order: one hash seed, the same generated sources
-CCACHE_BASEDIR="$WS" CCACHE_NOHASHDIR=1 PYTHONHASHSEED=0 "$COLCON" build \
+CCACHE_BASEDIR="$ROOT" CCACHE_NOHASHDIR=1 PYTHONHASHSEED=0 "$COLCON" build \
   --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" "${launcher[@]}" >"$WS/build.log" 2>&1 \
   || { tail -60 "$WS/build.log" >&2; exit 1; }
 log "built in ${SECONDS} s"
