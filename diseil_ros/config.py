@@ -18,6 +18,11 @@ from diseil_ros.core.prioritize import TargetRule
 from diseil_ros.paths import config_dir
 
 
+
+MAX_EPISODES = 100_000
+"""The most episodes one rollout holds: a round's screening rollouts or held-out starts."""
+
+
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
@@ -245,13 +250,13 @@ class RunConfig(_Strict):
                       description="the run's seed: D0, resets, the policy's fits and the method's draws")
     d0_size: int = Field(3, ge=1, le=10_000, description="|D0|: the default task's (GridWorld) "
                          "validation success nearest 50 %")
-    rollouts_per_round: int = Field(60, ge=1, le=100_000,
+    rollouts_per_round: int = Field(60, ge=1, le=MAX_EPISODES,
                                     description="screening rollouts per round (failures come from these)")
     evaluate_on: Literal["heldout", "validation"] = Field(
         "heldout", description="the starts each round's success rate is measured on: the "
                                "held-out set (reported numbers), or the validation set "
                                "(choosing a rule or a setting; results/README.md, protocol)")
-    heldout_limit: int | None = Field(None, ge=1, le=100_000,
+    heldout_limit: int | None = Field(None, ge=1, le=MAX_EPISODES,
                                       description="evaluate on the first N held-out starts only "
                                                   "(small CPU runs of the robot tasks)")
     policy: PolicyConfig = PolicyConfig()

@@ -84,6 +84,9 @@ class ExpertRelay(Node):
         started = time.monotonic()
         try:
             if labels:
+                if req.state_length == 0:
+                    raise ValueError(f"state_length is 0, but label_states holds "
+                                     f"{len(req.label_states)} values")
                 states = rows(req.label_states, req.state_length)
                 limit = self.task.expert_step_limit  # STAGGER asks a demonstration's worth
                 if len(states) > limit:

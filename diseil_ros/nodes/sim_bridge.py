@@ -15,6 +15,7 @@ import time
 import numpy as np
 from rclpy.node import Node
 
+from diseil_ros.config import MAX_EPISODES
 from diseil_ros.core.types import Start
 from diseil_ros.msg import ActionBatch, EpisodeEvents, ObservationBatch
 from diseil_ros.nodes import topics, validate
@@ -146,6 +147,11 @@ class SimBridge(Node):
                              "'teacher'), so no one would answer its steps")
         if len(req.anchors) and len(req.configs):
             raise ValueError("a rollout starts from configs or from anchors, not both")
+        given, width = (req.anchors, req.anchor_length) if len(req.anchors) else \
+            (req.configs, req.config_length)
+        if width and len(given) // width > MAX_EPISODES:
+            raise ValueError(f"a rollout holds at most {MAX_EPISODES} episodes; this one "
+                             f"{len(given) // width}")
         if len(req.anchors):
             anchors = rows(req.anchors, req.anchor_length)
             state = self.task.restore(anchors)

@@ -15,8 +15,9 @@ from typing import Any
 
 import numpy as np
 
-from diseil_ros.config import PrescribeConfig
+from diseil_ros.config import MAX_EPISODES, PrescribeConfig
 from diseil_ros.core.coverage import CoverageRecord
+from diseil_ros.core.prescribe import Kind
 from diseil_ros.core.types import Allocation, Failure, Start
 from diseil_ros.core.prioritize import MemoryEntry
 from diseil_ros.recording.decode import allocation, failure, rows, trajectory
@@ -39,9 +40,16 @@ def wait_seconds(value: float, field: str, default: float, limit: float = MAX_WA
 
 
 def get_failures(req: Any) -> float:
-    """A GetFailures request: a finite eta, distinct episode ids; its wait in seconds."""
-    if not math.isfinite(req.eta):
-        raise ValueError(f"eta must be finite, got {req.eta}")
+    """A GetFailures request: a finite eta of at least 0 (a loss threshold), a run length
+    of at least one step, at most a rollout's worth of distinct episode ids; its wait in
+    seconds."""
+    if not math.isfinite(req.eta) or req.eta < 0:
+        raise ValueError(f"eta must be a finite loss threshold of at least 0, got {req.eta}")
+    if req.run_length < 1:
+        raise ValueError("run_length must be at least 1 step")
+    if len(req.episode_ids) > MAX_EPISODES:
+        raise ValueError(f"episode_ids holds {len(req.episode_ids)} ids; a rollout holds at "
+                         f"most {MAX_EPISODES} episodes")
     if len(set(req.episode_ids)) != len(req.episode_ids):
         raise ValueError("episode_ids repeat")
     return wait_seconds(req.timeout_s, "timeout_s", 10.0)
@@ -107,6 +115,12 @@ def failure_records(msgs: Sequence[Any], task: Task[Any] | None = None) -> list[
                 raise ValueError(f"failure of episode {f.episode_id}: {field} is not finite")
         if task is not None:  # InvalidConfiguration (a ValueError) names the check
             task.validate(f.start_config)
+            width = task.anchor_width
+            if width is not None and f.anchor_state is not None \
+                    and len(f.anchor_state) not in (0, width):
+                raise ValueError(f"failure of episode {f.episode_id}: anchor_state has "
+                                 f"{len(f.anchor_state)} values; {task.name}'s anchors have "
+                                 f"{width}")
     return failures
 
 
@@ -121,6 +135,8 @@ def coverage(req: Any, failures: Sequence[Failure]) -> CoverageRecord:
     if len(req.coverage) > MAX_COVERAGE_VALUES:
         raise ValueError(f"coverage holds {len(req.coverage)} values, more than "
                          f"{MAX_COVERAGE_VALUES}")
+    if req.coverage_dim == 0 and len(req.coverage):
+        raise ValueError(f"coverage_dim is 0, but coverage holds {len(req.coverage)} values")
     covered = rows(req.coverage, req.coverage_dim)
     if covered.size and failures and covered.shape[1] != len(failures[0].descriptor):
         raise ValueError(f"coverage_dim is {req.coverage_dim}; the failures' descriptors "
@@ -236,7 +252,7 @@ _MARKUP = re.compile("[<>&\"'`]")
 def teacher_name(value: str) -> str:
     """A teacher's name as recorded (``taught_by``): 1-64 visible characters, no markup.
     The one check for the station's ``--teacher`` and any client's AnswerTeacher."""
-    if not value or len(value) > MAX_TEACHER_NAME:
+    if not value.strip() or len(value) > MAX_TEACHER_NAME:
         raise ValueError(f"a teacher's name has 1 to {MAX_TEACHER_NAME} characters, got "
                          f"{len(value)}")
     if _HIDDEN.search(value) or "\n" in value or "\t" in value:
@@ -266,6 +282,15 @@ def consult_request(req: Any, task: Task[Any]) -> None:
         raise ValueError(f"target_severity must be finite, got {req.target_severity}")
     if req.target_mode_size < 1:
         raise ValueError("target_mode_size must be at least 1")
+    if req.prescription.kind not in (Kind.SELECT, Kind.BRIDGE, Kind.FALLBACK):
+        raise ValueError(f"prescription.kind must be SELECT, BRIDGE or FALLBACK (a proposal "
+                         f"the teacher judges), got {req.prescription.kind[:40]!r}")
+    if len(req.edit_refused) > MAX_REASON_CHARS:
+        raise ValueError(f"edit_refused has {len(req.edit_refused)} characters, at most "
+                         f"{MAX_REASON_CHARS}")
+    if len(req.context_episode_ids) > MAX_EPISODES:
+        raise ValueError(f"context_episode_ids holds {len(req.context_episode_ids)} ids, more "
+                         f"than a rollout's {MAX_EPISODES} episodes")
     if not req.cited:
         raise ValueError("cited is empty: the teacher is shown the failures a proposal cites")
     failure_records(req.cited, task)

@@ -22,6 +22,8 @@ def f64(values: Any) -> np.ndarray:
 def rows(flat: Any, width: int) -> np.ndarray:
     arr = np.asarray(flat, dtype=float)
     if width == 0:
+        if arr.size:
+            raise ValueError(f"{arr.size} values with a row width of 0")
         return arr.reshape(0, 0)
     if arr.size % width:
         raise ValueError(f"{arr.size} values do not form rows of {width}")

@@ -127,6 +127,12 @@ class Task(ABC, Generic[StateT]):
     def config_length(self) -> int:
         return len(self.store.metadata.config_fields)
 
+    @property
+    def anchor_width(self) -> int | None:
+        """Values in one anchor row, where the task knows it without its simulator (None:
+        a simulator's state, whose size the simulator tells; ``restore`` checks it)."""
+        return None
+
     def validate(self, configs: np.ndarray) -> np.ndarray:
         """Return configs as a (B, L) array or raise InvalidConfiguration with the reason."""
         arr = np.asarray(configs, dtype=float)

@@ -173,6 +173,10 @@ class GridWorld(Task[GridState]):
         return copies.reshape(len(copies), *obs.shape[1:]), labels
 
     # anchors, descriptor, expert -------------------------------------------------------
+    @property
+    def anchor_width(self) -> int:
+        return 3 + self.config_length
+
     def anchor(self, state: GridState) -> np.ndarray:
         """(agent_row, agent_col, t, *xi): enough to restore the episode exactly."""
         return np.concatenate([state.agent, state.t[:, None], self.configs_of(state)],

@@ -265,3 +265,49 @@ def test_the_clusterer_refuses_descriptors_no_task_has(graph):  # noqa: F811
     assert not res.ok and "different lengths: [5, 6]" in res.message
     assert call(partition, Partition.Request(round_index=1, failures=failures), 30).ok
     assert children.dead() is None
+
+
+def test_hostile_requests_the_counted_set_found(graph):  # noqa: F811
+    """Found by benchmarks/hostile_requests.py: a rollout of 10^6 episodes ran (and held
+    the bridge and the policy node); GetFailures took eta < 0, run_length 0 and 10^6 ids;
+    a failure's 2-value anchor passed Partition; a zero row width met values with a numpy
+    reshape error."""
+    from diseil_ros.config import MAX_EPISODES
+    from diseil_ros.srv import Demonstrate, GetFailures, Partition, Prescribe, Rollout
+
+    node, children = graph
+    rollout = _client(node, Rollout, topics.ROLLOUT)
+    res = call(rollout, Rollout.Request(rollout_id=31, purpose="heldout", controller="policy",
+                                        config_length=10,
+                                        configs=[float(v) for v in GOOD] * (MAX_EPISODES + 1)),
+               60)
+    assert not res.ok and f"at most {MAX_EPISODES} episodes" in res.message
+    res = call(rollout, Rollout.Request(rollout_id=32, purpose="heldout", controller="policy",
+                                        config_length=0, configs=[float(v) for v in GOOD]), 30)
+    assert not res.ok and "row width of 0" in res.message
+    failures = _client(node, GetFailures, topics.GET_FAILURES)
+    for fields, says in (({"eta": -1.0}, "eta must be"), ({"run_length": 0}, "run_length"),
+                         ({"episode_ids": list(range(MAX_EPISODES + 1))}, "episode_ids holds")):
+        request = GetFailures.Request(rollout_id=5, eta=0.1, run_length=2, episode_ids=[0],
+                                      timeout_s=0.2)
+        for name, value in fields.items():
+            setattr(request, name, value)
+        res = call(failures, request, 30)
+        assert not res.ok and says in res.message, res.message
+    records, modes = _round(node)
+    short_anchor = copy.deepcopy(records)
+    short_anchor[0].anchor_state = [0.0, 0.0]
+    res = call(_client(node, Partition, topics.PARTITION),
+               Partition.Request(round_index=1, failures=short_anchor), 30)
+    assert not res.ok and "anchor_state has 2 values" in res.message
+    res = call(_client(node, Prescribe, topics.PRESCRIBE),
+               Prescribe.Request(round_index=1, mode_set=modes, failures=records, coverage_dim=0,
+                                 coverage=[0.0] * 6), 30)
+    assert not res.ok and "coverage_dim is 0" in res.message
+    res = call(_client(node, Demonstrate, topics.DEMONSTRATE),
+               Demonstrate.Request(state_length=0, label_states=[0.0] * 13), 30)
+    assert not res.ok and "state_length is 0" in res.message
+    assert call(rollout, Rollout.Request(rollout_id=33, purpose="heldout", controller="policy",
+                                         config_length=10, configs=[float(v) for v in GOOD]),
+                60).ok
+    assert children.dead() is None

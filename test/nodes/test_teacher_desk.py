@@ -105,6 +105,7 @@ def test_a_consult_waits_for_the_first_valid_answer_and_refuses_the_rest(desk):
     ("teacher", "ana\u202egnp.exe", "direction"),  # a right-to-left override
     ("teacher", "<script>alert(1)</script>", "< > &"),
     ("reason", "looks fine\u202e", "direction"),
+    ("teacher", "   ", "1 to 64 characters"),  # a blank name names no one
 ])
 def test_an_answer_with_hidden_or_oversized_words_is_refused(desk, field, value, says):
     open_id = _open(desk)
@@ -154,6 +155,9 @@ def _consult_request(**fields):
     ({"attempt": 2**32 - 1}, "attempt must be in [1, j_max = 5]"),
     ({"target_severity": float("nan")}, "target_severity must be finite"),
     ({"cited": []}, "cited is empty"),
+    ({"prescription": PrescriptionMsg(kind="GUESS")}, "prescription.kind must be SELECT"),
+    ({"edit_refused": "e" * 1_000_000}, "edit_refused has 1000000 characters"),
+    ({"context_episode_ids": list(range(100_001))}, "context_episode_ids holds 100001 ids"),
 ])
 def test_a_consult_the_teacher_could_not_be_shown_is_refused(fields, says):
     task = make_task("gridworld")
