@@ -12,9 +12,9 @@ from typing import Any
 
 from diseil_ros.msg import FailureRecord, MemoryEntry, Prescription, Start, TeachingRequest
 from diseil_ros.nodes import topics, validate
-from diseil_ros.srv import (AnswerTeacher, CheckConstraint, ConsultTeacher, Demonstrate, Fit,
-                            GetFailures, Partition, PrepareWatch, Prescribe, ResetToConfig,
-                            RestoreAnchor, Rollout, TrajectoryLoss, WatchResult)
+from diseil_ros.nodes.services import graph_services
+from diseil_ros.srv import (AnswerTeacher, ConsultTeacher, Demonstrate, GetFailures, PrepareWatch,
+                            WatchResult)
 
 GOOD = [0.0, 0.0, 4.0, 4.0, 1.0, 1.0, 2.0, 2.0, 3.0, 3.0]  # a 5x5 GridWorld start
 ANCHOR = [0.0, 0.0, 0.0, *GOOD]
@@ -22,16 +22,7 @@ NAN, INF = float("nan"), float("inf")
 NONFINITE = {"nan": NAN, "+inf": INF, "-inf": -INF}
 HUGE = 10**6
 
-CASE_SERVICES: dict[str, tuple[Any, str]] = {
-    "rollout": (Rollout, topics.ROLLOUT), "reset": (ResetToConfig, topics.RESET_TO_CONFIG),
-    "restore": (RestoreAnchor, topics.RESTORE_ANCHOR), "fit": (Fit, topics.FIT),
-    "loss": (TrajectoryLoss, topics.TRAJECTORY_LOSS),
-    "prepare_watch": (PrepareWatch, topics.PREPARE_WATCH),
-    "watch_result": (WatchResult, topics.WATCH_RESULT),
-    "failures": (GetFailures, topics.GET_FAILURES), "partition": (Partition, topics.PARTITION),
-    "prescribe": (Prescribe, topics.PRESCRIBE), "check": (CheckConstraint, topics.CHECK_CONSTRAINT),
-    "demonstrate": (Demonstrate, topics.DEMONSTRATE),
-}
+CASE_SERVICES = graph_services()
 
 
 @dataclass(frozen=True)

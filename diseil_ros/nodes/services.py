@@ -110,3 +110,24 @@ def _check(client: Any, alive: Callable[[], str | None] | None) -> None:
         message = alive()
         if message:
             raise PeerDied(message)
+
+
+def graph_services() -> dict[str, tuple[Any, str]]:
+    """The six nodes' services by a short name: (service type, name). The teacher's two
+    (TEACHER_CONSULT, TEACHER_ANSWER) exist only with a person at the station."""
+    from diseil_ros.nodes import topics
+    from diseil_ros.srv import (CheckConstraint, Demonstrate, Fit, GetFailures, Partition,
+                                PrepareWatch, Prescribe, ResetToConfig, RestoreAnchor, Rollout,
+                                TrajectoryLoss, WatchResult)
+
+    return {
+        "rollout": (Rollout, topics.ROLLOUT), "reset": (ResetToConfig, topics.RESET_TO_CONFIG),
+        "restore": (RestoreAnchor, topics.RESTORE_ANCHOR), "fit": (Fit, topics.FIT),
+        "loss": (TrajectoryLoss, topics.TRAJECTORY_LOSS),
+        "prepare_watch": (PrepareWatch, topics.PREPARE_WATCH),
+        "watch_result": (WatchResult, topics.WATCH_RESULT),
+        "failures": (GetFailures, topics.GET_FAILURES), "partition": (Partition, topics.PARTITION),
+        "prescribe": (Prescribe, topics.PRESCRIBE),
+        "check": (CheckConstraint, topics.CHECK_CONSTRAINT),
+        "demonstrate": (Demonstrate, topics.DEMONSTRATE),
+    }

@@ -16,10 +16,9 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from diseil_ros.msg import FailureRecord, Start
 from diseil_ros.nodes import topics
-from diseil_ros.nodes.services import call
-from diseil_ros.srv import (CheckConstraint, Demonstrate, Fit, GetFailures, Partition, PrepareWatch,
-                            Prescribe, ResetToConfig, RestoreAnchor, Rollout, TrajectoryLoss,
-                            WatchResult)
+from diseil_ros.nodes.services import call, graph_services
+from diseil_ros.srv import (CheckConstraint, Demonstrate, Fit, Partition, Prescribe, ResetToConfig,
+                            RestoreAnchor, Rollout, TrajectoryLoss)
 
 from .test_services import GOOD, _client, _demo, graph  # noqa: F401  (the module's graph)
 
@@ -28,16 +27,7 @@ ANSWER_S = 30.0  # a request not answered by then counts as a hang
 FRESH_ROLLOUT_IDS = itertools.count(100_000)  # for the valid rollout asked after each case
 COUNTS: dict[str, int] = {}
 
-SERVICES = {
-    "rollout": (Rollout, topics.ROLLOUT), "reset": (ResetToConfig, topics.RESET_TO_CONFIG),
-    "restore": (RestoreAnchor, topics.RESTORE_ANCHOR), "fit": (Fit, topics.FIT),
-    "loss": (TrajectoryLoss, topics.TRAJECTORY_LOSS),
-    "prepare_watch": (PrepareWatch, topics.PREPARE_WATCH),
-    "watch_result": (WatchResult, topics.WATCH_RESULT),
-    "failures": (GetFailures, topics.GET_FAILURES), "partition": (Partition, topics.PARTITION),
-    "prescribe": (Prescribe, topics.PRESCRIBE), "check": (CheckConstraint, topics.CHECK_CONSTRAINT),
-    "demonstrate": (Demonstrate, topics.DEMONSTRATE),
-}
+SERVICES = graph_services()
 
 _INTS = {"int8": 8, "int16": 16, "int32": 32, "int64": 64}
 _FLOATS = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
