@@ -113,7 +113,8 @@ def strongest_comparison(methods: dict[str, Any]) -> str | None:
 def curve_panels(methods: dict[str, Any]) -> list[tuple[str, list[str]]]:
     """What each learning-curve panel shows (at most 6 curves each): DISEIL with the
     strongest baseline and the strongest control, then the other baselines, then the other
-    controls (each with DISEIL for reference)."""
+    controls (each with DISEIL for reference). Titles are distinct: a group that needs
+    several panels numbers them ("the other controls, 2 of 3")."""
     top_b, top_c = strongest(methods, "baselines"), strongest(methods, "controls")
     head = [m for m in ("diseil", top_b, top_c) if m and m in methods]
     rest_b = [m for m in _columns({"_": {"methods": methods}}) if m in BASELINES and m != top_b]
@@ -121,22 +122,34 @@ def curve_panels(methods: dict[str, Any]) -> list[tuple[str, list[str]]]:
               if m not in BASELINES and m not in ("diseil", top_c)]
     panels = [("DISEIL, the strongest baseline and the strongest control", head)]
     for title, rest in (("the other baselines", rest_b), ("the other controls", rest_c)):
-        for i in range(0, len(rest), 5):
-            panels.append((title, ["diseil", *rest[i:i + 5]] if "diseil" in methods else rest[i:i + 5]))
+        parts = [rest[i:i + 5] for i in range(0, len(rest), 5)]
+        for k, part in enumerate(parts, start=1):
+            named = f"{title}, {k} of {len(parts)}" if len(parts) > 1 else title
+            panels.append((named, ["diseil", *part] if "diseil" in methods else part))
     return [(t, ms) for t, ms in panels if ms]
 
 
-def _colour(method: str, methods: dict[str, Any], n: int) -> str:
+CURVE_MARKERS = ("o", "s", "^", "D", "v")
+
+
+def method_styles(methods: dict[str, Any]) -> dict[str, tuple[str, str]]:
+    """Each method's (colour, marker), the same in every panel of a figure and no two
+    methods alike: DISEIL, the strongest baseline and the strongest control have their
+    colours of every figure (and no marker); the others take the remaining colours and
+    markers in the table's column order."""
     from diseil_ros.analysis.figures import (DISEIL_COLOUR, OTHER_COLOURS,
                                              STRONGEST_BASELINE_COLOUR, STRONGEST_CONTROL_COLOUR)
 
-    if method == "diseil":
-        return DISEIL_COLOUR
-    if method == strongest(methods, "baselines"):
-        return STRONGEST_BASELINE_COLOUR
-    if method == strongest(methods, "controls"):
-        return STRONGEST_CONTROL_COLOUR
-    return OTHER_COLOURS[(n - 1) % len(OTHER_COLOURS)]  # n = 0 is DISEIL's place
+    styles = {m: (c, "") for m, c in (("diseil", DISEIL_COLOUR),
+                                      (strongest(methods, "baselines"), STRONGEST_BASELINE_COLOUR),
+                                      (strongest(methods, "controls"), STRONGEST_CONTROL_COLOUR))
+              if m in methods}
+    others = [m for m in _columns({"_": {"methods": methods}}) if m not in styles]
+    others += sorted(set(methods) - set(styles) - set(others))
+    for n, m in enumerate(others):
+        styles[m] = (OTHER_COLOURS[n % len(OTHER_COLOURS)],
+                     CURVE_MARKERS[(n // len(OTHER_COLOURS)) % len(CURVE_MARKERS)])
+    return styles
 
 
 def learning_curves(results: dict[str, Any], out_dir: Path) -> list[Path]:
@@ -151,23 +164,25 @@ def learning_curves(results: dict[str, Any], out_dir: Path) -> list[Path]:
     for setting in results.values():
         methods = setting["methods"]
         panels = curve_panels(methods)
+        styles = method_styles(methods)
         fig, axes = plt.subplots(1, len(panels), figsize=(4.3 * len(panels), 4.4), sharey=True,
                                  squeeze=False)
         for ax, (title, names) in zip(axes[0], panels):
-            for n, m in enumerate(names):
+            for m in names:
                 v = methods[m]
                 mean, se = np.asarray(v["mean_curve"]), np.asarray(v["se_curve"])
                 x = np.arange(len(mean))
-                colour = _colour(m, methods, n)
+                colour, marker = styles[m]
                 style = "-" if m in PAPER_COLUMNS else "--"  # baselines solid, controls dashed
                 ax.plot(x, mean, style, color=colour, linewidth=2.4 if m == "diseil" else 1.4,
+                        marker=marker or None, markersize=4, markevery=max(1, len(x) // 8),
                         label=f"{LABELS.get(m, m)} (n = {len(v['seeds'])})")
                 ax.fill_between(x, mean - se, mean + se, color=colour, alpha=0.15, linewidth=0)
             ax.set_title(title, fontsize=9)
             ax.set_xlabel("demonstrations collected")
             ax.xaxis.get_major_locator().set_params(integer=True)
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2,
+            ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1,
                       frameon=False)
         axes[0][0].set_ylabel("held-out success rate (%)")
         fig.suptitle(f"{setting['task']} ({setting['obs']}), B = {setting['budget']}: mean over "
@@ -220,11 +235,12 @@ def budget_figure(results: dict[str, Any], out_dir: Path) -> list[Path]:
             ax.fill_between(budgets, lows, highs, color=GREY, alpha=0.25, linewidth=0,
                             label=f"range of the other {len(rest)} methods")
         dodge = 0.012 * (budgets[-1] - budgets[0])  # error bars side by side, not on top
+        styles = method_styles(pooled)
         for n, m in enumerate(shown):
             ax.errorbar([b + (n - (len(shown) - 1) / 2) * dodge for b in budgets],
                         [s["methods"][m]["mean"] for s in settings],
                         yerr=[s["methods"][m]["se"] for s in settings], marker="o", capsize=3,
-                        color=_colour(m, pooled, n), linewidth=2.2 if m == "diseil" else 1.3,
+                        color=styles[m][0], linewidth=2.2 if m == "diseil" else 1.3,
                         label=f"{LABELS.get(m, m)} (n = {len(settings[0]['methods'][m]['seeds'])})")
         for margin in budget_margins(settings):
             ax.annotate(f"{margin['margin']:+.1f}\nvs {LABELS.get(margin['rival'], margin['rival'])}",
