@@ -16,7 +16,8 @@ DISEIL_COLOUR = BLUE  # DISEIL, in every figure
 STRONGEST_BASELINE_COLOUR = ORANGE
 STRONGEST_CONTROL_COLOUR = GREEN
 OTHER_COLOURS = [VERMILLION, PURPLE, SKY, BLACK, YELLOW]
-# modes in a round: the target is always vermillion; the others take these in turn
+# modes in a round: the target is always vermillion; in the descriptor scatter the others
+# take these in turn (the mode chart draws them all sky blue)
 MODE_COLOURS = [SKY, GREEN, PURPLE, YELLOW, BLACK, GREY, BLUE]
 TARGET_COLOUR = VERMILLION
 

@@ -35,18 +35,20 @@ def success_curve(curve: Sequence[float], n_episodes: int, method: str) -> str:
 
 
 def mode_chart(rounds: Sequence[RoundRecord]) -> str:
-    """Each round's failure modes as a stacked bar, largest first, the target in vermillion."""
+    """Each round's failure modes as a stacked bar, largest first: the target hatched in
+    vermillion, every other mode sky blue, the segments parted by white edges (two colours,
+    both in the legend)."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 3.4))
     for r in rounds:
         sizes = r.mode_sizes or []
         order = sorted(range(len(sizes)), key=lambda i: -sizes[i])
         bottom = 0
-        for rank, i in enumerate(order):
+        for i in order:
             is_target = i == r.target_mode_index
             ax.bar(r.round, sizes[i], bottom=bottom, width=0.75,
-                   color=TARGET_COLOUR if is_target else MODE_COLOURS[rank % len(MODE_COLOURS)],
-                   edgecolor="white", linewidth=0.6, hatch="//" if is_target else None)
+                   color=TARGET_COLOUR if is_target else SKY,
+                   edgecolor="white", linewidth=1.2, hatch="//" if is_target else None)
             bottom += sizes[i]
         if not sizes:
             ax.text(r.round, 0.2, "–", ha="center", color=GREY)
@@ -59,6 +61,7 @@ def mode_chart(rounds: Sequence[RoundRecord]) -> str:
     ax.set_ylabel("failures")
     ax.set_title("failure modes per round (one bar segment per mode)")
     ax.xaxis.get_major_locator().set_params(integer=True)
+    ax.yaxis.get_major_locator().set_params(integer=True)  # failures are counted
     ax.grid(alpha=0.3, axis="y")
     return data_uri(fig)
 
@@ -84,6 +87,8 @@ def descriptor_scatter(mode_set: Any, round_index: int) -> str:
         ax.scatter(xy[rep, 0], xy[rep, 1], marker="*", s=160, color=colour, edgecolor="black",
                    linewidth=0.7, zorder=4)
     context = list(mode_set.context_indices)
+    ax.scatter([], [], marker="*", s=120, color="white", edgecolor="black", linewidth=0.7,
+               label="a mode's representative")
     if context:
         ax.scatter(xy[context, 0], xy[context, 1], s=170, facecolor="none", edgecolor="black",
                    linewidth=1.2, zorder=5, label="context set S")
@@ -91,7 +96,7 @@ def descriptor_scatter(mode_set: Any, round_index: int) -> str:
                  fontsize=9)
     ax.set_xlabel("PC 1")
     ax.set_ylabel("PC 2")
-    ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+    ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     ax.grid(alpha=0.3)
     return data_uri(fig, dpi=100)
 
