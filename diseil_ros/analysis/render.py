@@ -5,6 +5,7 @@ state, above a strip with the step, the per-step loss so far and, on a failure, 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
@@ -14,7 +15,8 @@ from diseil_ros.tasks import make_task
 from diseil_ros.tasks.base import Task
 
 MIN_SIDE = 320  # small task pictures (a 5 x 5 grid) are scaled up to at least this
-STRIP = 64  # pixels of caption and loss trace under the picture
+STRIP = 84  # pixels of caption (two lines) and loss trace under the picture
+CAPTION_PX = 13
 T_STAR_RED = (213, 94, 0)  # Okabe-Ito vermillion: the flagged step
 LOSS_BLUE = (0, 114, 178)
 PAUSE_AT_T_STAR = 6  # extra frames shown at t*
@@ -45,15 +47,32 @@ def annotate(picture: Image.Image, episode: RecordedEpisode, step: int,
                        width=6)
         draw.text((x0 + 10, 8), f"t* = {step}", fill=T_STAR_RED, font=_font(24))
     top = picture.height
-    text = f"{episode.title()} - t = {step} of {episode.length} steps"
-    if ended:
-        text = f"{episode.title()} - the end, after {episode.length} steps"
-    elif episode.losses is not None and step < len(episode.losses):
-        text += f" - loss {episode.losses[step]:.3g}"
-    draw.text((8, top + 4), text, fill="black", font=_font(13))
+    font = _font(CAPTION_PX)
+    for row, line in enumerate(caption(episode, step, ended)):
+        draw.text((8, top + 4 + 18 * row), fitted(draw, line, font, width - 16), fill="black",
+                  font=font)
     if episode.losses is not None and len(episode.losses) > 1:
-        _loss_trace(draw, episode, step, (8, top + 24, width - 8, top + STRIP - 6))
+        _loss_trace(draw, episode, step, (8, top + 44, width - 8, top + STRIP - 6))
     return out
+
+
+def caption(episode: RecordedEpisode, step: int, ended: bool = False) -> list[str]:
+    """The strip's two lines: what the episode is; the step and its loss."""
+    if ended:
+        return [episode.title(), f"the end, after {episode.length} steps"]
+    line = f"t = {step} of {episode.length} steps"
+    if episode.losses is not None and step < len(episode.losses):
+        line += f" - loss {episode.losses[step]:.3g}"
+    return [episode.title(), line]
+
+
+def fitted(draw: ImageDraw.ImageDraw, text: str, font: Any, width: float) -> str:
+    """``text``, or as much of it as fits in ``width`` pixels, ending in an ellipsis."""
+    if draw.textlength(text, font=font) <= width:
+        return text
+    while text and draw.textlength(text + "…", font=font) > width:
+        text = text[:-1]
+    return text.rstrip() + "…"
 
 
 def _loss_trace(draw: ImageDraw.ImageDraw, episode: RecordedEpisode, step: int,
