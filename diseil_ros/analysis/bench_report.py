@@ -79,6 +79,10 @@ class Bench:
         return [s for s in self.runs.get(key, []) if s["method"] == method]
 
 
+# the sections computed from the runs' own summaries and bags, not from results.json
+FROM_RUNS = ("a13", "a14", "a15", "cost", "confidence")
+
+
 class BenchReport:
     def __init__(self, folder: Path) -> None:
         self.bench = Bench.read(folder)
@@ -312,6 +316,8 @@ class BenchReport:
                 + paragraph(src["source"] + ".", "note"))
 
     def html(self) -> str:
+        """Every section; those read from the runs (A13-A17, confidence) say they were not
+        computed where the folder holds no run summaries (a bench copied without runs/)."""
         heads = {"overview": "Overview", "table1": "Table 1", "curves": "Learning curves",
                  "budget": "Budget", "goodness": "Goodness (Table 2)",
                  "ladder": "Allocation ladder (A2, A3, A8)", "knockouts": "Knockouts",
@@ -319,7 +325,14 @@ class BenchReport:
                  "a14": "A14: cluster count and small sets", "a15": "A15: bridged share",
                  "cost": "A17: cost per round", "confidence": "Prescription confidence"}
         return page(f"DISEIL bench report: {self.bench.folder.name}",
-                    [(sid, heads[sid], getattr(self, sid)()) for sid in SECTIONS])
+                    [(sid, heads[sid], self._section(sid)) for sid in SECTIONS])
+
+    def _section(self, sid: str) -> str:
+        if sid in FROM_RUNS and not any(self.bench.runs.values()):
+            return paragraph(f"Not computed: the runs are not in this folder (no "
+                             f"{self.bench.folder.name}/runs/*/summary.json); the tables "
+                             "above come from results.json alone.")
+        return str(getattr(self, sid)())
 
 
 def write_bench_report(folder: Path, out: Any = None) -> Path:

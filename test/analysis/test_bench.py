@@ -144,3 +144,20 @@ def test_a_job_in_a_fresh_process_reports_its_error_and_how_its_process_ended(tm
     killer.join()
     assert run_job_in_fresh_process(job, str(tmp_path), graph=False)[0] == job.name
     assert (tmp_path / job.name / "summary.json").is_file()
+
+
+def test_a_bench_report_without_the_runs_says_what_it_could_not_compute(tmp_path, monkeypatch):
+    import shutil
+
+    from diseil_ros.analysis.bench_report import FROM_RUNS, write_bench_report
+
+    monkeypatch.setenv("DISEIL_BENCH_TINY", "1")
+    run_bench([Job("gridworld", "state", m, 0, 2) for m in ("diseil", "a2-random")],
+              tmp_path / "bench", workers=2)
+    whole = write_bench_report(tmp_path / "bench").read_text()
+    assert "Not computed" not in whole and "k = 2 (% of clustered)" in whole
+    copy = tmp_path / "copied"
+    shutil.copytree(tmp_path / "bench", copy, ignore=shutil.ignore_patterns("runs"))
+    without = write_bench_report(copy).read_text()
+    assert without.count("Not computed: the runs are not in this folder") == len(FROM_RUNS)
+    assert "Table 1" in without and "DISEIL (ours)" in without  # from results.json alone
