@@ -31,7 +31,8 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from hostile_cases import GOOD, Case, desk_cases, graph_cases
+from hostile_cases import CASE_SERVICES, GOOD, Case, graph_cases
+from hostile_desk_cases import desk_cases
 
 ANSWER_S = 30.0
 
@@ -82,10 +83,10 @@ def run_graph_cases(cases: list[Case]) -> list[dict[str, Any]]:
             with spinning_node("hostile", domain_id=domain) as node:
                 clients: dict[str, Any] = {}
 
-                def client(case: Case) -> Any:
-                    if case.service not in clients:
-                        clients[case.service] = _client(node, case.srv, case.topic)
-                    return clients[case.service]
+                def client(service: str) -> Any:
+                    if service not in clients:
+                        clients[service] = _client(node, *CASE_SERVICES[service])
+                    return clients[service]
 
                 demo = call(_client(node, Demonstrate, "diseil/demonstrate"),
                             Demonstrate.Request(start=Start(config=GOOD)), 60).demonstration
@@ -95,7 +96,7 @@ def run_graph_cases(cases: list[Case]) -> list[dict[str, Any]]:
                     started = time.monotonic()
                     message = ""
                     try:
-                        response = call(client(case), request, ANSWER_S)
+                        response = call(client(case.service), request, ANSWER_S)
                         verdict, message = _verdict(case, response), _message(response)
                     except ServiceTimeout:
                         verdict = "hang"
@@ -149,15 +150,12 @@ _SAME_NODE = {"prepare_watch": "fit", "watch_result": "fit", "failures": "check"
 
 
 def _still_serving(case: Case, valid: dict[str, Any], client: Any, call: Any) -> bool:
-    from hostile_cases import CASE_SERVICES
-
     name = _SAME_NODE.get(case.service, case.service)
     request = copy.deepcopy(valid[name])
     if name == "rollout":
         request.rollout_id = next(_FRESH_ROLLOUT_IDS)
-    srv, topic = CASE_SERVICES[name]
     try:
-        response = call(client(Case(name, "", srv, topic, lambda v: v, "")), request, ANSWER_S)
+        response = call(client(name), request, ANSWER_S)
     except Exception:  # noqa: BLE001 - a timeout or a dead peer: not serving
         return False
     return bool(getattr(response, "ok", getattr(response, "feasible", True)))
