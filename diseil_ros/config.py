@@ -17,8 +17,6 @@ from diseil_ros.core.context import ContextRule
 from diseil_ros.core.prioritize import TargetRule
 from diseil_ros.paths import config_dir
 
-
-
 MAX_EPISODES = 100_000
 """The most episodes one rollout holds: a round's screening rollouts or held-out starts."""
 
