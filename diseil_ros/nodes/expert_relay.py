@@ -84,10 +84,7 @@ class ExpertRelay(Node):
         started = time.monotonic()
         try:
             if labels:
-                if req.state_length == 0:
-                    raise ValueError(f"state_length is 0, but label_states holds "
-                                     f"{len(req.label_states)} values")
-                states = rows(req.label_states, req.state_length)
+                states = rows(req.label_states, req.state_length, ("label_states", "state_length"))
                 limit = self.task.expert_step_limit  # STAGGER asks a demonstration's worth
                 if len(states) > limit:
                     raise ValueError(f"label_states holds {len(states)} states; at most {limit} "

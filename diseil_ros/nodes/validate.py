@@ -135,9 +135,7 @@ def coverage(req: Any, failures: Sequence[Failure]) -> CoverageRecord:
     if len(req.coverage) > MAX_COVERAGE_VALUES:
         raise ValueError(f"coverage holds {len(req.coverage)} values, more than "
                          f"{MAX_COVERAGE_VALUES}")
-    if req.coverage_dim == 0 and len(req.coverage):
-        raise ValueError(f"coverage_dim is 0, but coverage holds {len(req.coverage)} values")
-    covered = rows(req.coverage, req.coverage_dim)
+    covered = rows(req.coverage, req.coverage_dim, ("coverage", "coverage_dim"))
     if covered.size and failures and covered.shape[1] != len(failures[0].descriptor):
         raise ValueError(f"coverage_dim is {req.coverage_dim}; the failures' descriptors "
                          f"have {len(failures[0].descriptor)} values")

@@ -19,11 +19,15 @@ def f64(values: Any) -> np.ndarray:
     return np.asarray(values, dtype=float)
 
 
-def rows(flat: Any, width: int) -> np.ndarray:
+def rows(flat: Any, width: int, names: tuple[str, str] | None = None) -> np.ndarray:
+    """``flat`` as rows of ``width``; ``names`` (the values' field, the width's field) name
+    them in the error a zero width with values gets."""
     arr = np.asarray(flat, dtype=float)
     if width == 0:
-        if arr.size:
+        if arr.size and names is None:
             raise ValueError(f"{arr.size} values with a row width of 0")
+        if arr.size and names is not None:
+            raise ValueError(f"{names[1]} is 0, but {names[0]} holds {arr.size} values")
         return arr.reshape(0, 0)
     if arr.size % width:
         raise ValueError(f"{arr.size} values do not form rows of {width}")
