@@ -203,7 +203,10 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("gguf", nargs="?", type=given_path, default=None,
                        help="a GGUF model file (default: the SmolLM2-135M the setup installs)")
     serve.add_argument("--port", type=int, default=8000, help="port on 127.0.0.1 (default 8000)")
-    serve.add_argument("--threads", type=int, default=2, help="CPU threads (default 2)")
+    serve.add_argument("--threads", type=int, default=1,
+                       help="CPU threads (default 1: ggml's threads spin while they wait for "
+                            "each other, so give it more only where cores are left over "
+                            "beside the run)")
     serve.add_argument("--context", type=int, default=8192, help="context tokens (default 8192)")
 
     profile = sub.add_parser("dds-profile", help="the Fast DDS profile for this host of a node "

@@ -55,13 +55,26 @@ def free_port() -> int:
         return port
 
 
+# Bytes of llama-cpp-python's prompt cache: the model states after earlier prompts, kept so
+# that a prompt starting as an earlier one did (the system prompt, the task and the rendered
+# constraint store) evaluates only the rest, whichever call came in between. The labelling
+# and prescription calls alternate, so the server's one live context alone would lose the
+# prefix at every change of kind. A 2,200-token prompt's state is tens of MB.
+PROMPT_CACHE_BYTES = 1 << 30
+
+
 class LocalModelServer:
     """``with LocalModelServer() as base_url: ...`` starts the server and stops it after.
 
     The server lives no longer than the thread that starts it (start it from the thread
-    that will also stop it)."""
+    that will also stop it).
 
-    def __init__(self, port: int | None = None, threads: int = 2, context: int = 8192,
+    ``threads`` defaults to 1: ggml's threads wait for each other by spinning at every
+    layer, so beside other work on two cores (a test worker, a run's nodes) a second thread
+    that the scheduler has put aside stalls the first; in the test suite one generated
+    token took 3.6 s that way, against 35 ms on one thread."""
+
+    def __init__(self, port: int | None = None, threads: int = 1, context: int = 8192,
                  startup_timeout: float = 120.0, log: Path | None = None,
                  model: Path | None = None, alias: str | None = None) -> None:
         self.port = port or free_port()
@@ -80,7 +93,8 @@ class LocalModelServer:
         command = [sys.executable, "-c", _END_WITH_PARENT, str(os.getpid()),
                    "-m", "llama_cpp.server", "--model", str(self.model or smollm2_path()),
                    "--model_alias", self.alias, "--host", "127.0.0.1", "--port", str(self.port),
-                   "--n_ctx", str(self.context), "--n_threads", str(self.threads)]
+                   "--n_ctx", str(self.context), "--n_threads", str(self.threads),
+                   "--cache", "true", "--cache_type", "ram", "--cache_size", str(PROMPT_CACHE_BYTES)]
         sink = open(self.log, "wb") if self.log else subprocess.DEVNULL
         self.process = subprocess.Popen(command, stdout=sink, stderr=subprocess.STDOUT,
                                         env={**os.environ, "PYTHONUNBUFFERED": "1"})
