@@ -46,6 +46,18 @@ def per_round(summary: dict) -> dict[str, float]:
     return {k: float(np.mean([r["timings"][k] for r in summary["rounds"]])) for k in keys}
 
 
+def overhead_split(local_s: float, graph_s: float, local: dict, graph: dict) -> dict[str, float]:
+    """The graph's extra process seconds, split: per round, what its timed parts (fit and
+    held-out evaluation, rollouts, the method, the expert) take longer than in process;
+    the rest is start-up (the nodes' imports, forked beside each other, against the
+    in-process run's before its first round) and shutdown."""
+    graph_round, local_round = per_round(graph), per_round(local)
+    round_overhead = sum(graph_round[k] - local_round[k] for k in graph_round if k != "fit_seconds")
+    total = graph_s - local_s
+    return {"overhead_s": total, "round_overhead_s": round_overhead,
+            "startup_overhead_s": total - round_overhead * len(local["rounds"])}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
@@ -63,7 +75,9 @@ def main() -> None:
         local_s, local = timed_run(common + ["--in-process", "--no-progress"], env)
         graph_s, graph = timed_run(common, env)
         same = decisions(graph) == decisions(local)
+        rounds = len(local["rounds"])
         rows.append({"seed": seed, "in_process_process_s": local_s, "graph_process_s": graph_s,
+                     "rounds": rounds, **overhead_split(local_s, graph_s, local, graph),
                      "in_process_run_s": local["wall_seconds"], "graph_run_s": graph["wall_seconds"],
                      "ratio_process": graph_s / local_s,
                      "ratio_run": graph["wall_seconds"] / local["wall_seconds"],
@@ -85,7 +99,9 @@ def main() -> None:
               "budget": args.budget, "runs": rows,
               "mean_ratio_process": float(np.mean([r["ratio_process"] for r in rows])),
               "mean_graph_process_s": float(np.mean([r["graph_process_s"] for r in rows])),
-              "mean_in_process_process_s": float(np.mean([r["in_process_process_s"] for r in rows]))}
+              "mean_in_process_process_s": float(np.mean([r["in_process_process_s"] for r in rows])),
+              "mean_startup_overhead_s": float(np.mean([r["startup_overhead_s"] for r in rows])),
+              "mean_round_overhead_s": float(np.mean([r["round_overhead_s"] for r in rows]))}
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps(result, indent=2) + "\n")
@@ -96,6 +112,16 @@ def main() -> None:
     for r in rows:
         lines.append(f"| {r['seed']} | {r['in_process_process_s']:.1f} | {r['graph_process_s']:.1f} | "
                      f"{r['ratio_process']:.2f} | {r['ratio_run']:.2f} | {r['same_decisions']} |")
+    lines += ["", "The graph's extra seconds, split: per round, what the round's timed parts "
+              "(shared, which holds the fit, rollouts, method, expert) take longer than in "
+              "process; the rest is start-up and shutdown:", "",
+              "| seed | extra (s) | rounds | per round (s) | start-up and shutdown (s) |",
+              "|---|---|---|---|---|"]
+    lines += [f"| {r['seed']} | {r['overhead_s']:+.1f} | {r['rounds']} | "
+              f"{r['round_overhead_s']:+.3f} | {r['startup_overhead_s']:+.1f} |" for r in rows]
+    lines += ["", f"Mean ratio {result['mean_ratio_process']:.3f}; per round "
+              f"{result['mean_round_overhead_s']:+.3f} s, start-up and shutdown "
+              f"{result['mean_startup_overhead_s']:+.1f} s."]
     if args.baseline is not None:
         lines += ["", f"Baseline `{args.baseline}`, run interleaved with the rows above:", "",
                   "| seed | in-process (s) | graph (s) | ratio | same curves as above |",
@@ -103,9 +129,11 @@ def main() -> None:
         lines += [f"| {r['seed']} | {r['baseline_in_process_process_s']:.1f} | "
                   f"{r['baseline_graph_process_s']:.1f} | {r['baseline_ratio_process']:.2f} | "
                   f"{r['baseline_same_curve']} |" for r in rows]
-    graph_round, local_round = rows[0]["per_round_graph"], rows[0]["per_round_in_process"]
-    lines += ["", f"Per round (seed {rows[0]['seed']}), graph vs in-process, seconds:", ""]
-    lines += [f"- {k}: {graph_round[k]:.3f} vs {local_round[k]:.3f}" for k in graph_round]
+    lines += ["", "Per round, mean over the seeds, graph vs in-process, seconds:", ""]
+    for k in rows[0]["per_round_graph"]:
+        graph_k = np.mean([r["per_round_graph"][k] for r in rows])
+        local_k = np.mean([r["per_round_in_process"][k] for r in rows])
+        lines.append(f"- {k}: {graph_k:.3f} vs {local_k:.3f} ({graph_k - local_k:+.3f})")
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
