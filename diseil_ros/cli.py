@@ -305,15 +305,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "expert-eval": _expert_eval, "teach": _teach, "render": _render,
                 "report": _report, "export": _export, "dds-profile": _dds_profile,
                 "serve-model": _serve_model}
-    from diseil_ros.run.termination import exit_status, interrupt_on_sigterm, signal_name
+    from diseil_ros.run.termination import interrupt_on_sigterm, report_interrupted
 
     interrupt_on_sigterm()
     try:
         return commands[args.command](args)
     except KeyboardInterrupt as err:
-        print(f"diseil: interrupted ({signal_name(err)}); every node this run started was "
-              "stopped", file=sys.stderr)
-        return exit_status(err)
+        return report_interrupted("diseil", err, "every node this run started was stopped")
     except (ConfigError, ValueError, FileNotFoundError, RuntimeError) as err:
         print(f"diseil: error: {err}", file=sys.stderr)
         return 2

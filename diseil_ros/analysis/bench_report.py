@@ -22,7 +22,7 @@ from diseil_ros.analysis.bench_analyses import (bridged_share, cost_rows, k_dist
                                                  true_cause_purity,
                                                  mean_silhouette)
 from diseil_ros.analysis.figures import png_data_uri
-from diseil_ros.analysis.html import figure, page, paragraph, table
+from diseil_ros.analysis.html import figure, page, paragraph, table, write_page
 from diseil_ros.analysis.report import (LABELS, budget_figure, budget_margins, learning_curves,
                                         _columns)
 from diseil_ros.paths import config_dir
@@ -336,8 +336,5 @@ class BenchReport:
 
 
 def write_bench_report(folder: Path, out: Any = None) -> Path:
-    path = Path(out) if out is not None else Path(folder) / "report.html"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(BenchReport(Path(folder)).html())
-    return path
+    return write_page(BenchReport(Path(folder)).html(), Path(folder), out)
 

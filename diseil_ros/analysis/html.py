@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from html import escape
+from pathlib import Path
+from typing import Any
 
 STYLE = """
 body { font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1150px;
@@ -30,6 +32,14 @@ def page(title: str, sections: Sequence[tuple[str, str, str]]) -> str:
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<title>{escape(title)}</title><style>{STYLE}</style></head><body>"
             f"<h1>{escape(title)}</h1><nav>{nav}</nav>\n{body}\n</body></html>\n")
+
+
+def write_page(html: str, folder: Path, out: Any = None) -> Path:
+    """``html`` written to ``out``, or to ``folder``/report.html; the path written."""
+    path = Path(out) if out is not None else Path(folder) / "report.html"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(html)
+    return path
 
 
 def table(head: Sequence[str] | None, rows: Iterable[Sequence[object]],

@@ -14,7 +14,7 @@ import numpy as np
 from diseil_ros.analysis import run_figures
 from diseil_ros.analysis.episodes import RoundBagReader
 from diseil_ros.analysis.figures import png_data_uri
-from diseil_ros.analysis.html import figure, page, paragraph, table
+from diseil_ros.analysis.html import figure, page, paragraph, table, write_page
 from diseil_ros.core.records import RoundRecord
 from diseil_ros.reasoning.frames import encode_png, key_states
 from diseil_ros.recording.bags import round_bag_path
@@ -218,7 +218,4 @@ class RunReport:
 
 
 def write_run_report(run_dir: Path, out: Any = None) -> Path:
-    path = Path(out) if out is not None else Path(run_dir) / "report.html"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(RunReport(Path(run_dir)).html())
-    return path
+    return write_page(RunReport(Path(run_dir)).html(), Path(run_dir), out)

@@ -15,6 +15,18 @@ from diseil_ros.constraints.store import ConstraintStore
 
 
 
+def free_neighbours(cell: tuple[int, int], rows: int, cols: int,
+                    blocked: set[tuple[int, int]]) -> list[tuple[int, int]]:
+    """The cells one 4-connected move from ``cell`` inside the grid and not blocked, in the
+    fixed order up, down, left, right."""
+    out = []
+    for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+        nxt = (cell[0] + dr, cell[1] + dc)
+        if 0 <= nxt[0] < rows and 0 <= nxt[1] < cols and nxt not in blocked:
+            out.append(nxt)
+    return out
+
+
 def bfs_path(rows: int, cols: int, blocked: set[tuple[int, int]], start: tuple[int, int],
              goal: tuple[int, int]) -> list[tuple[int, int]] | None:
     """Shortest 4-connected path from start to goal avoiding ``blocked``, or None.
@@ -28,9 +40,8 @@ def bfs_path(rows: int, cols: int, blocked: set[tuple[int, int]], start: tuple[i
     queue = deque([start])
     while queue:
         cell = queue.popleft()
-        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-            nxt = (cell[0] + dr, cell[1] + dc)
-            if not (0 <= nxt[0] < rows and 0 <= nxt[1] < cols) or nxt in blocked or nxt in parent:
+        for nxt in free_neighbours(cell, rows, cols, blocked):
+            if nxt in parent:
                 continue
             parent[nxt] = cell
             if nxt == goal:
@@ -49,10 +60,8 @@ def bfs_distances(rows: int, cols: int, blocked: set[tuple[int, int]],
     queue = deque([goal])
     while queue:
         cell = queue.popleft()
-        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-            nxt = (cell[0] + dr, cell[1] + dc)
-            if (0 <= nxt[0] < rows and 0 <= nxt[1] < cols and nxt not in blocked
-                    and nxt not in distance):
+        for nxt in free_neighbours(cell, rows, cols, blocked):
+            if nxt not in distance:
                 distance[nxt] = distance[cell] + 1
                 queue.append(nxt)
     return distance

@@ -32,7 +32,7 @@ from diseil_ros.graph.live_topics import live_publishers
 from diseil_ros.recording.encode import f32_field, memory_msgs, start_msg, without_trajectory
 from diseil_ros.graph.restarts import Restarts
 from diseil_ros.nodes.teacher_desk import TEACHER_WAIT_S
-from diseil_ros.nodes.services import PeerDied, call, rollout_wait_s
+from diseil_ros.nodes.services import PeerDied, call, graph_services, rollout_wait_s
 from diseil_ros.run.folder import RunFailed
 from diseil_ros.recording.round_recorder import RoundRecorder, evaluation_msg
 from diseil_ros.recording.bags import prepare_recording
@@ -55,6 +55,7 @@ ROUND_NEEDS = (["loss", "failures", "partition", "prescribe", "prepare_watch", "
                [(topics.SCREENING_OBSERVATIONS, "subscribers", 2),
                 (topics.STEP_LOSS, "subscribers", 1),
                 (topics.EPISODE_EVENTS, "subscribers", 1)])
+BACKEND_SERVICES = {*D0_NEEDS[0], *FIT_NEEDS[0], *ROUND_NEEDS[0]}  # what the run calls
 
 
 # A fit waits as long as its work needs, whatever the service timeout: this much per step of
@@ -78,14 +79,8 @@ class GraphBackend:
         self.stages: Stages = self
         # resolved names: a message that names a service says where it was looked for
         self.clients = {name: node.create_client(srv, node.resolve_service_name(service))
-                        for name, (srv, service) in {
-            "rollout": (Rollout, topics.ROLLOUT), "fit": (Fit, topics.FIT),
-            "loss": (TrajectoryLoss, topics.TRAJECTORY_LOSS),
-            "failures": (GetFailures, topics.GET_FAILURES),
-            "partition": (Partition, topics.PARTITION), "prescribe": (Prescribe, topics.PRESCRIBE),
-            "demonstrate": (Demonstrate, topics.DEMONSTRATE),
-            "prepare_watch": (PrepareWatch, topics.PREPARE_WATCH),
-            "watch_result": (WatchResult, topics.WATCH_RESULT)}.items()}
+                        for name, (srv, service) in graph_services().items()
+                        if name in BACKEND_SERVICES}
         self.startup_timeout = startup_timeout
         self.startup_deadline = time.monotonic() + startup_timeout
         self.read_bag = ReadAhead()  # the summary decodes the bags prefetched during fits

@@ -32,7 +32,7 @@ from diseil_ros.nodes.workarounds.discovery import ros_environment
 from diseil_ros.nodes.lifecycle import spinning_node
 from diseil_ros.nodes.workarounds.shm import clean_orphaned_segments
 from diseil_ros.nodes.own_log import stderr_copied_to
-from diseil_ros.run.termination import exit_status, interrupt_on_sigterm, signal_name
+from diseil_ros.run.termination import interrupt_on_sigterm, report_interrupted
 from diseil_ros.paths import default_run_dir
 from diseil_ros.runner.summary import print_outcome
 
@@ -200,9 +200,7 @@ def main(args: list[str] | None = None) -> int:
                             resume=extra["resume"], namespace=extra["namespace"],
                             progress=sys.stderr.isatty())
     except KeyboardInterrupt as err:
-        print(f"coordinator: interrupted ({signal_name(err)}); every node was stopped",
-              file=sys.stderr)
-        return exit_status(err)
+        return report_interrupted("coordinator", err, "every node was stopped")
     except (RunFailed, PeerDied, ServiceTimeout, ValueError) as err:
         print(f"coordinator: run stopped: {err}", file=sys.stderr)
         return 1

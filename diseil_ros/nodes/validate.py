@@ -129,6 +129,11 @@ MAX_COVERAGE_VALUES = 10_000_000
 MAX_REASON_CHARS = 4000  # a target_reason names at most RIVALS_SHOWN rivals: a few hundred
 
 
+def at_most_chars(field: str, text: str, limit: int) -> None:
+    if len(text) > limit:
+        raise ValueError(f"{field} has {len(text)} characters, at most {limit}")
+
+
 def coverage(req: Any, failures: Sequence[Failure]) -> CoverageRecord:
     """A Prescribe request's coverage record: rows as wide as the failures' descriptors,
     finite, and of a bounded size."""
@@ -183,9 +188,7 @@ def mode_set(msg: Any, failures: Sequence[Failure]) -> Allocation:
     members = sorted(i for mode in part.modes for i in mode.members)
     if members != list(range(n)):
         raise ValueError(f"the modes do not partition the {n} failures: each belongs to one mode")
-    if len(alloc.target_reason) > MAX_REASON_CHARS:
-        raise ValueError(f"mode_set.target_reason has {len(alloc.target_reason)} characters, "
-                         f"at most {MAX_REASON_CHARS}")
+    at_most_chars("mode_set.target_reason", alloc.target_reason, MAX_REASON_CHARS)
     if not alloc.context:
         raise ValueError("mode_set.context_indices is empty: the prescriber needs a context set")
     if any(not 0 <= i < n for i in alloc.context) or len(set(alloc.context)) != len(alloc.context):
@@ -283,9 +286,7 @@ def consult_request(req: Any, task: Task[Any]) -> None:
     if req.prescription.kind not in (Kind.SELECT, Kind.BRIDGE, Kind.FALLBACK):
         raise ValueError(f"prescription.kind must be SELECT, BRIDGE or FALLBACK (a proposal "
                          f"the teacher judges), got {req.prescription.kind[:40]!r}")
-    if len(req.edit_refused) > MAX_REASON_CHARS:
-        raise ValueError(f"edit_refused has {len(req.edit_refused)} characters, at most "
-                         f"{MAX_REASON_CHARS}")
+    at_most_chars("edit_refused", req.edit_refused, MAX_REASON_CHARS)
     if len(req.context_episode_ids) > MAX_EPISODES:
         raise ValueError(f"context_episode_ids holds {len(req.context_episode_ids)} ids, more "
                          f"than a rollout's {MAX_EPISODES} episodes")

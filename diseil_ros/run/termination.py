@@ -10,6 +10,7 @@ coordinator installs this before it forks its nodes.
 from __future__ import annotations
 
 import signal
+import sys
 from types import FrameType
 
 
@@ -30,3 +31,9 @@ def signal_name(err: KeyboardInterrupt) -> str:
 def exit_status(err: KeyboardInterrupt) -> int:
     """What a shell reports for a program the signal ended: 128 + its number."""
     return 128 + (signal.SIGTERM if isinstance(err, Terminated) else signal.SIGINT)
+
+
+def report_interrupted(program: str, err: KeyboardInterrupt, stopped: str) -> int:
+    """Say on stderr which signal ended the run and what was stopped; the exit status."""
+    print(f"{program}: interrupted ({signal_name(err)}); {stopped}", file=sys.stderr)
+    return exit_status(err)

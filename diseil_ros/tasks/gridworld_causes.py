@@ -23,10 +23,11 @@ Phase, from the first step that does not shorten the BFS distance to the goal:
 """
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+
+from diseil_ros.constraints.checks import bfs_distances
 
 MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1))  # up, down, left, right (GridWorld's actions)
 APPROACH_DISTANCE = 2
@@ -36,22 +37,6 @@ APPROACH_DISTANCE = 2
 class FailureCause:
     root_cause: str
     phase: str
-
-
-def goal_distances(rows: int, cols: int, goal: tuple[int, int],
-                   blocked: set[tuple[int, int]]) -> dict[tuple[int, int], int]:
-    """BFS moves from every reachable free cell to ``goal``."""
-    dist = {goal: 0}
-    queue = deque([goal])
-    while queue:
-        cell = queue.popleft()
-        for dr, dc in MOVES:
-            nxt = (cell[0] + dr, cell[1] + dc)
-            if 0 <= nxt[0] < rows and 0 <= nxt[1] < cols and nxt not in blocked \
-                    and nxt not in dist:
-                dist[nxt] = dist[cell] + 1
-                queue.append(nxt)
-    return dist
 
 
 def gridworld_cause(states: np.ndarray, actions: np.ndarray, final_state: np.ndarray,
@@ -68,7 +53,7 @@ def gridworld_cause(states: np.ndarray, actions: np.ndarray, final_state: np.nda
     obstacles = {(int(r), int(c)) for r, c in config[4:].reshape(-1, 2)}
     cells = [(int(s[0]), int(s[1])) for s in states] + \
         [(int(final_state[0]), int(final_state[1]))]
-    dist = goal_distances(rows, cols, goal, obstacles)
+    dist = bfs_distances(rows, cols, obstacles, goal)
     far = rows * cols
     first = next((t for t in range(len(acts))
                   if dist.get(cells[t + 1], far) >= dist.get(cells[t], far)), None)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from diseil_ros.constraints import ConstraintStore, SymbolicChecker
-from diseil_ros.constraints.checks import bfs_path, polygon_distance
+from diseil_ros.constraints.checks import bfs_distances, bfs_path, polygon_distance
 
 
 @pytest.fixture(scope="module")
@@ -74,3 +74,9 @@ def test_clearance_keeps_a_point_off_a_posed_body(grid_store):
     assert verdict[0] == "clearance" and "is 1.5 from the body's outline" in verdict[1]
     # unturned, the bar covers x in [1, 5], y in [0, 2]: the same point is 2.5 above it
     assert checker.check([1.0, 1.0, 0.0, 3.5, 4.5]) is None
+
+
+def test_bfs_distances_route_around_the_obstacles():
+    d = bfs_distances(5, 5, {(0, 2), (3, 3), (4, 4)}, (0, 4))
+    assert (d[(0, 0)], d[(1, 0)], d[(0, 1)], d[(1, 3)], d[(1, 4)], d[(2, 4)]) == (6, 5, 5, 2, 1, 2)
+    assert (0, 2) not in d and (4, 4) not in d

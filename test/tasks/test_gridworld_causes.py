@@ -6,7 +6,7 @@ the goal: (0, 0) 6, (1, 0) 5, (0, 1) 5, (1, 3) 2, (1, 4) 1, (2, 4) 2.
 import numpy as np
 import pytest
 
-from diseil_ros.tasks.gridworld_causes import gridworld_cause, goal_distances
+from diseil_ros.tasks.gridworld_causes import gridworld_cause
 
 UP, DOWN, LEFT, RIGHT = range(4)
 CONFIG = [0, 0, 0, 4, 0, 2, 3, 3, 4, 4]
@@ -21,12 +21,6 @@ def trajectory(cells, actions):
 def cause(cells, actions):
     found = gridworld_cause(*trajectory(cells, actions), rows=5, cols=5)
     return found.root_cause, found.phase
-
-
-def test_distances_route_around_the_obstacle():
-    d = goal_distances(5, 5, (0, 4), {(0, 2), (3, 3), (4, 4)})
-    assert (d[(0, 0)], d[(1, 0)], d[(0, 1)], d[(1, 3)], d[(1, 4)], d[(2, 4)]) == (6, 5, 5, 2, 1, 2)
-    assert (0, 2) not in d
 
 
 def test_pushing_into_an_obstacle_is_an_obstacle_collision():
