@@ -187,6 +187,11 @@ class DiffusionPolicy:
         self.net.eval()
         return DiffusionFitReport(self.loss(observations, chunks), time.perf_counter() - start, len(x))
 
+    def reseed_sampling(self, seed: int) -> None:
+        """Restart the policy's own noise stream from ``seed`` (a fit restarts it from its
+        seed + 1): the same network rolled out as another draw of the stochastic policy."""
+        self._noise = torch.Generator().manual_seed(seed)
+
     def targets(self, actions: np.ndarray) -> np.ndarray:
         """One trajectory's (T, A) actions -> the (T, H, A) chunks this policy trains on."""
         acts = np.asarray(actions, np.float32)
