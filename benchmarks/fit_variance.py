@@ -57,16 +57,23 @@ def fit_seed_spread(rates: list[float]) -> dict[str, float]:
 
 
 def measure(task_name: str, cfg: RunConfig, data: Any, validation: np.ndarray,
-            fit_seeds: list[int]) -> list[dict[str, Any]]:
+            fit_seeds: list[int], sampling_seeds: int = 1) -> list[dict[str, Any]]:
+    """One row per fit seed: validation success with the fit's own sampling noise and, with
+    ``sampling_seeds`` > 1, with the noise stream restarted from other seeds (the same
+    network, other draws of its stochastic rollouts)."""
     task = make_task(task_name)
     rows = []
     for seed in fit_seeds:
         policy = make_task_policy(task, "state", cfg)
         start = time.perf_counter()
         _, fit_seconds = fit_policy(policy, data, seed, cfg.flag.eta_quantile)
-        rate = success_rate(task, policy, "state", validation)
-        rows.append({"fit_seed": seed, "success_rate": rate, "fit_seconds": fit_seconds,
-                     "seconds": time.perf_counter() - start})
+        rates = [success_rate(task, policy, "state", validation)]
+        for k in range(1, sampling_seeds):
+            policy.reseed_sampling(10_000 * k + seed % 10_000)
+            rates.append(success_rate(task, policy, "state", validation))
+        rows.append({"fit_seed": seed, "success_rate": rates[0], "fit_seconds": fit_seconds,
+                     "seconds": time.perf_counter() - start,
+                     **({"sampling_rates": rates} if sampling_seeds > 1 else {})})
         print(json.dumps(rows[-1]), flush=True)
     return rows
 
@@ -80,7 +87,9 @@ def table(result: dict[str, Any]) -> str:
     for name, v in result["variants"].items():
         s = v["spread"]
         settings = ", ".join(f"`{k}={val}`" for k, val in v["settings"].items()) or "shipped"
-        rates = ", ".join(f"{100 * r['success_rate']:.0f}" for r in v["rows"])
+        rates = ", ".join(f"{100 * r['success_rate']:.0f}" if "sampling_rates" not in r else
+                          "(" + " / ".join(f"{100 * x:.0f}" for x in r["sampling_rates"]) + ")"
+                          for r in v["rows"])
         fit_s = np.mean([r["fit_seconds"] for r in v["rows"]])
         lines.append(f"| {name} | {settings} | {rates} | {100 * s['mean']:.1f} ± "
                      f"{100 * s['se']:.1f} | {100 * s['min']:.0f}-{100 * s['max']:.0f} | "
@@ -96,6 +105,11 @@ def main() -> None:
     parser.add_argument("--variant", nargs="+", action="append", metavar="NAME [KEY=VALUE]",
                         help="a learner variant: its name and the settings it changes")
     parser.add_argument("--starts", type=int, default=30, help="validation starts per fit")
+    parser.add_argument("--fit-seed-indices", type=int, nargs="+", default=None,
+                        help="only these of the --fit-seeds (0-based), e.g. the best and worst")
+    parser.add_argument("--sampling-seeds", type=int, default=1,
+                        help="evaluations of each fit with its sampling noise restarted from "
+                             "another seed (1: the fit's own noise only)")
     parser.add_argument("--out", default=None)
     args = parser.parse_args()
     variants = [variant_settings(words) for words in args.variant or [["shipped"]]]
@@ -103,6 +117,8 @@ def main() -> None:
     data = collect_demonstrations(task, "state", d0_pool(task, 0, args.demos))
     validation = task.validation_configs()[:args.starts]
     fit_seeds = [SeedStreams(k).policy_seed(0) for k in range(args.fit_seeds)]  # k = 0: the sweep's
+    if args.fit_seed_indices is not None:
+        fit_seeds = [fit_seeds[k] for k in args.fit_seed_indices]
     out = Path(args.out or f"results/fit_variance_{args.task}")
     out.parent.mkdir(parents=True, exist_ok=True)
     path = out.with_suffix(".json")
@@ -111,18 +127,19 @@ def main() -> None:
     result: dict[str, Any] = {"task": args.task, "demos": args.demos,
                               "samples": int(sum(len(a) for a in data.actions)),
                               "validation_starts": args.starts, "fit_seeds": fit_seeds,
+                              "sampling_seeds": args.sampling_seeds,
                               "commit": commit, "variants": {}}
     if path.exists():
         earlier = json.loads(path.read_text())
-        if all(earlier.get(k) == result[k] for k in ("task", "demos", "validation_starts",
-                                                     "fit_seeds")):
+        if all(earlier.get(k, 1 if k == "sampling_seeds" else None) == result[k]
+               for k in ("task", "demos", "validation_starts", "fit_seeds", "sampling_seeds")):
             result["variants"] = earlier.get("variants", {})
     for name, changes in variants:
         if name in result["variants"]:
             print(f"fit_variance: {name} already in {path}; skipped", flush=True)
             continue
         cfg = with_overrides(load_config(task=args.task), changes)
-        rows = measure(args.task, cfg, data, validation, fit_seeds)
+        rows = measure(args.task, cfg, data, validation, fit_seeds, args.sampling_seeds)
         result["variants"][name] = {"settings": changes, "rows": rows, "commit": commit,
                                     "spread": fit_seed_spread([r["success_rate"] for r in rows])}
         path.write_text(json.dumps(result, indent=2) + "\n")
