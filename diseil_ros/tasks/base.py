@@ -46,6 +46,44 @@ class TaskState:
 
 
 @dataclass
+class SimulatedState(TaskState):
+    """The state of a task with a physics simulator: each episode's configuration and its
+    flattened simulator state."""
+
+    config: np.ndarray  # (B, L)
+    sim: np.ndarray  # (B, S)
+
+
+class SimulatorAnchors:
+    """Anchors of a simulated task: (t, configuration, simulator state) per episode, so a
+    restore needs nothing but the anchor. ``sim_width`` is S."""
+
+    name: str
+    config_length: int
+
+    @property
+    def sim_width(self) -> int:
+        raise NotImplementedError
+
+    def anchor(self, state: SimulatedState) -> np.ndarray:
+        return np.concatenate([state.t[:, None].astype(float), state.config, state.sim], axis=1)
+
+    def configs_of(self, state: SimulatedState) -> np.ndarray:
+        return state.config.copy()
+
+    def _anchor_rows(self, anchors: np.ndarray) -> np.ndarray:
+        """(B, 1 + L + S) anchors as finite floats, or InvalidConfiguration naming the width."""
+        arr = np.atleast_2d(np.asarray(anchors, float))
+        width = 1 + self.config_length + self.sim_width
+        if arr.ndim != 2 or arr.shape[1] != width:
+            raise InvalidConfiguration(f"a {self.name} anchor has {width} values (t, configuration, "
+                                       f"simulator state), got shape {np.shape(anchors)}")
+        if not np.all(np.isfinite(arr)):
+            raise InvalidConfiguration(f"a {self.name} anchor must be finite")
+        return arr
+
+
+@dataclass
 class ExpertTrajectory:
     """The expert's part of a demonstration: what the learner is trained on."""
 

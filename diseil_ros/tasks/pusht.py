@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from diseil_ros.constraints import ConstraintStore
-from diseil_ros.tasks.base import InvalidConfiguration, Task, TaskState
+from diseil_ros.tasks.base import InvalidConfiguration, SimulatedState, SimulatorAnchors, Task
 from diseil_ros.tasks.pusht_expert import CENTRE_OF_GRAVITY, PushPlanner, to_world
 
 ARENA_CENTRE = 256.0
@@ -56,13 +56,12 @@ def make_pusht_env(size: int = IMAGE_SIZE):
 
 
 @dataclass
-class PushTState(TaskState):
-    config: np.ndarray  # (B, 5)
-    sim: np.ndarray  # (B, 10)
+class PushTState(SimulatedState):  # config (B, 5), sim (B, 10)
     coverage: np.ndarray  # (B,)
 
 
-class PushT(Task[PushTState]):
+class PushT(SimulatorAnchors, Task[PushTState]):
+    sim_width = SIM_WIDTH
     name = "pusht"  # or pusht_full: the store's task name, set per variant
     action_kind = "continuous"
     n_actions = 0
@@ -213,22 +212,6 @@ class PushT(Task[PushTState]):
             self._load(s)
             out.append(self.env._render(visualize=False).transpose(2, 0, 1))
         return np.stack(out).astype(np.uint8)
-
-    def anchor(self, state: PushTState) -> np.ndarray:
-        return np.concatenate([state.t[:, None].astype(float), state.config, state.sim], axis=1)
-
-    def configs_of(self, state: PushTState) -> np.ndarray:
-        return state.config.copy()
-
-    def _anchor_rows(self, anchors: np.ndarray) -> np.ndarray:
-        arr = np.atleast_2d(np.asarray(anchors, float))
-        width = 1 + self.config_length + SIM_WIDTH
-        if arr.ndim != 2 or arr.shape[1] != width:
-            raise InvalidConfiguration(f"a pusht anchor has {width} values (t, configuration, "
-                                       f"simulator state), got shape {np.shape(anchors)}")
-        if not np.all(np.isfinite(arr)):
-            raise InvalidConfiguration("a pusht anchor must be finite")
-        return arr
 
     def restore(self, anchors: np.ndarray) -> PushTState:
         arr = self._anchor_rows(anchors)

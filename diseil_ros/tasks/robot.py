@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from diseil_ros.constraints import ConstraintStore
-from diseil_ros.tasks.base import InvalidConfiguration, Task, TaskState
+from diseil_ros.tasks.base import InvalidConfiguration, SimulatedState, SimulatorAnchors, Task
 
 CAMERA = "agentview"
 IMAGE_SIZE = 84  # the policy's camera observation
@@ -63,12 +63,11 @@ def add_render_context(env) -> None:
 
 
 @dataclass
-class RobotState(TaskState):
-    config: np.ndarray  # (B, L)
-    sim: np.ndarray  # (B, S) flattened MuJoCo state
+class RobotState(SimulatedState):  # sim: the flattened MuJoCo state
+    pass
 
 
-class RobosuiteTask(Task[RobotState]):
+class RobosuiteTask(SimulatorAnchors, Task[RobotState]):
     """Subclasses name the environment and implement placement, observation, descriptor
     and expert on one simulator state at a time."""
 
@@ -281,21 +280,6 @@ class RobosuiteTask(Task[RobotState]):
             elif name.startswith(("robot0_", "fixed_mount0_")) and model.geom_group[g] == 0:
                 model.geom_group[g] = 1
                 model.geom_rgba[g] = (0.6, 0.6, 0.62, 1.0)
-
-    def anchor(self, state: RobotState) -> np.ndarray:
-        return np.concatenate([state.t[:, None].astype(float), state.config, state.sim], axis=1)
-
-    def configs_of(self, state: RobotState) -> np.ndarray:
-        return state.config.copy()
-
-    def _anchor_rows(self, anchors: np.ndarray) -> np.ndarray:
-        """(B, P) anchors as floats, or InvalidConfiguration naming the expected width."""
-        arr = np.atleast_2d(np.asarray(anchors, float))
-        width = 1 + self.config_length + self.sim_width
-        if arr.shape[1] != width:
-            raise InvalidConfiguration(f"a {self.name} anchor has {width} values (t, configuration, "
-                                       f"simulator state), got shape {np.shape(anchors)}")
-        return arr
 
     def restore(self, anchors: np.ndarray) -> RobotState:
         arr = self._anchor_rows(anchors)
