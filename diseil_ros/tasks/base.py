@@ -60,6 +60,10 @@ class SimulatorAnchors:
 
     name: str
     config_length: int
+    horizon: int
+
+    if TYPE_CHECKING:  # Task's, after this class in the task's bases
+        def validate(self, configs: np.ndarray) -> np.ndarray: ...
 
     @property
     def sim_width(self) -> int:
@@ -81,6 +85,17 @@ class SimulatorAnchors:
         if not np.all(np.isfinite(arr)):
             raise InvalidConfiguration(f"a {self.name} anchor must be finite")
         return arr
+
+    def _anchor_parts(self, anchors: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t (B,), configurations (B, L), simulator states (B, S)) of anchors to restore,
+        each checked: a valid configuration, a whole step inside the horizon."""
+        arr = self._anchor_rows(anchors)
+        config = self.validate(arr[:, 1:1 + self.config_length])
+        t = arr[:, 0].astype(np.int64)
+        if (t < 0).any() or (t >= self.horizon).any() or (arr[:, 0] != t).any():
+            raise InvalidConfiguration(f"an anchor's step must be in [0, {self.horizon}), a whole "
+                                       "number")
+        return t, config, arr[:, 1 + self.config_length:].copy()
 
 
 @dataclass

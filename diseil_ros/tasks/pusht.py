@@ -214,21 +214,16 @@ class PushT(SimulatorAnchors, Task[PushTState]):
         return np.stack(out).astype(np.uint8)
 
     def restore(self, anchors: np.ndarray) -> PushTState:
-        arr = self._anchor_rows(anchors)
-        config = self.validate(arr[:, 1:1 + self.config_length])
-        t = arr[:, 0].astype(np.int64)
-        if (t < 0).any() or (t >= self.horizon).any() or (arr[:, 0] != t).any():
-            raise InvalidConfiguration(f"an anchor's step must be a whole number in [0, {self.horizon})")
-        sim = arr[:, 1 + self.config_length:].copy()
+        t, config, sim = self._anchor_parts(anchors)
         if (np.abs(sim[:, [0, 1, 4, 5]] - ARENA_CENTRE) > ARENA_CENTRE).any():
             raise InvalidConfiguration("an anchor's pusher and block must be inside the 512 px arena")
-        coverage = np.zeros(len(arr))
-        for i in range(len(arr)):
+        coverage = np.zeros(len(t))
+        for i in range(len(t)):
             self._load(sim[i])
             coverage[i] = self._coverage()
         if (coverage > self.success_coverage).any():
             raise InvalidConfiguration("an anchor's task is already solved")
-        return PushTState(t=t, done=np.zeros(len(arr), bool), success=np.zeros(len(arr), bool),
+        return PushTState(t=t, done=np.zeros(len(t), bool), success=np.zeros(len(t), bool),
                           config=config, sim=sim, coverage=coverage)
 
     # descriptor, text, expert, frames -----------------------------------------------------

@@ -282,19 +282,14 @@ class RobosuiteTask(SimulatorAnchors, Task[RobotState]):
                 model.geom_rgba[g] = (0.6, 0.6, 0.62, 1.0)
 
     def restore(self, anchors: np.ndarray) -> RobotState:
-        arr = self._anchor_rows(anchors)
-        config = self.validate(arr[:, 1:1 + self.config_length])
-        t = arr[:, 0].astype(np.int64)
-        if (t < 0).any() or (t >= self.horizon).any():
-            raise InvalidConfiguration(f"an anchor's step must be in [0, {self.horizon})")
-        sim = arr[:, 1 + self.config_length:].copy()
-        success = np.zeros(len(arr), bool)
-        for i in range(len(arr)):
+        t, config, sim = self._anchor_parts(anchors)
+        success = np.zeros(len(t), bool)
+        for i in range(len(t)):
             self._load(sim[i])
             success[i] = self._success()
         if success.any():
             raise InvalidConfiguration("an anchor's task is already solved")
-        return RobotState(t=t, done=np.zeros(len(arr), bool), success=success, config=config, sim=sim)
+        return RobotState(t=t, done=np.zeros(len(t), bool), success=success, config=config, sim=sim)
 
     def expert_actions_at(self, anchors: np.ndarray) -> np.ndarray:
         out = []
