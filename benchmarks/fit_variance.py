@@ -66,12 +66,15 @@ def measure(task_name: str, cfg: RunConfig, data: Any, validation: np.ndarray,
     for seed in fit_seeds:
         policy = make_task_policy(task, "state", cfg)
         start = time.perf_counter()
-        _, fit_seconds = fit_policy(policy, data, seed, cfg.flag.eta_quantile)
-        rates = [success_rate(task, policy, "state", validation)]
+        eta, fit_seconds = fit_policy(policy, data, seed, cfg.flag.eta_quantile)
+        obs, chunks = data.arrays(policy.targets)
+        train_loss = float(np.mean(policy.loss(obs, chunks)))  # how well it fits D itself
+        rates = [success_rate(task, policy, "state", validation)] if len(validation) else [0.0]
         for k in range(1, sampling_seeds):
             policy.reseed_sampling(10_000 * k + seed % 10_000)
             rates.append(success_rate(task, policy, "state", validation))
         rows.append({"fit_seed": seed, "success_rate": rates[0], "fit_seconds": fit_seconds,
+                     "train_loss": train_loss, "eta": eta,
                      "seconds": time.perf_counter() - start,
                      **({"sampling_rates": rates} if sampling_seeds > 1 else {})})
         print(json.dumps(rows[-1]), flush=True)
@@ -82,8 +85,8 @@ def table(result: dict[str, Any]) -> str:
     lines = [f"Task {result['task']}, {result['demos']} demonstrations ({result['samples']} "
              f"samples), {result['validation_starts']} validation starts, commit "
              f"{result['commit']}.", "",
-             "| variant | settings | validation SR per fit seed | mean ± s.e. | range | fit (s) |",
-             "|---|---|---|---|---|---|"]
+             "| variant | settings | validation SR per fit seed | mean ± s.e. | range | fit (s) | "
+             "training loss per fit seed |", "|---|---|---|---|---|---|---|"]
     for name, v in result["variants"].items():
         s = v["spread"]
         settings = ", ".join(f"`{k}={val}`" for k, val in v["settings"].items()) or "shipped"
@@ -91,9 +94,10 @@ def table(result: dict[str, Any]) -> str:
                           "(" + " / ".join(f"{100 * x:.0f}" for x in r["sampling_rates"]) + ")"
                           for r in v["rows"])
         fit_s = np.mean([r["fit_seconds"] for r in v["rows"]])
+        losses = ", ".join(f"{r['train_loss']:.4f}" if "train_loss" in r else "-" for r in v["rows"])
         lines.append(f"| {name} | {settings} | {rates} | {100 * s['mean']:.1f} ± "
                      f"{100 * s['se']:.1f} | {100 * s['min']:.0f}-{100 * s['max']:.0f} | "
-                     f"{fit_s:.0f} |")
+                     f"{fit_s:.0f} | {losses} |")
     return "\n".join(lines) + "\n"
 
 
@@ -104,7 +108,8 @@ def main() -> None:
     parser.add_argument("--fit-seeds", type=int, default=4)
     parser.add_argument("--variant", nargs="+", action="append", metavar="NAME [KEY=VALUE]",
                         help="a learner variant: its name and the settings it changes")
-    parser.add_argument("--starts", type=int, default=30, help="validation starts per fit")
+    parser.add_argument("--starts", type=int, default=30,
+                        help="validation starts per fit (0: only the training loss)")
     parser.add_argument("--fit-seed-indices", type=int, nargs="+", default=None,
                         help="only these of the --fit-seeds (0-based), e.g. the best and worst")
     parser.add_argument("--sampling-seeds", type=int, default=1,
