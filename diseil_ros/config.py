@@ -111,12 +111,20 @@ class DiffusionConfig(_Strict):
                              description="exponential moving average of the weights the policy "
                                          "acts with (0: the last iterate; 0.995 measured no "
                                          "better on Lift from 8 demonstrations)")
+    average_last: float = Field(0.0, ge=0.0, lt=1.0,
+                                description="act with the uniform average of the weights after "
+                                            "each of the fit's last average_last x train_steps "
+                                            "steps (stochastic weight averaging; 0: the last "
+                                            "iterate; not with ema_decay)")
 
 
     @model_validator(mode="after")
     def _execute_within_chunk(self) -> DiffusionConfig:
         if self.execute > self.chunk:
             raise ValueError(f"execute ({self.execute}) cannot exceed chunk ({self.chunk})")
+        if self.ema_decay > 0 and self.average_last > 0:
+            raise ValueError("ema_decay and average_last are two averages of the weights: "
+                             "set one of them")
         return self
 
 

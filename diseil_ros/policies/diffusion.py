@@ -168,8 +168,10 @@ class DiffusionPolicy:
         batch = min(cfg.batch_size, len(x))
         ema = torch.optim.swa_utils.AveragedModel(
             self.net, multi_avg_fn=torch.optim.swa_utils.get_ema_multi_avg_fn(cfg.ema_decay))
+        averaged_from = cfg.train_steps - round(cfg.average_last * cfg.train_steps)
+        uniform = torch.optim.swa_utils.AveragedModel(self.net) if cfg.average_last > 0 else None
         self.net.train()
-        for _ in range(cfg.train_steps):
+        for step in range(cfg.train_steps):
             idx = torch.randint(0, len(x), (batch,), generator=generator).to(self.device)
             t = torch.randint(0, cfg.diffusion_steps, (batch,), generator=generator).to(self.device)
             eps = torch.randn((batch, *y.shape[1:]), generator=generator).to(self.device)
@@ -182,8 +184,12 @@ class DiffusionPolicy:
             schedule.step()
             if cfg.ema_decay > 0:
                 ema.update_parameters(self.net)
+            if uniform is not None and step >= averaged_from:
+                uniform.update_parameters(self.net)
         if cfg.ema_decay > 0:  # act with the averaged weights, as Diffusion Policy does
             self.net.load_state_dict(ema.module.state_dict())
+        if uniform is not None:  # the denoiser has no batch norm: nothing to recompute
+            self.net.load_state_dict(uniform.module.state_dict())
         self.net.eval()
         return DiffusionFitReport(self.loss(observations, chunks), time.perf_counter() - start, len(x))
 

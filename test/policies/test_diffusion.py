@@ -47,6 +47,29 @@ def test_the_schedule_reaches_the_optimizer(monkeypatch):
     assert rates == pytest.approx([cfg.learning_rate * learning_rate_factor(k, cfg) for k in range(20)])
 
 
+def test_average_last_acts_with_the_mean_of_the_last_iterates(monkeypatch):
+    cfg = DiffusionConfig(chunk=2, diffusion_steps=10, hidden=16, train_steps=8, warmup_steps=2,
+                          batch_size=8, average_last=0.25)  # the iterates after steps 6 and 7
+    policy = DiffusionPolicy((3,), 2, cfg)
+    rng = np.random.default_rng(1)
+    iterates = []
+    original = torch.optim.AdamW.step
+
+    def record(self, *args, **kwargs):
+        out = original(self, *args, **kwargs)
+        iterates.append([p.detach().clone() for p in self.param_groups[0]["params"]])
+        return out
+
+    monkeypatch.setattr(torch.optim.AdamW, "step", record)
+    policy.fit(rng.normal(size=(16, 3)).astype(np.float32),
+               rng.uniform(-1, 1, (16, 2, 2)).astype(np.float32), seed=0)
+    assert len(iterates) == 8
+    for acting, last, before in zip(policy.net.parameters(), iterates[-1], iterates[-2]):
+        torch.testing.assert_close(acting.detach(), (last + before) / 2)
+    with pytest.raises(ValueError, match="set one of them"):
+        DiffusionConfig(ema_decay=0.99, average_last=0.1)
+
+
 def test_chunks_pad_with_the_last_action():
     acts = np.array([[0.0], [1.0], [2.0]])
     assert action_chunks(acts, 2)[:, :, 0].tolist() == [[0, 1], [1, 2], [2, 2]]
