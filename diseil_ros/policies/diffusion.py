@@ -166,10 +166,7 @@ class DiffusionPolicy:
         schedule = torch.optim.lr_scheduler.LambdaLR(
             optimizer, lambda step: learning_rate_factor(step, cfg))
         batch = min(cfg.batch_size, len(x))
-        ema = torch.optim.swa_utils.AveragedModel(
-            self.net, multi_avg_fn=torch.optim.swa_utils.get_ema_multi_avg_fn(cfg.ema_decay))
-        averaged_from = cfg.train_steps - round(cfg.average_last * cfg.train_steps)
-        uniform = torch.optim.swa_utils.AveragedModel(self.net) if cfg.average_last > 0 else None
+        averaged, averaged_from = self._weight_average(self.net)
         self.net.train()
         for step in range(cfg.train_steps):
             idx = torch.randint(0, len(x), (batch,), generator=generator).to(self.device)
@@ -182,16 +179,24 @@ class DiffusionPolicy:
             loss.backward()
             optimizer.step()
             schedule.step()
-            if cfg.ema_decay > 0:
-                ema.update_parameters(self.net)
-            if uniform is not None and step >= averaged_from:
-                uniform.update_parameters(self.net)
-        if cfg.ema_decay > 0:  # act with the averaged weights, as Diffusion Policy does
-            self.net.load_state_dict(ema.module.state_dict())
-        if uniform is not None:  # the denoiser has no batch norm: nothing to recompute
-            self.net.load_state_dict(uniform.module.state_dict())
+            if averaged is not None and step >= averaged_from:
+                averaged.update_parameters(self.net)
+        if averaged is not None:  # act with the averaged weights, as Diffusion Policy does
+            self.net.load_state_dict(averaged.module.state_dict())  # (no batch norm to refresh)
         self.net.eval()
         return DiffusionFitReport(self.loss(observations, chunks), time.perf_counter() - start, len(x))
+
+    def _weight_average(self, net: Denoiser) -> tuple[torch.optim.swa_utils.AveragedModel | None, int]:
+        """The average of the weights the fit acts with (None: its last iterate) and the
+        first step it takes in: every step's for the EMA, the last ``average_last`` share's
+        (at least the last step) for the uniform average."""
+        cfg, swa = self.config, torch.optim.swa_utils
+        if cfg.ema_decay > 0:
+            return swa.AveragedModel(net, multi_avg_fn=swa.get_ema_multi_avg_fn(cfg.ema_decay)), 0
+        if cfg.average_last > 0:
+            last = max(1, round(cfg.average_last * cfg.train_steps))
+            return swa.AveragedModel(net), cfg.train_steps - last
+        return None, cfg.train_steps
 
     def reseed_sampling(self, seed: int) -> None:
         """Restart the policy's own noise stream from ``seed`` (a fit restarts it from its

@@ -66,6 +66,12 @@ def test_average_last_acts_with_the_mean_of_the_last_iterates(monkeypatch):
     assert len(iterates) == 8
     for acting, last, before in zip(policy.net.parameters(), iterates[-1], iterates[-2]):
         torch.testing.assert_close(acting.detach(), (last + before) / 2)
+    iterates.clear()  # a share below one step still averages the last iterate, not none
+    tiny = DiffusionPolicy((3,), 2, cfg.model_copy(update={"average_last": 0.01}))
+    tiny.fit(rng.normal(size=(16, 3)).astype(np.float32),
+             rng.uniform(-1, 1, (16, 2, 2)).astype(np.float32), seed=0)
+    for acting, last in zip(tiny.net.parameters(), iterates[-1]):
+        torch.testing.assert_close(acting.detach(), last)
     with pytest.raises(ValueError, match="set one of them"):
         DiffusionConfig(ema_decay=0.99, average_last=0.1)
 
