@@ -31,9 +31,11 @@ from diseil_ros.acquisition.dataset import collect_demonstrations, fit_policy
 from diseil_ros.acquisition.rollout import success_rate
 from diseil_ros.config import RunConfig, load_config, with_overrides
 from diseil_ros.policies import make_task_policy
+from diseil_ros.policies.diffusion import DiffusionPolicy
 from diseil_ros.runner.seeds import SeedStreams
 from diseil_ros.runner.sweep import d0_pool
 from diseil_ros.tasks import make_task
+from diseil_ros.tasks.base import Task
 
 
 def variant_settings(words: list[str]) -> tuple[str, dict[str, Any]]:
@@ -56,12 +58,11 @@ def fit_seed_spread(rates: list[float]) -> dict[str, float]:
             "max": float(values.max())}
 
 
-def measure(task_name: str, cfg: RunConfig, data: Any, validation: np.ndarray,
+def measure(task: Task[Any], cfg: RunConfig, data: Any, validation: np.ndarray,
             fit_seeds: list[int], sampling_seeds: int = 1) -> list[dict[str, Any]]:
     """One row per fit seed: validation success with the fit's own sampling noise and, with
     ``sampling_seeds`` > 1, with the noise stream restarted from other seeds (the same
     network, other draws of its stochastic rollouts)."""
-    task = make_task(task_name)
     rows = []
     for seed in fit_seeds:
         policy = make_task_policy(task, "state", cfg)
@@ -71,6 +72,8 @@ def measure(task_name: str, cfg: RunConfig, data: Any, validation: np.ndarray,
         train_loss = float(np.mean(policy.loss(obs, chunks)))  # how well it fits D itself
         rates = [success_rate(task, policy, "state", validation)] if len(validation) else [0.0]
         for k in range(1, sampling_seeds):
+            if not isinstance(policy, DiffusionPolicy):
+                raise SystemExit("--sampling-seeds needs the diffusion policy (a robot task)")
             policy.reseed_sampling(10_000 * k + seed % 10_000)
             rates.append(success_rate(task, policy, "state", validation))
         rows.append({"fit_seed": seed, "success_rate": rates[0], "fit_seconds": fit_seconds,
@@ -144,7 +147,7 @@ def main() -> None:
             print(f"fit_variance: {name} already in {path}; skipped", flush=True)
             continue
         cfg = with_overrides(load_config(task=args.task), changes)
-        rows = measure(args.task, cfg, data, validation, fit_seeds, args.sampling_seeds)
+        rows = measure(task, cfg, data, validation, fit_seeds, args.sampling_seeds)
         result["variants"][name] = {"settings": changes, "rows": rows, "commit": commit,
                                     "spread": fit_seed_spread([r["success_rate"] for r in rows])}
         path.write_text(json.dumps(result, indent=2) + "\n")
