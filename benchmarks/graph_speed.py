@@ -46,16 +46,16 @@ def per_round(summary: dict) -> dict[str, float]:
     return {k: float(np.mean([r["timings"][k] for r in summary["rounds"]])) for k in keys}
 
 
-def overhead_split(local_s: float, graph_s: float, local: dict, graph: dict) -> dict[str, float]:
+def overhead_split(local_s: float, graph_s: float, local_round: dict[str, float],
+                   graph_round: dict[str, float], rounds: int) -> dict[str, float]:
     """The graph's extra process seconds, split: per round, what its timed parts (fit and
     held-out evaluation, rollouts, the method, the expert) take longer than in process;
     the rest is start-up (the nodes' imports, forked beside each other, against the
     in-process run's before its first round) and shutdown."""
-    graph_round, local_round = per_round(graph), per_round(local)
     round_overhead = sum(graph_round[k] - local_round[k] for k in graph_round if k != "fit_seconds")
     total = graph_s - local_s
     return {"overhead_s": total, "round_overhead_s": round_overhead,
-            "startup_overhead_s": total - round_overhead * len(local["rounds"])}
+            "startup_overhead_s": total - round_overhead * rounds}
 
 
 def main() -> None:
@@ -76,13 +76,15 @@ def main() -> None:
         graph_s, graph = timed_run(common, env)
         same = decisions(graph) == decisions(local)
         rounds = len(local["rounds"])
+        local_round, graph_round = per_round(local), per_round(graph)
         rows.append({"seed": seed, "in_process_process_s": local_s, "graph_process_s": graph_s,
-                     "rounds": rounds, **overhead_split(local_s, graph_s, local, graph),
+                     "rounds": rounds,
+                     **overhead_split(local_s, graph_s, local_round, graph_round, rounds),
                      "in_process_run_s": local["wall_seconds"], "graph_run_s": graph["wall_seconds"],
                      "ratio_process": graph_s / local_s,
                      "ratio_run": graph["wall_seconds"] / local["wall_seconds"],
                      "same_decisions": same,
-                     "per_round_in_process": per_round(local), "per_round_graph": per_round(graph)})
+                     "per_round_in_process": local_round, "per_round_graph": graph_round})
         if args.baseline is not None:
             base_local_s, base_local = timed_run(common + ["--in-process", "--no-progress"], env,
                                                  args.baseline.resolve())
